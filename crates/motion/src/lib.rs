@@ -1,0 +1,16 @@
+//! stylemotion's motion layer: BVH files, skeletons, rotations, forward kinematics, resampling
+//! and mirroring. It has no machine-learning dependency, so it builds and tests in seconds.
+
+pub mod bvh;
+pub mod geom;
+pub mod kinematics;
+pub mod linalg;
+pub mod mirror;
+pub mod motion;
+pub mod resample;
+pub mod skeleton;
+
+pub use bvh::{read_bvh, write_bvh, Bvh, BvhError};
+pub use geom::{Axis, Mat3, Quat, Vec3};
+pub use motion::Motion;
+pub use skeleton::{Channel, Joint, KeyJoints, Side, Skeleton};

@@ -1,0 +1,47 @@
+//! Resampling a clip to another frame rate: rotations by slerp, translations linearly.
+
+use crate::motion::Motion;
+
+/// The clip at `fps` frames per second, covering the same time span. Integer ratios
+/// (120 → 30) pick source frames exactly; others interpolate between the two nearest frames.
+pub fn resample(motion: &Motion, fps: f64) -> Motion {
+    let src_fps = motion.fps();
+    let frames = motion.frames();
+    if frames == 0 || (src_fps - fps).abs() < 1e-9 {
+        return Motion {
+            frame_time: 1.0 / fps,
+            ..motion.clone()
+        };
+    }
+    let n = motion.skeleton.len();
+    let span = (frames - 1) as f64 / src_fps;
+    let out_frames = (span * fps + 1e-6).floor() as usize + 1;
+    let mut rotations = Vec::with_capacity(out_frames * n);
+    let mut translations = Vec::with_capacity(out_frames * n);
+    for k in 0..out_frames {
+        let x = k as f64 * src_fps / fps;
+        let nearest = x.round();
+        let (i, t) = if (x - nearest).abs() < 1e-6 {
+            (nearest as usize, 0.0)
+        } else {
+            (x.floor() as usize, x.fract())
+        };
+        let i = i.min(frames - 1);
+        let i1 = (i + 1).min(frames - 1);
+        for j in 0..n {
+            if t == 0.0 {
+                rotations.push(motion.rotation(i, j));
+                translations.push(motion.translation(i, j));
+            } else {
+                rotations.push(motion.rotation(i, j).slerp(motion.rotation(i1, j), t));
+                translations.push(motion.translation(i, j).lerp(motion.translation(i1, j), t));
+            }
+        }
+    }
+    Motion {
+        skeleton: motion.skeleton.clone(),
+        frame_time: 1.0 / fps,
+        rotations,
+        translations,
+    }
+}

@@ -1,0 +1,135 @@
+//! Synthetic skeletons and motions for the tests: a small humanoid with mixed channel layouts.
+#![allow(dead_code)]
+
+use stylemotion_motion::geom::{Axis, Quat, Vec3};
+use stylemotion_motion::skeleton::{Channel, Joint, Skeleton};
+use stylemotion_motion::Motion;
+
+pub fn rot_channels(order: [Axis; 3]) -> Vec<Channel> {
+    order.iter().map(|a| Channel::Rotation(*a)).collect()
+}
+
+fn pos_rot(order: [Axis; 3]) -> Vec<Channel> {
+    let mut c = vec![
+        Channel::Position(Axis::X),
+        Channel::Position(Axis::Y),
+        Channel::Position(Axis::Z),
+    ];
+    c.extend(rot_channels(order));
+    c
+}
+
+/// A 15-joint humanoid (Y up, facing +Z, left = +X). The root has 6 channels, the others 3, all
+/// with the given rotation order; the head and hands end in End Sites.
+pub fn humanoid(order: [Axis; 3]) -> Skeleton {
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut add = |name: &str, parent: Option<usize>, offset: [f64; 3], end: Option<[f64; 3]>| {
+        let channels = if parent.is_none() {
+            pos_rot(order)
+        } else {
+            rot_channels(order)
+        };
+        joints.push(Joint {
+            name: name.into(),
+            parent,
+            offset: Vec3(offset),
+            channels,
+            end_sites: end.map(|e| vec![Vec3(e)]).unwrap_or_default(),
+        });
+        joints.len() - 1
+    };
+    let hips = add("Hips", None, [0.0, 0.0, 0.0], None);
+    let spine = add("Spine", Some(hips), [0.0, 10.0, 0.0], None);
+    add(
+        "Head",
+        Some(spine),
+        [0.0, 40.0, 0.0],
+        Some([0.0, 15.0, 0.0]),
+    );
+    // Parents first and depth first, as a BVH file lists joints: arms under the spine, then legs.
+    for (side, sx) in [("Left", 1.0), ("Right", -1.0)] {
+        let arm = add(
+            &format!("{side}Arm"),
+            Some(spine),
+            [sx * 18.0, 35.0, 0.0],
+            None,
+        );
+        let fore = add(
+            &format!("{side}ForeArm"),
+            Some(arm),
+            [sx * 28.0, 0.0, 0.0],
+            None,
+        );
+        add(
+            &format!("{side}Hand"),
+            Some(fore),
+            [sx * 25.0, 0.0, 0.0],
+            Some([sx * 8.0, 0.0, 0.0]),
+        );
+    }
+    for (side, sx) in [("Left", 1.0), ("Right", -1.0)] {
+        let up = add(
+            &format!("{side}UpLeg"),
+            Some(hips),
+            [sx * 10.0, -5.0, 0.0],
+            None,
+        );
+        let leg = add(&format!("{side}Leg"), Some(up), [0.0, -40.0, 0.0], None);
+        let foot = add(&format!("{side}Foot"), Some(leg), [0.0, -40.0, 0.0], None);
+        add(
+            &format!("{side}ToeBase"),
+            Some(foot),
+            [0.0, -5.0, 12.0],
+            Some([0.0, 0.0, 5.0]),
+        );
+    }
+    Skeleton { joints }
+}
+
+/// A small deterministic generator (SplitMix64), so tests need no RNG crate.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A smooth walking-like motion: sinusoidal joint rotations and a root moving and turning.
+pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> Motion {
+    let mut rng = Rng(seed);
+    let n = skeleton.len();
+    let params: Vec<[f64; 6]> = (0..n)
+        .map(|_| std::array::from_fn(|_| rng.uniform(-1.0, 1.0)))
+        .collect();
+    let mut m = Motion::rest(skeleton, frames, 1.0 / fps);
+    for f in 0..frames {
+        let t = f as f64 / fps;
+        for (j, p) in params.iter().enumerate() {
+            let angles = [
+                0.6 * p[0] * (2.0 * t + p[3]).sin(),
+                0.5 * p[1] * (3.0 * t + p[4]).sin(),
+                0.4 * p[2] * (1.5 * t + p[5]).cos(),
+            ];
+            let q = Quat::from_euler([Axis::Z, Axis::X, Axis::Y], angles);
+            m.rotations[f * n + j] = q;
+        }
+        // The root walks forward along a curve and turns slowly; its height bobs.
+        let heading = 0.4 * t;
+        m.rotations[f * n] = Quat::from_axis_angle(Vec3::Y, heading) * m.rotations[f * n];
+        m.translations[f * n] = Vec3::new(
+            50.0 * (0.3 * t).sin(),
+            90.0 + 2.0 * (6.0 * t).sin(),
+            100.0 * t,
+        );
+    }
+    m
+}
