@@ -1,0 +1,458 @@
+//! Every size, loss weight and optimiser setting of a model, in one TOML-loadable struct.
+//!
+//! A config is saved inside every model file, and loading refuses a file whose config
+//! differs, so nothing that changes the network or its training may live outside it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+
+/// Which network and which losses are trained (paper Table 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// The paper's multi-task model: noise, root and contact outputs; every loss of eq. 11.
+    Full,
+    /// Ho et al.'s DDPM on the same U-Net body: the noise loss only, no extra heads.
+    Ddpm,
+    /// Findlay et al. 2022's barebone prototype: DDPM plus the discriminator on the small
+    /// plain network `findlay_net`, no extra heads.
+    Findlay,
+}
+
+/// How the velocity and acceleration terms (paper eqs. 9–10) read x̂0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhysicalForm {
+    /// The paper as written: penalise the first/second temporal differences of x̂0 themselves.
+    Literal,
+    /// Penalise the difference between x̂0's temporal differences and x0's.
+    Matched,
+}
+
+/// Sizes of one 1-D U-Net over time (channels = features).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NetConfig {
+    /// Channels of the first level; level `l` has `base_channels * channel_mult[l]`.
+    pub base_channels: usize,
+    /// One multiplier per level; `len - 1` stride-2 downsamplings, so the clip length must be
+    /// divisible by `2^(len - 1)`.
+    pub channel_mult: Vec<usize>,
+    /// Residual blocks per level, in the encoder and again in the decoder.
+    pub res_blocks: usize,
+    /// Levels (0 = full resolution) that get a self-attention block after each residual block.
+    pub attention_levels: Vec<usize>,
+    /// Attention heads; must divide every attended level's channel count.
+    pub heads: usize,
+    /// Width of the sinusoidal timestep features (even).
+    pub time_embed_dim: usize,
+    /// Width of the conditioning vector (time MLP output + content + style embeddings).
+    pub cond_dim: usize,
+    /// GroupNorm groups; must divide every channel count.
+    pub groups: usize,
+    /// Hidden channels of the small root and contact heads; 0 = no heads.
+    pub head_channels: usize,
+}
+
+/// Discriminator sizes (see `discriminator.rs`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiscConfig {
+    /// Channels of the first conv; doubled at every stride-2 layer.
+    pub channels: usize,
+    /// Number of stride-2 layers (the score map has `T / 2^down` frames).
+    pub down: usize,
+}
+
+/// Weights of the terms of paper eq. 11.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LossWeights {
+    pub noise: f64,
+    pub foot: f64,
+    pub root: f64,
+    pub adv: f64,
+    pub vel: f64,
+    pub acc: f64,
+}
+
+/// Which terms are on (the ablations of paper Table 3). Off means not computed at all.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Terms {
+    pub foot: bool,
+    pub root: bool,
+    /// Velocity and acceleration together.
+    pub physical: bool,
+    /// The discriminator: its own step and the generator's L_adv.
+    pub disc: bool,
+}
+
+/// The forward process: T steps, β linear from `beta_start` to `beta_end`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiffusionConfig {
+    pub steps: usize,
+    pub beta_start: f64,
+    pub beta_end: f64,
+}
+
+/// Optimisers, batch, EMA and condition dropout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub lr: f64,
+    pub disc_lr: f64,
+    pub adam_beta1: f64,
+    pub adam_beta2: f64,
+    /// burn's default is 1e-5; the paper (and PyTorch) use 1e-8.
+    pub adam_eps: f64,
+    pub batch_size: usize,
+    pub ema_decay: f64,
+    /// Probability that content, and independently style, is replaced by "none" (for
+    /// classifier-free guidance). An extension of the paper.
+    pub cond_dropout: f64,
+    /// Weight each sample's adversarial and physical terms by ᾱ_t: x̂0 at large t is mostly
+    /// noise, so its realism says little. Off by default (the paper has no such weight).
+    pub alpha_bar_weighting: bool,
+}
+
+/// The whole model: data sizes, network, diffusion, losses and training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Joint-rotation channels (6 × animated joints); the only diffused channels.
+    pub n_rot: usize,
+    /// Root channels: planar velocity (2), heading angular velocity, height.
+    pub n_root: usize,
+    /// Foot-contact channels: left/right ankle and toe.
+    pub n_contact: usize,
+    /// Content labels; the embedding has one extra "none" row at index `n_contents`.
+    pub n_contents: usize,
+    /// Style labels; the embedding has one extra "none" row at index `n_styles`.
+    pub n_styles: usize,
+    /// Training window length in frames.
+    pub window: usize,
+    pub variant: Variant,
+    pub net: NetConfig,
+    /// The network of the `findlay` baseline (unused otherwise).
+    pub findlay_net: NetConfig,
+    pub disc: DiscConfig,
+    pub weights: LossWeights,
+    pub terms: Terms,
+    pub physical_form: PhysicalForm,
+    pub diffusion: DiffusionConfig,
+    pub train: TrainConfig,
+}
+
+impl ModelConfig {
+    /// For tests: well under 1 M parameters, a step in milliseconds on a CPU.
+    pub fn tiny(n_rot: usize, n_contents: usize, n_styles: usize) -> Self {
+        Self::with_net(
+            n_rot,
+            n_contents,
+            n_styles,
+            NetConfig {
+                base_channels: 16,
+                channel_mult: vec![1, 2],
+                res_blocks: 1,
+                attention_levels: vec![1],
+                heads: 2,
+                time_embed_dim: 16,
+                cond_dim: 32,
+                groups: 4,
+                head_channels: 16,
+            },
+            DiscConfig {
+                channels: 16,
+                down: 2,
+            },
+        )
+    }
+
+    /// Trains to a useful model in about two hours on 2 CPU cores (see the crate docs for the
+    /// measured step time): a 64→128→128-channel U-Net.
+    pub fn cpu(n_rot: usize, n_contents: usize, n_styles: usize) -> Self {
+        Self::with_net(
+            n_rot,
+            n_contents,
+            n_styles,
+            NetConfig {
+                base_channels: 64,
+                channel_mult: vec![1, 2, 2],
+                res_blocks: 2,
+                attention_levels: vec![2],
+                heads: 4,
+                time_embed_dim: 64,
+                cond_dim: 256,
+                groups: 16,
+                head_channels: 64,
+            },
+            DiscConfig {
+                channels: 64,
+                down: 2,
+            },
+        )
+    }
+
+    /// The authors' scale (about 20 M parameters), for a GPU.
+    pub fn paper(n_rot: usize, n_contents: usize, n_styles: usize) -> Self {
+        Self::with_net(
+            n_rot,
+            n_contents,
+            n_styles,
+            NetConfig {
+                base_channels: 128,
+                channel_mult: vec![1, 2, 4],
+                res_blocks: 2,
+                attention_levels: vec![1, 2],
+                heads: 8,
+                time_embed_dim: 128,
+                cond_dim: 512,
+                groups: 32,
+                head_channels: 128,
+            },
+            DiscConfig {
+                channels: 128,
+                down: 2,
+            },
+        )
+    }
+
+    /// A preset by name: `tiny`, `cpu` or `paper`.
+    pub fn preset(
+        name: &str,
+        n_rot: usize,
+        n_contents: usize,
+        n_styles: usize,
+    ) -> Result<Self, ModelError> {
+        match name {
+            "tiny" => Ok(Self::tiny(n_rot, n_contents, n_styles)),
+            "cpu" => Ok(Self::cpu(n_rot, n_contents, n_styles)),
+            "paper" => Ok(Self::paper(n_rot, n_contents, n_styles)),
+            other => Err(ModelError::Config(format!(
+                "unknown preset `{other}` (expected tiny, cpu or paper)"
+            ))),
+        }
+    }
+
+    fn with_net(
+        n_rot: usize,
+        n_contents: usize,
+        n_styles: usize,
+        net: NetConfig,
+        disc: DiscConfig,
+    ) -> Self {
+        // The barebone baseline: half the channels, two levels, one block, no attention.
+        let findlay_net = NetConfig {
+            base_channels: (net.base_channels / 2).max(net.groups),
+            channel_mult: vec![1, 2],
+            res_blocks: 1,
+            attention_levels: vec![],
+            head_channels: 0,
+            ..net.clone()
+        };
+        Self {
+            n_rot,
+            n_root: 4,
+            n_contact: 4,
+            n_contents,
+            n_styles,
+            window: 32,
+            variant: Variant::Full,
+            net,
+            findlay_net,
+            disc,
+            weights: LossWeights {
+                noise: 1.0,
+                foot: 1.0,
+                root: 1.0,
+                adv: 1.0,
+                vel: 0.01,
+                acc: 0.01,
+            },
+            terms: Terms {
+                foot: true,
+                root: true,
+                physical: true,
+                disc: true,
+            },
+            physical_form: PhysicalForm::Literal,
+            diffusion: DiffusionConfig {
+                steps: 1000,
+                beta_start: 1e-4,
+                beta_end: 0.02,
+            },
+            train: TrainConfig {
+                lr: 2e-4,
+                disc_lr: 1e-4,
+                adam_beta1: 0.9,
+                adam_beta2: 0.999,
+                adam_eps: 1e-8,
+                batch_size: 128,
+                ema_decay: 0.9999,
+                cond_dropout: 0.1,
+                alpha_bar_weighting: false,
+            },
+        }
+    }
+
+    /// Switch to a baseline of paper Table 2 (or back to the full model), setting the terms
+    /// that baseline trains.
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        self.variant = variant;
+        let full = variant == Variant::Full;
+        self.terms = Terms {
+            foot: full,
+            root: full,
+            physical: full,
+            disc: variant != Variant::Ddpm,
+        };
+        self
+    }
+
+    /// The network the variant trains.
+    pub fn active_net(&self) -> &NetConfig {
+        match self.variant {
+            Variant::Findlay => &self.findlay_net,
+            Variant::Full | Variant::Ddpm => &self.net,
+        }
+    }
+
+    /// Whether the network has root and contact heads. Only the full model does; the baselines
+    /// diffuse root and contacts together with the rotations instead (see `diffused_channels`).
+    pub fn has_heads(&self) -> bool {
+        self.variant == Variant::Full
+    }
+
+    /// Channels of the diffused tensor x: the rotations for the full model (as in the paper);
+    /// rotations, root and contacts (mapped to ±1) for the baselines, which have no heads and
+    /// would otherwise generate no trajectory.
+    pub fn diffused_channels(&self) -> usize {
+        if self.has_heads() {
+            self.n_rot
+        } else {
+            self.n_rot + self.n_root + self.n_contact
+        }
+    }
+
+    /// Channels the discriminator reads: rotations, root and contacts.
+    pub fn disc_channels(&self) -> usize {
+        self.n_rot + self.n_root + self.n_contact
+    }
+
+    /// Frames must be divisible by this.
+    pub fn frame_multiple(&self) -> usize {
+        let net = 1usize << (self.active_net().channel_mult.len() - 1);
+        let disc = if self.terms.disc {
+            1usize << self.disc.down
+        } else {
+            1
+        };
+        net.max(disc)
+    }
+
+    /// Checks what the network code assumes; every constructor calls it.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |m: String| Err(ModelError::Config(m));
+        let net = self.active_net();
+        if self.n_rot == 0 || self.n_contents == 0 || self.n_styles == 0 {
+            return bad("n_rot, n_contents and n_styles must be positive".into());
+        }
+        if net.channel_mult.is_empty() {
+            return bad("channel_mult needs at least one level".into());
+        }
+        if net.time_embed_dim == 0 || net.time_embed_dim % 2 != 0 {
+            return bad(format!(
+                "time_embed_dim must be even and positive, got {}",
+                net.time_embed_dim
+            ));
+        }
+        for (level, m) in net.channel_mult.iter().enumerate() {
+            let ch = net.base_channels * m;
+            if ch == 0 || ch % net.groups != 0 {
+                return bad(format!(
+                    "level {level}: {ch} channels not divisible by {} groups",
+                    net.groups
+                ));
+            }
+            if net.attention_levels.contains(&level) && ch % net.heads != 0 {
+                return bad(format!(
+                    "level {level}: {ch} channels not divisible by {} heads",
+                    net.heads
+                ));
+            }
+        }
+        if let Some(l) = net
+            .attention_levels
+            .iter()
+            .find(|&&l| l >= net.channel_mult.len())
+        {
+            return bad(format!(
+                "attention level {l} but only {} levels",
+                net.channel_mult.len()
+            ));
+        }
+        if self.has_heads() && net.head_channels == 0 {
+            return bad("the full model needs head_channels > 0".into());
+        }
+        if self.window % self.frame_multiple() != 0 {
+            return bad(format!(
+                "window {} not divisible by {}",
+                self.window,
+                self.frame_multiple()
+            ));
+        }
+        let d = &self.diffusion;
+        if d.steps == 0 || !(0.0 < d.beta_start && d.beta_start <= d.beta_end && d.beta_end < 1.0) {
+            return bad(format!(
+                "need steps > 0 and 0 < beta_start <= beta_end < 1, got {} steps, {}..{}",
+                d.steps, d.beta_start, d.beta_end
+            ));
+        }
+        if !(0.0..1.0).contains(&self.train.cond_dropout) {
+            return bad(format!(
+                "cond_dropout must be in [0, 1), got {}",
+                self.train.cond_dropout
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a ModelConfig always serialises")
+    }
+
+    pub fn from_toml(text: &str) -> Result<Self, ModelError> {
+        let config: Self = toml::from_str(text).map_err(|e| ModelError::Config(e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Field-by-field differences, as `path: ours != theirs` lines (empty when equal).
+    pub fn diff(&self, other: &Self) -> Vec<String> {
+        let a = serde_json::to_value(self).expect("serialisable");
+        let b = serde_json::to_value(other).expect("serialisable");
+        let mut out = Vec::new();
+        diff_values("", &a, &b, &mut out);
+        out
+    }
+}
+
+fn diff_values(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => diff_values(&p, u, v, out),
+                    (u, v) => out.push(format!("{p}: {u:?} != {v:?}")),
+                }
+            }
+        }
+        _ if a != b => out.push(format!("{path}: {a} != {b}")),
+        _ => {}
+    }
+}

@@ -1,0 +1,114 @@
+//! Exponential moving average of a module's weights, for sampling.
+//!
+//! After update `n` (counting from 0) every parameter becomes
+//! `ema ← d·ema + (1 − d)·θ` with the warm-up decay `d = min(decay, (1 + n) / (10 + n))`, so
+//! early averages are not dominated by the random init. The average lives outside autodiff.
+
+use std::collections::HashMap;
+
+use burn::module::{ModuleMapper, ModuleVisitor, Param, ParamId};
+use burn::prelude::*;
+
+/// The averaged copy of a module and how many updates it has seen.
+#[derive(Debug, Clone)]
+pub struct Ema<M: Module> {
+    module: M,
+    decay: f64,
+    updates: u64,
+}
+
+impl<M: Module> Ema<M> {
+    /// Starts the average at the module's current weights.
+    pub fn new(module: &M, decay: f64) -> Self {
+        Self {
+            module: module.valid(),
+            decay,
+            updates: 0,
+        }
+    }
+
+    /// Restores an average saved earlier (e.g. from a checkpoint) with its update count.
+    pub fn from_parts(module: M, decay: f64, updates: u64) -> Self {
+        Self {
+            module: module.valid(),
+            decay,
+            updates,
+        }
+    }
+
+    /// The decay the next update will use.
+    pub fn current_decay(&self) -> f64 {
+        let n = self.updates as f64;
+        self.decay.min((1.0 + n) / (10.0 + n))
+    }
+
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    pub fn module(&self) -> &M {
+        &self.module
+    }
+
+    pub fn into_module(self) -> M {
+        self.module
+    }
+
+    /// Moves the average towards `module`'s weights (matched by parameter id).
+    pub fn update(&mut self, module: &M) {
+        let mut current = Collect::default();
+        module.visit(&mut current);
+        let mut mapper = Blend {
+            current: current.0,
+            decay: self.current_decay(),
+        };
+        self.module = self.module.clone().map(&mut mapper);
+        self.updates += 1;
+    }
+}
+
+/// Every float parameter, flattened and outside autodiff.
+#[derive(Default)]
+struct Collect(HashMap<ParamId, Tensor<1>>);
+
+impl ModuleVisitor for Collect {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let value = param.val().without_autodiff();
+        let n = value.shape().num_elements();
+        self.0.insert(param.id, value.reshape([n]));
+    }
+}
+
+struct Blend {
+    current: HashMap<ParamId, Tensor<1>>,
+    decay: f64,
+}
+
+impl ModuleMapper for Blend {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let Some(theta) = self.current.remove(&param.id) else {
+            panic!(
+                "EMA: parameter {} missing from the trained module",
+                param.id
+            );
+        };
+        let decay = self.decay;
+        param.map(|avg| {
+            let shape = avg.shape();
+            avg * decay + theta.reshape(shape) * (1.0 - decay)
+        })
+    }
+}
+
+/// Initialises every lazily created parameter now, in a fixed order. burn creates parameters
+/// on first use; seed the device, build a module, then call this before building the next one,
+/// so that each module's init depends only on the seed.
+pub fn init_params<M: Module>(module: &M) {
+    struct Touch;
+    impl ModuleVisitor for Touch {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let _ = param.val();
+        }
+    }
+    module.visit(&mut Touch);
+}

@@ -1,0 +1,81 @@
+//! The conditioning vector: timestep features through an MLP, plus content and style embeddings.
+//!
+//! Content and style tables have one extra "none" row (index `n_contents` / `n_styles`) that
+//! condition dropout trains, so classifier-free guidance can ask for "no label". Rows can also
+//! be blended with weights, which is how style mixing feeds the network.
+
+use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::silu;
+
+/// Sinusoidal features of integer timesteps, `[B] -> [B, dim]`: `[sin(t f_i), cos(t f_i)]` with
+/// `f_i = 10000^(-i / (dim/2))`, as in the Transformer and DDPM.
+pub fn timestep_features(t: Tensor<1, Int>, dim: usize) -> Tensor<2> {
+    let half = dim / 2;
+    let device = t.device();
+    let freqs: Vec<f32> = (0..half)
+        .map(|i| (-(10000f64.ln()) * i as f64 / half as f64).exp() as f32)
+        .collect();
+    let freqs = Tensor::<1>::from_floats(freqs.as_slice(), &device).unsqueeze_dim::<2>(0);
+    let angles = t.float().unsqueeze_dim::<2>(1).mul(freqs);
+    Tensor::cat(vec![angles.clone().sin(), angles.cos()], 1)
+}
+
+/// Time MLP and label tables; its output goes (after SiLU) into every residual block.
+#[derive(Module, Debug)]
+pub struct Conditioning {
+    time_in: Linear,
+    time_out: Linear,
+    content: Embedding,
+    style: Embedding,
+    time_embed_dim: usize,
+}
+
+impl Conditioning {
+    pub fn new(
+        time_embed_dim: usize,
+        cond_dim: usize,
+        n_contents: usize,
+        n_styles: usize,
+        device: &Device,
+    ) -> Self {
+        Self {
+            time_in: LinearConfig::new(time_embed_dim, cond_dim).init(device),
+            time_out: LinearConfig::new(cond_dim, cond_dim).init(device),
+            content: EmbeddingConfig::new(n_contents + 1, cond_dim).init(device),
+            style: EmbeddingConfig::new(n_styles + 1, cond_dim).init(device),
+            time_embed_dim,
+        }
+    }
+
+    /// Conditioning from label indices (`n_contents` / `n_styles` mean "none"): `[B, cond_dim]`.
+    pub fn forward(
+        &self,
+        t: Tensor<1, Int>,
+        content: Tensor<1, Int>,
+        style: Tensor<1, Int>,
+    ) -> Tensor<2> {
+        let c = self.content.weight.val().select(0, content);
+        let s = self.style.weight.val().select(0, style);
+        self.combine(t, c, s)
+    }
+
+    /// Conditioning from blends of table rows: `content_weights` is `[B, n_contents + 1]`,
+    /// `style_weights` `[B, n_styles + 1]`; a one-hot row gives the same as `forward`.
+    pub fn forward_weighted(
+        &self,
+        t: Tensor<1, Int>,
+        content_weights: Tensor<2>,
+        style_weights: Tensor<2>,
+    ) -> Tensor<2> {
+        let c = content_weights.matmul(self.content.weight.val());
+        let s = style_weights.matmul(self.style.weight.val());
+        self.combine(t, c, s)
+    }
+
+    fn combine(&self, t: Tensor<1, Int>, content: Tensor<2>, style: Tensor<2>) -> Tensor<2> {
+        let time = timestep_features(t, self.time_embed_dim);
+        let time = self.time_out.forward(silu(self.time_in.forward(time)));
+        silu(time + content + style)
+    }
+}

@@ -1,0 +1,63 @@
+//! # stylemotion-model
+//!
+//! The network, diffusion process, losses and training step of stylemotion's multi-task motion
+//! DDPM (Chang et al. 2023, "Unifying Human Motion Synthesis and Style Transfer with Denoising
+//! Diffusion Probabilistic Models"), on burn 0.22 (`flex` CPU backend by default; `wgpu` and
+//! `cuda` behind cargo features of the same names).
+//!
+//! Tensors are channels-first, `[B, C, T]`. Only the joint rotations x are diffused; the model
+//! predicts the noise ε̂, the root r̂ and the contact probabilities f̂.
+//!
+//! - [`config`]: [`ModelConfig`], every size and weight, with presets `tiny`, `cpu`, `paper`
+//!   and the baselines of paper Table 2 ([`Variant`]).
+//! - [`unet`]: [`Model`], the 1-D U-Net denoiser (`blocks`, `embedding`, `attention` hold its
+//!   parts).
+//! - [`diffusion`]: [`Schedule`], β/ᾱ, q(x_t | x0) and x̂0.
+//! - [`discriminator`]: [`Discriminator`], the LSGAN critic D(x, r, f).
+//! - [`losses`]: each term of paper eq. 11 (element means).
+//! - [`ema`]: [`Ema`], the warm-up EMA of the weights, and [`init_params`].
+//! - [`step`]: [`Trainer`] and [`Batch`]: one D step + one G step, with condition dropout.
+//! - [`io`]: model files (JSON header with config and format version + burnpack weights).
+//!
+//! ```no_run
+//! use burn::prelude::*;
+//! use stylemotion_model::{Batch, ModelConfig, SplitMix64, Trainer};
+//!
+//! let config = ModelConfig::tiny(12, 3, 4);
+//! let device = Device::flex().autodiff();
+//! let mut trainer = Trainer::new(&config, &device, 42);
+//! let mut rng = SplitMix64::new(7);
+//! let zeros = |c| Tensor::<3>::zeros([8, c, 32], &device);
+//! let batch = Batch::with_random_noise(
+//!     &config, zeros(12), zeros(4), zeros(4), vec![0; 8], vec![1; 8], &mut rng,
+//! );
+//! let losses = trainer.step(&batch, &mut rng);
+//! println!("{losses:?}");
+//! ```
+//!
+//! Seeding: burn creates parameters lazily. [`Trainer::new`] seeds the device, builds the
+//! model, initialises its parameters ([`init_params`]), then builds the discriminator, so the
+//! init depends only on the seed.
+
+pub mod attention;
+pub mod blocks;
+pub mod config;
+pub mod diffusion;
+pub mod discriminator;
+pub mod ema;
+pub mod embedding;
+pub mod error;
+pub mod io;
+pub mod losses;
+pub mod rng;
+pub mod step;
+pub mod unet;
+
+pub use config::{ModelConfig, PhysicalForm, Variant};
+pub use diffusion::Schedule;
+pub use discriminator::Discriminator;
+pub use ema::{init_params, Ema};
+pub use error::ModelError;
+pub use rng::SplitMix64;
+pub use step::{Batch, StepLosses, Trainer};
+pub use unet::{Model, ModelOutput};

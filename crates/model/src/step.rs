@@ -1,0 +1,264 @@
+//! One training step of the multi-task DDPM (paper eq. 11): the discriminator step, then the
+//! generator step, each with its own Adam.
+//!
+//! Order within a step: condition dropout → noise the clean clip → one generator forward →
+//! x̂0 → (if the discriminator is on) D learns real vs the *detached* fake and takes its Adam
+//! step → the generator's terms, L_adv scored by the updated D → one backward of the weighted
+//! sum, of which only the generator's gradients are applied → EMA update.
+
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+
+use crate::config::ModelConfig;
+use crate::diffusion::Schedule;
+use crate::discriminator::Discriminator;
+use crate::ema::{init_params, Ema};
+use crate::losses::{
+    acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse,
+    velocity_loss,
+};
+use crate::rng::SplitMix64;
+use crate::unet::Model;
+
+/// One batch of training windows, all on the training (autodiff) device, `[B, C, T]`.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    /// Normalised joint rotations x0, `[B, n_rot, T]`.
+    pub x0: Tensor<3>,
+    /// Normalised root channels r, `[B, n_root, T]`.
+    pub root: Tensor<3>,
+    /// Foot contacts f in {0, 1}, `[B, n_contact, T]`.
+    pub contacts: Tensor<3>,
+    /// Content label per window, `0..n_contents`.
+    pub content: Vec<usize>,
+    /// Style label per window, `0..n_styles`.
+    pub style: Vec<usize>,
+    /// Diffusion step per window, `0..steps`.
+    pub t: Vec<usize>,
+    /// The noise ε, `[B, config.diffused_channels(), T]`.
+    pub eps: Tensor<3>,
+}
+
+impl Batch {
+    /// A batch from data tensors, with t drawn uniformly from `rng` and ε ~ N(0, I) from the
+    /// device's generator (seed it with `Device::seed` for reproducible noise).
+    pub fn with_random_noise(
+        config: &ModelConfig,
+        x0: Tensor<3>,
+        root: Tensor<3>,
+        contacts: Tensor<3>,
+        content: Vec<usize>,
+        style: Vec<usize>,
+        rng: &mut SplitMix64,
+    ) -> Self {
+        let [b, _, frames] = x0.dims();
+        let t = (0..b).map(|_| rng.below(config.diffusion.steps)).collect();
+        let eps = Tensor::random(
+            [b, config.diffused_channels(), frames],
+            burn::tensor::Distribution::Normal(0.0, 1.0),
+            &x0.device(),
+        );
+        Self {
+            x0,
+            root,
+            contacts,
+            content,
+            style,
+            t,
+            eps,
+        }
+    }
+}
+
+/// Every term of one step as f32 for logging; a term that is switched off is 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepLosses {
+    pub noise: f32,
+    pub foot: f32,
+    pub root: f32,
+    pub vel: f32,
+    pub acc: f32,
+    /// The generator's LSGAN term ‖D(x̂0, r̂, f̂) − 1‖².
+    pub adv: f32,
+    /// The discriminator's own LSGAN loss (before its step).
+    pub disc: f32,
+    /// The weighted sum the generator minimised.
+    pub total: f32,
+}
+
+/// The model, the discriminator, both optimisers and the EMA: what a training run updates.
+pub struct Trainer {
+    pub config: ModelConfig,
+    pub schedule: Schedule,
+    pub model: Model,
+    /// `None` when the discriminator is switched off.
+    pub disc: Option<Discriminator>,
+    pub opt_model: ModuleOptimizer,
+    pub opt_disc: Option<ModuleOptimizer>,
+    pub ema: Ema<Model>,
+    /// Steps taken so far.
+    pub steps: u64,
+}
+
+/// Adam with the config's β1, β2 and ε (burn's default ε of 1e-5 is never used).
+pub fn adam(config: &ModelConfig) -> ModuleOptimizer {
+    let tc = &config.train;
+    AdamConfig::new()
+        .with_beta_1(tc.adam_beta1 as f32)
+        .with_beta_2(tc.adam_beta2 as f32)
+        .with_epsilon(tc.adam_eps as f32)
+        .init()
+}
+
+impl Trainer {
+    /// Seeds `device` and initialises the model, then the discriminator, in that order.
+    /// `device` must have autodiff enabled (`Device::flex().autodiff()`).
+    pub fn new(config: &ModelConfig, device: &Device, seed: u64) -> Self {
+        assert!(device.is_autodiff(), "training needs an autodiff device");
+        device.seed(seed);
+        let model = Model::new(config, device);
+        init_params(&model);
+        let disc = config.terms.disc.then(|| {
+            let d = Discriminator::new(config, device);
+            init_params(&d);
+            d
+        });
+        Self {
+            config: config.clone(),
+            schedule: Schedule::new(&config.diffusion),
+            ema: Ema::new(&model, config.train.ema_decay),
+            model,
+            opt_disc: disc.as_ref().map(|_| adam(config)),
+            disc,
+            opt_model: adam(config),
+            steps: 0,
+        }
+    }
+
+    /// One step on `batch`; `rng` drives condition dropout.
+    pub fn step(&mut self, batch: &Batch, rng: &mut SplitMix64) -> StepLosses {
+        let cfg = &self.config;
+        let device = batch.x0.device();
+        let (content, style) = drop_conditions(cfg, &batch.content, &batch.style, rng);
+        let ints = |v: &[usize]| {
+            let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();
+            Tensor::<1, Int>::from_ints(v.as_slice(), &device)
+        };
+
+        // Noise the diffused channels and predict.
+        let clean = if cfg.has_heads() {
+            batch.x0.clone()
+        } else {
+            Tensor::cat(
+                vec![
+                    batch.x0.clone(),
+                    batch.root.clone(),
+                    batch.contacts.clone() * 2.0 - 1.0,
+                ],
+                1,
+            )
+        };
+        let x_t = self.schedule.q_sample(clean, batch.eps.clone(), &batch.t);
+        let out = self
+            .model
+            .forward(x_t.clone(), ints(&batch.t), ints(&content), ints(&style));
+        let x0_hat = self.schedule.predict_x0(x_t, out.eps.clone(), &batch.t);
+        let rot_hat = x0_hat.clone().narrow(1, 0, cfg.n_rot);
+        let weights = cfg
+            .train
+            .alpha_bar_weighting
+            .then(|| self.schedule.alpha_bar_tensor(&batch.t, &device));
+
+        let mut losses = StepLosses::default();
+        let w = &cfg.weights;
+        let l_noise = batch_mean(per_sample_mse(out.eps, batch.eps.clone()), None);
+        losses.noise = scalar(&l_noise);
+        let mut total = l_noise * w.noise;
+
+        if let (true, Some(contacts_hat)) = (cfg.terms.foot, &out.contacts) {
+            let l = batch_mean(
+                per_sample_mse(contacts_hat.clone(), batch.contacts.clone()),
+                None,
+            );
+            losses.foot = scalar(&l);
+            total = total + l * w.foot;
+        }
+        if let (true, Some(root_hat)) = (cfg.terms.root, &out.root) {
+            let l = batch_mean(per_sample_mse(root_hat.clone(), batch.root.clone()), None);
+            losses.root = scalar(&l);
+            total = total + l * w.root;
+        }
+        if cfg.terms.physical {
+            let form = cfg.physical_form;
+            let vel = batch_mean(
+                velocity_loss(rot_hat.clone(), batch.x0.clone(), form),
+                weights.clone(),
+            );
+            let acc = batch_mean(
+                acceleration_loss(rot_hat.clone(), batch.x0.clone(), form),
+                weights.clone(),
+            );
+            losses.vel = scalar(&vel);
+            losses.acc = scalar(&acc);
+            total = total + vel * w.vel + acc * w.acc;
+        }
+
+        if let (Some(disc), Some(opt_disc)) = (self.disc.take(), self.opt_disc.as_mut()) {
+            let fake = match (&out.root, &out.contacts) {
+                (Some(r), Some(f)) => Tensor::cat(vec![rot_hat, r.clone(), f.clone()], 1),
+                // Baselines: the diffused tensor already holds root and ±1 contacts.
+                _ => {
+                    let n = cfg.n_rot + cfg.n_root;
+                    let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
+                    Tensor::cat(vec![x0_hat.narrow(1, 0, n), f], 1)
+                }
+            };
+            let real = Tensor::cat(
+                vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()],
+                1,
+            );
+            let d_loss =
+                discriminator_loss(disc.forward(real), disc.forward(fake.clone().detach()));
+            losses.disc = scalar(&d_loss);
+            let grads = GradientsParams::from_grads(d_loss.backward(), &disc);
+            let disc = opt_disc.step(cfg.train.disc_lr, disc, grads);
+
+            let adv = batch_mean(generator_adv_loss(disc.forward(fake)), weights);
+            losses.adv = scalar(&adv);
+            total = total + adv * w.adv;
+            self.disc = Some(disc);
+        }
+
+        losses.total = scalar(&total);
+        // D's parameters also receive gradients from L_adv here; only the model's are applied.
+        let grads = GradientsParams::from_grads(total.backward(), &self.model);
+        self.model = self.opt_model.step(cfg.train.lr, self.model.clone(), grads);
+        self.ema.update(&self.model);
+        self.steps += 1;
+        losses
+    }
+}
+
+/// Replaces each content and, independently, each style label by "none" (the extra table
+/// row) with probability `cond_dropout`.
+pub fn drop_conditions(
+    config: &ModelConfig,
+    content: &[usize],
+    style: &[usize],
+    rng: &mut SplitMix64,
+) -> (Vec<usize>, Vec<usize>) {
+    let p = config.train.cond_dropout;
+    let mut drop = |labels: &[usize], none: usize| -> Vec<usize> {
+        labels
+            .iter()
+            .map(|&l| if rng.uniform() < p { none } else { l })
+            .collect()
+    };
+    let content = drop(content, config.n_contents);
+    let style = drop(style, config.n_styles);
+    (content, style)
+}
+
+fn scalar(t: &Tensor<1>) -> f32 {
+    t.clone().into_scalar::<f32>()
+}

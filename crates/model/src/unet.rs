@@ -1,0 +1,228 @@
+//! The denoiser: a 1-D U-Net over time whose channels are the motion features (paper §3.3).
+//!
+//! Encoder: an input conv, then per level `res_blocks` residual blocks (each followed by
+//! self-attention on the attended levels) and a stride-2 downsample between levels; the lowest
+//! level's blocks act as the bottleneck. Decoder: per level from the second-lowest up, nearest ×2
+//! upsample + conv, concatenation with the encoder's output at that level, then residual blocks.
+//! Outputs come from the decoder's last features: ε̂ through GN → SiLU → conv, and, for the full
+//! model, the root r̂ and the contact probabilities f̂ (sigmoid) through their own small heads.
+
+use burn::nn::conv::Conv1d;
+use burn::nn::{GroupNorm, GroupNormConfig};
+use burn::prelude::*;
+use burn::tensor::activation::{sigmoid, silu};
+
+use crate::attention::AttentionBlock;
+use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
+use crate::config::ModelConfig;
+use crate::embedding::Conditioning;
+
+/// What one forward pass predicts, all `[B, C, T]`.
+#[derive(Debug, Clone)]
+pub struct ModelOutput {
+    /// Predicted noise on the diffused channels (`config.diffused_channels()`).
+    pub eps: Tensor<3>,
+    /// Normalised root channels r̂ (`n_root`); `None` for the baselines, which have no heads.
+    pub root: Option<Tensor<3>>,
+    /// Contact probabilities f̂ in (0, 1) (`n_contact`); `None` for the baselines.
+    pub contacts: Option<Tensor<3>>,
+}
+
+/// The residual blocks of one level, each optionally followed by attention.
+#[derive(Module, Debug)]
+pub struct Level {
+    blocks: Vec<ResBlock>,
+    attention: Vec<AttentionBlock>,
+}
+
+impl Level {
+    fn forward(&self, mut h: Tensor<3>, cond: &Tensor<2>) -> Tensor<3> {
+        for (i, block) in self.blocks.iter().enumerate() {
+            h = block.forward(h, cond.clone());
+            if let Some(attn) = self.attention.get(i) {
+                h = attn.forward(h);
+            }
+        }
+        h
+    }
+}
+
+/// The multi-task denoiser. Build with [`Model::new`]; all sizes come from the config.
+#[derive(Module, Debug)]
+pub struct Model {
+    cond: Conditioning,
+    input: Conv1d,
+    encoder: Vec<Level>,
+    downsample: Vec<Downsample>,
+    /// Decoder levels from the second-lowest resolution up to the full one.
+    decoder: Vec<Level>,
+    upsample: Vec<Upsample>,
+    out_norm: GroupNorm,
+    out_conv: Conv1d,
+    root_head: Option<Head>,
+    contact_head: Option<Head>,
+    n_contents: usize,
+    n_styles: usize,
+    frame_multiple: usize,
+}
+
+impl Model {
+    /// Builds the network the config's variant trains. Parameters are initialised lazily by
+    /// burn; call [`crate::materialize`] right after seeding for a reproducible init.
+    ///
+    /// Panics if the config is invalid (`ModelConfig::validate` says why).
+    pub fn new(config: &ModelConfig, device: &Device) -> Self {
+        if let Err(e) = config.validate() {
+            panic!("{e}");
+        }
+        let net = config.active_net();
+        let ch: Vec<usize> = net
+            .channel_mult
+            .iter()
+            .map(|m| m * net.base_channels)
+            .collect();
+        let levels = ch.len();
+        let n_in = config.diffused_channels();
+        let attended = |l: usize| net.attention_levels.contains(&l);
+        let level = |l: usize, c_in: usize| {
+            let blocks = (0..net.res_blocks)
+                .map(|i| {
+                    let c = if i == 0 { c_in } else { ch[l] };
+                    ResBlock::new(c, ch[l], net.cond_dim, net.groups, device)
+                })
+                .collect();
+            let attention = if attended(l) {
+                (0..net.res_blocks)
+                    .map(|_| AttentionBlock::new(ch[l], net.heads, net.groups, device))
+                    .collect()
+            } else {
+                vec![]
+            };
+            Level { blocks, attention }
+        };
+
+        let encoder = (0..levels)
+            .map(|l| level(l, if l == 0 { ch[0] } else { ch[l - 1] }))
+            .collect();
+        let downsample = (0..levels - 1)
+            .map(|l| Downsample::new(ch[l], device))
+            .collect();
+        // Decoder level l reads the upsampled level l+1 concatenated with encoder level l.
+        let decoder = (0..levels - 1)
+            .rev()
+            .map(|l| level(l, ch[l + 1] + ch[l]))
+            .collect();
+        let upsample = (0..levels - 1)
+            .rev()
+            .map(|l| Upsample::new(ch[l + 1], device))
+            .collect();
+
+        let heads = config.has_heads();
+        let head = |c_out: usize| {
+            heads.then(|| Head::new(ch[0], net.head_channels, c_out, net.groups, device))
+        };
+        Self {
+            cond: Conditioning::new(
+                net.time_embed_dim,
+                net.cond_dim,
+                config.n_contents,
+                config.n_styles,
+                device,
+            ),
+            input: conv3(n_in, ch[0], device),
+            encoder,
+            downsample,
+            decoder,
+            upsample,
+            out_norm: GroupNormConfig::new(net.groups, ch[0]).init(device),
+            out_conv: conv3(ch[0], n_in, device),
+            root_head: head(config.n_root),
+            contact_head: head(config.n_contact),
+            n_contents: config.n_contents,
+            n_styles: config.n_styles,
+            frame_multiple: 1 << (levels - 1),
+        }
+    }
+
+    /// Predicts from label indices: `x_t [B, C, T]`, `t [B]` in `0..steps`, `content [B]` in
+    /// `0..=n_contents` and `style [B]` in `0..=n_styles` (the last index is "none").
+    pub fn forward(
+        &self,
+        x_t: Tensor<3>,
+        t: Tensor<1, Int>,
+        content: Tensor<1, Int>,
+        style: Tensor<1, Int>,
+    ) -> ModelOutput {
+        let cond = self.cond.forward(t, content, style);
+        self.forward_cond(x_t, cond)
+    }
+
+    /// Predicts from blended style-table rows (style mixing): `style_weights [B, n_styles + 1]`,
+    /// e.g. `0.5·proud + 0.5·old`. A one-hot row equals [`Model::forward`] with that index.
+    pub fn forward_with_style_weights(
+        &self,
+        x_t: Tensor<3>,
+        t: Tensor<1, Int>,
+        content: Tensor<1, Int>,
+        style_weights: Tensor<2>,
+    ) -> ModelOutput {
+        let content_weights = one_hot(content, self.n_contents + 1);
+        let cond = self
+            .cond
+            .forward_weighted(t, content_weights, style_weights);
+        self.forward_cond(x_t, cond)
+    }
+
+    /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
+    pub fn label_rows(&self) -> (usize, usize) {
+        (self.n_contents + 1, self.n_styles + 1)
+    }
+
+    fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>) -> ModelOutput {
+        let frames = x_t.dims()[2];
+        assert!(
+            frames % self.frame_multiple == 0,
+            "clip length {frames} is not a multiple of {}",
+            self.frame_multiple
+        );
+        let mut h = self.input.forward(x_t);
+        let mut skips = Vec::with_capacity(self.encoder.len());
+        for (l, level) in self.encoder.iter().enumerate() {
+            h = level.forward(h, &cond);
+            if let Some(down) = self.downsample.get(l) {
+                skips.push(h.clone());
+                h = down.forward(h);
+            }
+        }
+        for (level, up) in self.decoder.iter().zip(&self.upsample) {
+            let skip = skips.pop().expect("one skip per decoder level");
+            h = Tensor::cat(vec![up.forward(h), skip], 1);
+            h = level.forward(h, &cond);
+        }
+        let eps = self
+            .out_conv
+            .forward(silu(self.out_norm.forward(h.clone())));
+        let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
+        let contacts = self
+            .contact_head
+            .as_ref()
+            .map(|head| sigmoid(head.forward(h)));
+        ModelOutput {
+            eps,
+            root,
+            contacts,
+        }
+    }
+}
+
+/// `[B]` indices → `[B, n]` one-hot rows.
+pub fn one_hot(indices: Tensor<1, Int>, n: usize) -> Tensor<2> {
+    let device = indices.device();
+    let b = indices.dims()[0];
+    let columns = Tensor::<1, Int>::arange(0..n as i64, &device).unsqueeze_dim::<2>(0);
+    indices
+        .unsqueeze_dim::<2>(1)
+        .expand([b, n])
+        .equal(columns.expand([b, n]))
+        .float()
+}
