@@ -197,9 +197,9 @@ impl ModelConfig {
             n_styles,
             NetConfig {
                 base_channels: 128,
-                channel_mult: vec![1, 2, 4],
+                channel_mult: vec![1, 2, 3, 4],
                 res_blocks: 2,
-                attention_levels: vec![1, 2],
+                attention_levels: vec![2, 3],
                 heads: 8,
                 time_embed_dim: 128,
                 cond_dim: 512,
@@ -454,5 +454,99 @@ fn diff_values(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &m
         }
         _ if a != b => out.push(format!("{path}: {a} != {b}")),
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_round_trip_through_toml() {
+        for name in ["tiny", "cpu", "paper"] {
+            let c = ModelConfig::preset(name, 126, 10, 17).unwrap();
+            c.validate().unwrap();
+            let back = ModelConfig::from_toml(&c.to_toml()).unwrap();
+            assert_eq!(back, c, "{name}");
+            for v in [Variant::Ddpm, Variant::Findlay] {
+                c.clone().with_variant(v).validate().unwrap();
+            }
+        }
+        assert!(ModelConfig::preset("huge", 126, 10, 17).is_err());
+    }
+
+    #[test]
+    fn paper_defaults() {
+        let c = ModelConfig::cpu(126, 10, 17);
+        let w = &c.weights;
+        assert_eq!(
+            (w.noise, w.foot, w.root, w.adv, w.vel, w.acc),
+            (1.0, 1.0, 1.0, 1.0, 0.01, 0.01)
+        );
+        let t = &c.train;
+        assert_eq!((t.lr, t.disc_lr, t.batch_size), (2e-4, 1e-4, 128));
+        assert_eq!((t.adam_beta1, t.adam_beta2, t.adam_eps), (0.9, 0.999, 1e-8));
+        assert_eq!((t.ema_decay, t.cond_dropout), (0.9999, 0.1));
+        assert!(!t.alpha_bar_weighting);
+        assert_eq!(
+            (
+                c.diffusion.steps,
+                c.diffusion.beta_start,
+                c.diffusion.beta_end
+            ),
+            (1000, 1e-4, 0.02)
+        );
+        assert_eq!((c.n_root, c.n_contact, c.window), (4, 4, 32));
+        assert_eq!(c.physical_form, PhysicalForm::Literal);
+    }
+
+    #[test]
+    fn variants_set_their_terms_and_channels() {
+        let full = ModelConfig::tiny(12, 3, 4);
+        assert_eq!(full.diffused_channels(), 12);
+        let ddpm = full.clone().with_variant(Variant::Ddpm);
+        assert_eq!(
+            ddpm.terms,
+            Terms {
+                foot: false,
+                root: false,
+                physical: false,
+                disc: false
+            }
+        );
+        assert_eq!(ddpm.diffused_channels(), 20);
+        assert_eq!(ddpm.active_net(), &full.net);
+        let findlay = full.clone().with_variant(Variant::Findlay);
+        assert!(findlay.terms.disc && !findlay.terms.physical);
+        assert_eq!(findlay.active_net(), &full.findlay_net);
+        assert!(findlay.active_net().attention_levels.is_empty());
+    }
+
+    #[test]
+    fn invalid_configs_say_why() {
+        let mut c = ModelConfig::tiny(12, 3, 4);
+        c.net.groups = 5;
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains("not divisible by 5 groups"), "{msg}");
+        let mut c = ModelConfig::tiny(12, 3, 4);
+        c.window = 30;
+        assert!(c.validate().unwrap_err().to_string().contains("window 30"));
+        let text = ModelConfig::tiny(12, 3, 4)
+            .to_toml()
+            .replace("groups = 4", "groups = 3");
+        assert!(ModelConfig::from_toml(&text).is_err());
+    }
+
+    #[test]
+    fn diff_names_the_fields() {
+        let a = ModelConfig::tiny(12, 3, 4);
+        let mut b = a.clone();
+        assert!(a.diff(&b).is_empty());
+        b.net.base_channels = 32;
+        b.train.lr = 1e-3;
+        let d = a.diff(&b);
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert!(d[0].starts_with("net.base_channels: 16 != 32"), "{d:?}");
+        assert!(d[1].starts_with("train.lr"), "{d:?}");
     }
 }

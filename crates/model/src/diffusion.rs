@@ -83,3 +83,62 @@ impl Schedule {
         (x_t - eps_hat * s) * inv_a
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_close, floats, plain, t3};
+
+    fn paper_schedule() -> Schedule {
+        Schedule::new(&DiffusionConfig {
+            steps: 1000,
+            beta_start: 1e-4,
+            beta_end: 0.02,
+        })
+    }
+
+    #[test]
+    fn alpha_bar_matches_hand_computed_values() {
+        let s = paper_schedule();
+        assert_eq!(s.steps(), 1000);
+        assert_eq!(s.betas()[0], 1e-4);
+        assert!((s.betas()[999] - 0.02).abs() < 1e-15);
+        // β_1 = 1e-4 + 0.0199 / 999.
+        let beta1 = 1e-4 + 0.0199 / 999.0;
+        assert!((s.betas()[1] - beta1).abs() < 1e-15);
+        assert!((s.alpha_bars()[0] - 0.9999).abs() < 1e-15);
+        assert!((s.alpha_bars()[1] - 0.9999 * (1.0 - beta1)).abs() < 1e-15);
+        // ln ᾱ_T = Σ ln(1 − β_t) ≈ −Σβ − Σβ²/2 − Σβ³/3 with Σβ = 1000·(1e-4 + 0.02)/2 = 10.05;
+        // the widely quoted value for this schedule is ᾱ_999 ≈ 4.036e-5.
+        let last = s.alpha_bars()[999];
+        assert!((last - 4.036e-5).abs() < 0.005e-5, "ᾱ_999 = {last}");
+        assert!(s.alpha_bars().windows(2).all(|w| w[1] < w[0]));
+        assert!((s.alphas()[5] - (1.0 - s.betas()[5])).abs() < 1e-15);
+    }
+
+    #[test]
+    fn q_sample_at_first_step_is_hand_computed() {
+        let s = paper_schedule();
+        let d = plain();
+        let x0 = t3(&[1.0, -2.0], [1, 1, 2], &d);
+        let eps = t3(&[0.5, 3.0], [1, 1, 2], &d);
+        let x_t = floats(s.q_sample(x0, eps, &[0]));
+        let a = 0.9999f32.sqrt();
+        assert_close(&x_t, &[a * 1.0 + 0.01 * 0.5, a * -2.0 + 0.01 * 3.0], 1e-6);
+    }
+
+    #[test]
+    fn predict_x0_inverts_the_forward_noising() {
+        let s = paper_schedule();
+        let d = plain();
+        let x0_values: Vec<f32> = (0..24).map(|i| (i as f32 * 0.37).sin() * 2.0).collect();
+        let eps_values: Vec<f32> = (0..24).map(|i| (i as f32 * 1.3).cos()).collect();
+        let x0 = t3(&x0_values, [3, 2, 4], &d);
+        let eps = t3(&eps_values, [3, 2, 4], &d);
+        let t = [0, 500, 999];
+        let x_t = s.q_sample(x0, eps.clone(), &t);
+        let back = floats(s.predict_x0(x_t, eps, &t));
+        // At t = 999 the inverse multiplies f32 rounding by 1/√ᾱ ≈ 157.
+        assert_close(&back, &x0_values, 2e-4);
+    }
+}

@@ -112,3 +112,49 @@ pub fn init_params<M: Module>(module: &M) {
     }
     module.visit(&mut Touch);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_close, autodiff, params};
+    use burn::nn::{Linear, LinearConfig};
+
+    #[test]
+    fn warm_up_decay() {
+        let device = autodiff();
+        let lin: Linear = LinearConfig::new(2, 2).init(&device);
+        let mut ema = Ema::new(&lin, 0.9999);
+        assert!((ema.current_decay() - 0.1).abs() < 1e-12);
+        ema.update(&lin);
+        assert!((ema.current_decay() - 2.0 / 11.0).abs() < 1e-12);
+        assert_eq!(
+            Ema::from_parts(lin, 0.9999, 1_000_000).current_decay(),
+            0.9999
+        );
+    }
+
+    #[test]
+    fn update_blends_by_parameter() {
+        let device = autodiff();
+        let a: Linear = LinearConfig::new(3, 2).init(&device);
+        // Same parameter ids, new values: what an optimiser step produces.
+        let b = a.clone().map(&mut Shift(1.0));
+        let mut ema = Ema::new(&a, 0.9999);
+        ema.update(&b);
+        // d = 0.1: avg = 0.1·a + 0.9·(a + 1) = a + 0.9.
+        for ((id_a, va), (id_e, ve)) in params(&a).iter().zip(params(ema.module())) {
+            assert_eq!(*id_a, id_e);
+            let expect: Vec<f32> = va.iter().map(|x| x + 0.9).collect();
+            assert_close(&ve, &expect, 1e-6);
+        }
+        assert!(!ema.module().weight.val().is_autodiff());
+    }
+
+    struct Shift(f32);
+    impl ModuleMapper for Shift {
+        fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            let s = self.0;
+            param.map(|t| t + s)
+        }
+    }
+}

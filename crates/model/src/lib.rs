@@ -53,11 +53,16 @@ pub mod rng;
 pub mod step;
 pub mod unet;
 
+#[cfg(test)]
+mod model_tests;
+#[cfg(test)]
+mod testutil;
+
 pub use config::{ModelConfig, PhysicalForm, Variant};
 pub use diffusion::Schedule;
 pub use discriminator::Discriminator;
 pub use ema::{init_params, Ema};
 pub use error::ModelError;
 pub use rng::SplitMix64;
-pub use step::{Batch, StepLosses, Trainer};
+pub use step::{Batch, Prediction, StepLosses, Trainer};
 pub use unet::{Model, ModelOutput};

@@ -68,3 +68,81 @@ pub fn discriminator_loss(real_score: Tensor<3>, fake_score: Tensor<3>) -> Tenso
 pub fn generator_adv_loss(fake_score: Tensor<3>) -> Tensor<1> {
     per_sample_mean((fake_score - 1.0).square())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_close, floats, plain, t3};
+
+    #[test]
+    fn mse_is_an_element_mean_per_sample() {
+        let d = plain();
+        let a = t3(&[1.0, 2.0, 3.0, 4.0, 0.0, 0.0, 0.0, 0.0], [2, 2, 2], &d);
+        let b = t3(&[0.0; 8], [2, 2, 2], &d);
+        // Sample 0: (1 + 4 + 9 + 16) / 4 = 7.5; sample 1: 0.
+        assert_close(
+            &floats(per_sample_mse(a.clone(), b.clone())),
+            &[7.5, 0.0],
+            1e-6,
+        );
+        assert_close(
+            &floats(batch_mean(per_sample_mse(a, b), None)),
+            &[3.75],
+            1e-6,
+        );
+    }
+
+    #[test]
+    fn weighted_batch_mean() {
+        let d = plain();
+        let per = Tensor::<1>::from_floats([1.0, 3.0], &d);
+        let w = Tensor::<1>::from_floats([1.0, 3.0], &d);
+        // (1·1 + 3·3) / (1 + 3) = 2.5.
+        assert_close(&floats(batch_mean(per, Some(w))), &[2.5], 1e-6);
+    }
+
+    #[test]
+    fn physical_terms_literal_and_matched() {
+        let d = plain();
+        // One sample, one channel: x̂0 = [0, 1, 3], x0 = [0, 1, 2].
+        let x0_hat = t3(&[0.0, 1.0, 3.0], [1, 1, 3], &d);
+        let x0 = t3(&[0.0, 1.0, 2.0], [1, 1, 3], &d);
+        assert_close(&floats(velocity(x0_hat.clone())), &[1.0, 2.0], 0.0);
+        assert_close(&floats(acceleration(x0_hat.clone())), &[1.0], 0.0);
+        let lit = PhysicalForm::Literal;
+        let mat = PhysicalForm::Matched;
+        // Literal: (1² + 2²) / 2 = 2.5 and 1² = 1.
+        assert_close(
+            &floats(velocity_loss(x0_hat.clone(), x0.clone(), lit)),
+            &[2.5],
+            1e-6,
+        );
+        assert_close(
+            &floats(acceleration_loss(x0_hat.clone(), x0.clone(), lit)),
+            &[1.0],
+            1e-6,
+        );
+        // Matched: velocities differ by [0, 1] → 0.5; accelerations by [1 − 0] → 1.
+        assert_close(
+            &floats(velocity_loss(x0_hat.clone(), x0.clone(), mat)),
+            &[0.5],
+            1e-6,
+        );
+        assert_close(&floats(acceleration_loss(x0_hat, x0, mat)), &[1.0], 1e-6);
+    }
+
+    #[test]
+    fn lsgan_terms() {
+        let d = plain();
+        let real = t3(&[1.0, 0.0], [1, 1, 2], &d);
+        let fake = t3(&[0.5, 0.5, 1.0, 3.0], [2, 1, 2], &d);
+        // Real: ((1−1)² + (0−1)²)/2 = 0.5; fake: (0.25 + 0.25 + 1 + 9)/4 = 2.625.
+        assert_close(
+            &floats(discriminator_loss(real, fake.clone())),
+            &[3.125],
+            1e-6,
+        );
+        // Generator per sample: (0.25 + 0.25)/2 = 0.25 and (0 + 4)/2 = 2.
+        assert_close(&floats(generator_adv_loss(fake)), &[0.25, 2.0], 1e-6);
+    }
+}

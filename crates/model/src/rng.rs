@@ -42,3 +42,28 @@ impl SplitMix64 {
         self.state
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeded_and_in_range() {
+        let mut a = SplitMix64::new(5);
+        let mut b = SplitMix64::new(5);
+        let xs: Vec<u64> = (0..4).map(|_| a.next_u64()).collect();
+        let ys: Vec<u64> = (0..4).map(|_| b.next_u64()).collect();
+        assert_eq!(xs, ys);
+        assert_ne!(SplitMix64::new(6).next_u64(), xs[0]);
+        let mut counts = [0usize; 3];
+        for _ in 0..3000 {
+            counts[a.below(3)] += 1;
+            let u = a.uniform();
+            assert!((0.0..1.0).contains(&u));
+        }
+        assert!(
+            counts.iter().all(|&c| (900..1100).contains(&c)),
+            "{counts:?}"
+        );
+    }
+}

@@ -1,10 +1,11 @@
 //! One training step of the multi-task DDPM (paper eq. 11): the discriminator step, then the
 //! generator step, each with its own Adam.
 //!
-//! Order within a step: condition dropout → noise the clean clip → one generator forward →
-//! x̂0 → (if the discriminator is on) D learns real vs the *detached* fake and takes its Adam
-//! step → the generator's terms, L_adv scored by the updated D → one backward of the weighted
-//! sum, of which only the generator's gradients are applied → EMA update.
+//! Order within a step ([`Trainer::step`]): condition dropout → noise the clean clip → one
+//! generator forward and x̂0 ([`Trainer::predict`]) → if the discriminator is on, D learns real
+//! vs the *detached* fake and takes its Adam step ([`Trainer::disc_step`]) → the generator's
+//! terms, L_adv scored by the updated D, one backward of the weighted sum of which only the
+//! generator's gradients are applied, EMA update ([`Trainer::generator_step`]).
 
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
@@ -18,7 +19,7 @@ use crate::losses::{
     velocity_loss,
 };
 use crate::rng::SplitMix64;
-use crate::unet::Model;
+use crate::unet::{Model, ModelOutput};
 
 /// One batch of training windows, all on the training (autodiff) device, `[B, C, T]`.
 #[derive(Debug, Clone)]
@@ -137,15 +138,22 @@ impl Trainer {
 
     /// One step on `batch`; `rng` drives condition dropout.
     pub fn step(&mut self, batch: &Batch, rng: &mut SplitMix64) -> StepLosses {
+        let (content, style) = drop_conditions(&self.config, &batch.content, &batch.style, rng);
+        let prediction = self.predict(batch, &content, &style);
+        let disc = self.disc_step(&prediction, batch);
+        let mut losses = self.generator_step(prediction, batch);
+        losses.disc = disc;
+        losses
+    }
+
+    /// The generator's forward pass on `batch` with the given (already dropped-out) labels.
+    pub fn predict(&self, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
         let cfg = &self.config;
         let device = batch.x0.device();
-        let (content, style) = drop_conditions(cfg, &batch.content, &batch.style, rng);
         let ints = |v: &[usize]| {
             let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();
             Tensor::<1, Int>::from_ints(v.as_slice(), &device)
         };
-
-        // Noise the diffused channels and predict.
         let clean = if cfg.has_heads() {
             batch.x0.clone()
         } else {
@@ -159,32 +167,77 @@ impl Trainer {
             )
         };
         let x_t = self.schedule.q_sample(clean, batch.eps.clone(), &batch.t);
-        let out = self
+        let output = self
             .model
-            .forward(x_t.clone(), ints(&batch.t), ints(&content), ints(&style));
-        let x0_hat = self.schedule.predict_x0(x_t, out.eps.clone(), &batch.t);
-        let rot_hat = x0_hat.clone().narrow(1, 0, cfg.n_rot);
+            .forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
+        let x0_hat = self.schedule.predict_x0(x_t, output.eps.clone(), &batch.t);
+        let fake = match (&output.root, &output.contacts) {
+            (Some(r), Some(f)) => Tensor::cat(
+                vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()],
+                1,
+            ),
+            // Baselines: the diffused tensor already holds root and ±1 contacts.
+            _ => {
+                let n = cfg.n_rot + cfg.n_root;
+                let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
+                Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
+            }
+        };
+        Prediction {
+            output,
+            x0_hat,
+            fake,
+        }
+    }
+
+    /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
+    /// (0 when the discriminator is off). Touches only the discriminator and its optimiser.
+    pub fn disc_step(&mut self, prediction: &Prediction, batch: &Batch) -> f32 {
+        let (Some(disc), Some(opt)) = (self.disc.take(), self.opt_disc.as_mut()) else {
+            return 0.0;
+        };
+        let real = Tensor::cat(
+            vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()],
+            1,
+        );
+        let loss = discriminator_loss(
+            disc.forward(real),
+            disc.forward(prediction.fake.clone().detach()),
+        );
+        let value = scalar(&loss);
+        let grads = GradientsParams::from_grads(loss.backward(), &disc);
+        self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
+        value
+    }
+
+    /// The generator's step: every switched-on term of eq. 11, one backward, an Adam step on
+    /// the model only, then the EMA update. `disc` in the result is left 0.
+    pub fn generator_step(&mut self, prediction: Prediction, batch: &Batch) -> StepLosses {
+        let cfg = &self.config;
+        let w = &cfg.weights;
+        let Prediction {
+            output,
+            x0_hat,
+            fake,
+        } = prediction;
+        let rot_hat = x0_hat.narrow(1, 0, cfg.n_rot);
         let weights = cfg
             .train
             .alpha_bar_weighting
-            .then(|| self.schedule.alpha_bar_tensor(&batch.t, &device));
+            .then(|| self.schedule.alpha_bar_tensor(&batch.t, &batch.x0.device()));
 
         let mut losses = StepLosses::default();
-        let w = &cfg.weights;
-        let l_noise = batch_mean(per_sample_mse(out.eps, batch.eps.clone()), None);
+        let l_noise = batch_mean(per_sample_mse(output.eps, batch.eps.clone()), None);
         losses.noise = scalar(&l_noise);
         let mut total = l_noise * w.noise;
 
-        if let (true, Some(contacts_hat)) = (cfg.terms.foot, &out.contacts) {
-            let l = batch_mean(
-                per_sample_mse(contacts_hat.clone(), batch.contacts.clone()),
-                None,
-            );
+        if let (true, Some(contacts_hat)) = (cfg.terms.foot, output.contacts) {
+            let l = batch_mean(per_sample_mse(contacts_hat, batch.contacts.clone()), None);
             losses.foot = scalar(&l);
             total = total + l * w.foot;
         }
-        if let (true, Some(root_hat)) = (cfg.terms.root, &out.root) {
-            let l = batch_mean(per_sample_mse(root_hat.clone(), batch.root.clone()), None);
+        if let (true, Some(root_hat)) = (cfg.terms.root, output.root) {
+            let l = batch_mean(per_sample_mse(root_hat, batch.root.clone()), None);
             losses.root = scalar(&l);
             total = total + l * w.root;
         }
@@ -195,48 +248,37 @@ impl Trainer {
                 weights.clone(),
             );
             let acc = batch_mean(
-                acceleration_loss(rot_hat.clone(), batch.x0.clone(), form),
+                acceleration_loss(rot_hat, batch.x0.clone(), form),
                 weights.clone(),
             );
             losses.vel = scalar(&vel);
             losses.acc = scalar(&acc);
             total = total + vel * w.vel + acc * w.acc;
         }
-
-        if let (Some(disc), Some(opt_disc)) = (self.disc.take(), self.opt_disc.as_mut()) {
-            let fake = match (&out.root, &out.contacts) {
-                (Some(r), Some(f)) => Tensor::cat(vec![rot_hat, r.clone(), f.clone()], 1),
-                // Baselines: the diffused tensor already holds root and ±1 contacts.
-                _ => {
-                    let n = cfg.n_rot + cfg.n_root;
-                    let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
-                    Tensor::cat(vec![x0_hat.narrow(1, 0, n), f], 1)
-                }
-            };
-            let real = Tensor::cat(
-                vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()],
-                1,
-            );
-            let d_loss =
-                discriminator_loss(disc.forward(real), disc.forward(fake.clone().detach()));
-            losses.disc = scalar(&d_loss);
-            let grads = GradientsParams::from_grads(d_loss.backward(), &disc);
-            let disc = opt_disc.step(cfg.train.disc_lr, disc, grads);
-
+        if let Some(disc) = &self.disc {
             let adv = batch_mean(generator_adv_loss(disc.forward(fake)), weights);
             losses.adv = scalar(&adv);
             total = total + adv * w.adv;
-            self.disc = Some(disc);
         }
 
         losses.total = scalar(&total);
-        // D's parameters also receive gradients from L_adv here; only the model's are applied.
+        // D's parameters also receive gradients from L_adv; only the model's are applied.
         let grads = GradientsParams::from_grads(total.backward(), &self.model);
         self.model = self.opt_model.step(cfg.train.lr, self.model.clone(), grads);
         self.ema.update(&self.model);
         self.steps += 1;
         losses
     }
+}
+
+/// The generator's forward pass, kept for the discriminator and generator steps.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    pub output: ModelOutput,
+    /// x̂0 on the diffused channels.
+    pub x0_hat: Tensor<3>,
+    /// D's input for the generated clip: `[x̂0 rotations; r̂; f̂]`, `[B, n_rot + 8, T]`.
+    pub fake: Tensor<3>,
 }
 
 /// Replaces each content and, independently, each style label by "none" (the extra table

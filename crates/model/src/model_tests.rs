@@ -1,0 +1,608 @@
+//! Tests of the network, the training step and model files, on the `tiny` preset.
+
+use std::collections::HashMap;
+
+use burn::module::{ModuleMapper, ModuleVisitor, Param, ParamId};
+use burn::prelude::*;
+use burn::tensor::Distribution;
+
+use crate::config::{ModelConfig, Variant};
+use crate::discriminator::Discriminator;
+use crate::ema::init_params;
+use crate::io::{load_model, load_module, read_header, save_model, FORMAT_VERSION};
+use crate::rng::SplitMix64;
+use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
+use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
+use crate::unet::{one_hot, Model};
+
+const N_ROT: usize = 12;
+const N_CONTENTS: usize = 3;
+const N_STYLES: usize = 4;
+
+fn tiny() -> ModelConfig {
+    ModelConfig::tiny(N_ROT, N_CONTENTS, N_STYLES)
+}
+
+fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
+    Tensor::from_ints(v, device)
+}
+
+fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {
+    device.seed(seed);
+    let model = Model::new(config, device);
+    init_params(&model);
+    model
+}
+
+/// A reproducible synthetic batch of `b` windows of `frames` frames.
+fn batch(config: &ModelConfig, b: usize, frames: usize, seed: u64, device: &Device) -> Batch {
+    device.seed(seed);
+    let normal =
+        |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
+    let contacts = Tensor::<3>::random(
+        [b, config.n_contact, frames],
+        Distribution::Bernoulli(0.5),
+        device,
+    );
+    let mut rng = SplitMix64::new(seed);
+    let content = (0..b).map(|_| rng.below(config.n_contents)).collect();
+    let style = (0..b).map(|_| rng.below(config.n_styles)).collect();
+    Batch::with_random_noise(
+        config,
+        normal(config.n_rot),
+        normal(config.n_root),
+        contacts,
+        content,
+        style,
+        &mut rng,
+    )
+}
+
+#[test]
+fn parameter_counts_per_preset() {
+    let _rng = rng_lock();
+    // Bandai-Namco sizes: 21 joints × 6 = 126 rotation channels, 10 contents, 17 styles.
+    let device = autodiff();
+    let count = |name: &str| {
+        let config = ModelConfig::preset(name, 126, 10, 17).unwrap();
+        (
+            Model::new(&config, &device).num_params(),
+            Discriminator::new(&config, &device).num_params(),
+        )
+    };
+    let (tiny, tiny_d) = count("tiny");
+    let (cpu, cpu_d) = count("cpu");
+    let (paper, paper_d) = count("paper");
+    assert!(tiny + tiny_d < 100_000, "tiny: {tiny} + {tiny_d}");
+    assert!((1_500_000..2_500_000).contains(&cpu), "cpu: {cpu}");
+    assert!((18_000_000..24_000_000).contains(&paper), "paper: {paper}");
+    // Exact counts, so that an accidental change of the architecture shows.
+    assert_eq!((tiny, tiny_d), (40_182, 14_417));
+    assert_eq!((cpu, cpu_d), (1_781_574, 149_825));
+    assert_eq!((paper, paper_d), (21_436_934, 545_409));
+}
+
+#[test]
+fn output_shapes_at_training_and_longer_lengths() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let model = seeded_model(&config, 1, &device);
+    for frames in [32, 64, 8] {
+        let x = Tensor::<3>::random([3, N_ROT, frames], Distribution::Normal(0.0, 1.0), &device);
+        let out = model.forward(
+            x,
+            ints(&[0, 500, 999], &device),
+            ints(&[0, 1, 3], &device),
+            ints(&[4, 0, 2], &device),
+        );
+        assert_eq!(out.eps.dims(), [3, N_ROT, frames]);
+        assert_eq!(out.root.unwrap().dims(), [3, 4, frames]);
+        let contacts = out.contacts.unwrap();
+        assert_eq!(contacts.dims(), [3, 4, frames]);
+        assert!(floats(contacts).iter().all(|&p| p > 0.0 && p < 1.0));
+    }
+    let disc = Discriminator::new(&config, &device);
+    let scores = disc.forward(Tensor::zeros([2, config.disc_channels(), 32], &device));
+    assert_eq!(scores.dims(), [2, 1, 8]);
+}
+
+#[test]
+fn baselines_diffuse_root_and_contacts_and_have_no_heads() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    for variant in [Variant::Ddpm, Variant::Findlay] {
+        let config = tiny().with_variant(variant);
+        let model = seeded_model(&config, 1, &device);
+        let x = Tensor::<3>::zeros([2, N_ROT + 8, 32], &device);
+        let out = model.forward(
+            x,
+            ints(&[3, 4], &device),
+            ints(&[0, 1], &device),
+            ints(&[2, 3], &device),
+        );
+        assert_eq!(out.eps.dims(), [2, N_ROT + 8, 32]);
+        assert!(out.root.is_none() && out.contacts.is_none());
+    }
+    let full = Model::new(&tiny(), &device).num_params();
+    let ddpm = Model::new(&tiny().with_variant(Variant::Ddpm), &device).num_params();
+    let findlay = Model::new(&tiny().with_variant(Variant::Findlay), &device).num_params();
+    assert!(findlay < ddpm && ddpm < full, "{findlay} {ddpm} {full}");
+}
+
+#[test]
+#[should_panic(expected = "not a multiple of 2")]
+fn refuses_lengths_the_u_net_cannot_halve() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let model = seeded_model(&tiny(), 1, &device);
+    let x = Tensor::<3>::zeros([1, N_ROT, 31], &device);
+    model.forward(
+        x,
+        ints(&[0], &device),
+        ints(&[0], &device),
+        ints(&[0], &device),
+    );
+}
+
+#[test]
+fn one_hot_style_weights_equal_the_index_and_blends_differ() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let model = seeded_model(&tiny(), 2, &device);
+    let x = Tensor::<3>::random([2, N_ROT, 16], Distribution::Normal(0.0, 1.0), &device);
+    let t = ints(&[10, 700], &device);
+    let content = ints(&[1, 2], &device);
+    let by_index = model.forward(
+        x.clone(),
+        t.clone(),
+        content.clone(),
+        ints(&[3, 4], &device),
+    );
+    let weights = one_hot(ints(&[3, 4], &device), N_STYLES + 1);
+    let by_weights =
+        model.forward_with_style_weights(x.clone(), t.clone(), content.clone(), weights);
+    assert_close(&floats(by_index.eps.clone()), &floats(by_weights.eps), 1e-5);
+    assert_close(
+        &floats(by_index.root.unwrap()),
+        &floats(by_weights.root.unwrap()),
+        1e-5,
+    );
+    let blend = Tensor::<2>::from_floats(
+        [[0.0, 0.5, 0.0, 0.5, 0.0], [0.0, 0.5, 0.0, 0.5, 0.0]],
+        &device,
+    );
+    let mixed = model.forward_with_style_weights(x, t, content, blend);
+    let diff: f32 = floats(mixed.eps)
+        .iter()
+        .zip(floats(by_index.eps))
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    assert!(diff > 1e-3);
+}
+
+#[test]
+fn seeded_init_is_deterministic() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let a = Trainer::new(&tiny(), &device, 7);
+    let b = Trainer::new(&tiny(), &device, 7);
+    let c = Trainer::new(&tiny(), &device, 8);
+    assert!(
+        values(&a.model) == values(&b.model),
+        "same seed, different model init"
+    );
+    let disc = |t: &Trainer| values(t.disc.as_ref().unwrap());
+    assert!(
+        disc(&a) == disc(&b),
+        "same seed, different discriminator init"
+    );
+    assert!(
+        values(&a.model) != values(&c.model),
+        "different seeds, same init"
+    );
+    assert!(disc(&a) != disc(&c));
+}
+
+#[test]
+fn the_disc_step_leaves_the_generator_unchanged_and_vice_versa() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let mut trainer = Trainer::new(&config, &device, 3);
+    let batch = batch(&config, 4, 32, 11, &device);
+    let prediction = trainer.predict(&batch, &batch.content, &batch.style);
+    let model_before = params(&trainer.model);
+    let disc_before = params(trainer.disc.as_ref().unwrap());
+
+    let d_loss = trainer.disc_step(&prediction, &batch);
+    assert!(d_loss > 0.0);
+    assert!(
+        params(&trainer.model) == model_before,
+        "the D step moved the generator"
+    );
+    let disc_after = params(trainer.disc.as_ref().unwrap());
+    assert!(disc_after != disc_before, "the D step did not move D");
+
+    let losses = trainer.generator_step(prediction, &batch);
+    assert!(losses.adv > 0.0);
+    assert!(
+        params(trainer.disc.as_ref().unwrap()) == disc_after,
+        "the G step moved D"
+    );
+    assert!(
+        params(&trainer.model) != model_before,
+        "the G step did not move the generator"
+    );
+    // The EMA took its first (d = 0.1) step towards the new weights.
+    assert_eq!(trainer.ema.updates(), 1);
+    assert!(params(trainer.ema.module()) != model_before);
+}
+
+fn losses_with(config: &ModelConfig) -> StepLosses {
+    let device = autodiff();
+    let mut trainer = Trainer::new(config, &device, 5);
+    let batch = batch(config, 4, 32, 9, &device);
+    trainer.step(&batch, &mut SplitMix64::new(1))
+}
+
+fn assert_total(l: &StepLosses, config: &ModelConfig) {
+    let w = &config.weights;
+    let sum = w.noise as f32 * l.noise
+        + w.foot as f32 * l.foot
+        + w.root as f32 * l.root
+        + w.vel as f32 * l.vel
+        + w.acc as f32 * l.acc
+        + w.adv as f32 * l.adv;
+    assert!((sum - l.total).abs() <= 1e-4 * sum.abs().max(1.0), "{l:?}");
+}
+
+#[test]
+fn full_model_computes_every_term() {
+    let _rng = rng_lock();
+    let config = tiny();
+    let l = losses_with(&config);
+    for (name, v) in [
+        ("noise", l.noise),
+        ("foot", l.foot),
+        ("root", l.root),
+        ("vel", l.vel),
+        ("acc", l.acc),
+        ("adv", l.adv),
+        ("disc", l.disc),
+    ] {
+        assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
+    }
+    assert_total(&l, &config);
+}
+
+#[test]
+fn ablation_switches_zero_their_terms() {
+    let _rng = rng_lock();
+    let mut config = tiny();
+    config.terms.foot = false;
+    let l = losses_with(&config);
+    assert!(
+        l.foot == 0.0 && l.root > 0.0 && l.vel > 0.0 && l.adv > 0.0,
+        "{l:?}"
+    );
+    assert_total(&l, &config);
+
+    let mut config = tiny();
+    config.terms.root = false;
+    let l = losses_with(&config);
+    assert!(l.root == 0.0 && l.foot > 0.0, "{l:?}");
+    assert_total(&l, &config);
+
+    let mut config = tiny();
+    config.terms.physical = false;
+    let l = losses_with(&config);
+    assert!(
+        l.vel == 0.0 && l.acc == 0.0 && l.foot > 0.0 && l.adv > 0.0,
+        "{l:?}"
+    );
+    assert_total(&l, &config);
+
+    let mut config = tiny();
+    config.terms.disc = false;
+    let device = autodiff();
+    assert!(Trainer::new(&config, &device, 1).disc.is_none());
+    let l = losses_with(&config);
+    assert!(l.adv == 0.0 && l.disc == 0.0 && l.vel > 0.0, "{l:?}");
+    assert_total(&l, &config);
+}
+
+#[test]
+fn baselines_train_their_own_terms_only() {
+    let _rng = rng_lock();
+    let config = tiny().with_variant(Variant::Ddpm);
+    let l = losses_with(&config);
+    assert!(l.noise > 0.0);
+    assert_eq!(
+        StepLosses {
+            noise: l.noise,
+            total: l.total,
+            ..Default::default()
+        },
+        l
+    );
+    assert!((l.total - l.noise).abs() < 1e-6);
+
+    let config = tiny().with_variant(Variant::Findlay);
+    let l = losses_with(&config);
+    assert!(l.noise > 0.0 && l.adv > 0.0 && l.disc > 0.0, "{l:?}");
+    assert!(
+        l.foot == 0.0 && l.root == 0.0 && l.vel == 0.0 && l.acc == 0.0,
+        "{l:?}"
+    );
+    assert_total(&l, &config);
+}
+
+#[test]
+fn alpha_bar_weighting_changes_only_the_weighted_terms() {
+    let _rng = rng_lock();
+    let plain = tiny();
+    let mut weighted = tiny();
+    weighted.train.alpha_bar_weighting = true;
+    let a = losses_with(&plain);
+    let b = losses_with(&weighted);
+    assert_eq!(
+        (a.noise, a.foot, a.root, a.disc),
+        (b.noise, b.foot, b.root, b.disc)
+    );
+    assert!(b.vel < a.vel && b.acc < a.acc, "{a:?} {b:?}");
+}
+
+#[test]
+fn condition_dropout_rate() {
+    let _rng = rng_lock();
+    let config = tiny();
+    let labels = vec![1usize; 20_000];
+    let (c, s) = drop_conditions(&config, &labels, &labels, &mut SplitMix64::new(3));
+    let dropped_c = c.iter().filter(|&&x| x == N_CONTENTS).count();
+    let dropped_s = s.iter().filter(|&&x| x == N_STYLES).count();
+    assert!((1_800..2_200).contains(&dropped_c), "{dropped_c}");
+    assert!((1_800..2_200).contains(&dropped_s), "{dropped_s}");
+    assert!(c.iter().all(|&x| x == 1 || x == N_CONTENTS));
+    let mut off = config.clone();
+    off.train.cond_dropout = 0.0;
+    let (c, _) = drop_conditions(&off, &labels, &labels, &mut SplitMix64::new(3));
+    assert_eq!(c, labels);
+}
+
+#[test]
+fn training_reduces_the_loss_on_a_fixed_batch() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let mut config = tiny();
+    config.train.lr = 2e-3;
+    config.terms.disc = false;
+    let mut trainer = Trainer::new(&config, &device, 4);
+    let mut fixed = batch(&config, 8, 32, 2, &device);
+    fixed.t = vec![5, 50, 100, 150, 200, 250, 300, 350];
+    let mut rng = SplitMix64::new(0);
+    let first = trainer.step(&fixed, &mut rng);
+    let mut last = first;
+    for _ in 0..40 {
+        last = trainer.step(&fixed, &mut rng);
+    }
+    assert!(last.noise < 0.7 * first.noise, "{first:?} → {last:?}");
+    assert!(
+        last.foot < first.foot && last.root < first.root,
+        "{first:?} → {last:?}"
+    );
+}
+
+/// A scalar function of every output, with fixed random weights, for the gradient check.
+fn probe_loss(model: &Model, x: Tensor<3>, probe: &[Tensor<3>; 3]) -> Tensor<1> {
+    let device = x.device();
+    let out = model.forward(
+        x,
+        ints(&[20, 600], &device),
+        ints(&[0, 3], &device),
+        ints(&[1, 4], &device),
+    );
+    (out.eps * probe[0].clone()).sum()
+        + (out.root.unwrap() * probe[1].clone()).sum()
+        + (out.contacts.unwrap() * probe[2].clone()).sum()
+}
+
+/// Adds `h · v[id]` to every parameter.
+struct Perturb<'a> {
+    direction: &'a HashMap<ParamId, Tensor<1>>,
+    h: f64,
+}
+
+impl ModuleMapper for Perturb<'_> {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let v = self.direction[&param.id].clone();
+        let h = self.h;
+        param.map(|p| {
+            let shape = p.shape();
+            p.clone() + v.reshape(shape).to_device(&p.device()) * h
+        })
+    }
+}
+
+#[test]
+fn gradients_match_central_finite_differences() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let model = seeded_model(&config, 21, &device);
+    let randn =
+        |shape: [usize; 3]| Tensor::<3>::random(shape, Distribution::Normal(0.0, 1.0), &device);
+    let probe = [randn([2, N_ROT, 8]), randn([2, 4, 8]), randn([2, 4, 8])];
+    let x = randn([2, N_ROT, 8]);
+
+    // Analytic: d loss / d x and d loss / dθ along a random direction v.
+    let x_leaf = x.clone().require_grad();
+    let loss = probe_loss(&model, x_leaf.clone(), &probe);
+    let grads = loss.backward();
+    let gx = floats(x_leaf.grad(&grads).unwrap());
+
+    struct Directions(HashMap<ParamId, Tensor<1>>, Device);
+    impl ModuleVisitor for Directions {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let n = param.shape().num_elements();
+            self.0.insert(
+                param.id,
+                Tensor::random([n], Distribution::Normal(0.0, 1.0), &self.1),
+            );
+        }
+    }
+    struct Dot<'a>(
+        &'a HashMap<ParamId, Tensor<1>>,
+        &'a burn::tensor::Gradients,
+        f64,
+        usize,
+    );
+    impl ModuleVisitor for Dot<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let g = param
+                .val()
+                .grad(self.1)
+                .expect("every parameter gets a gradient");
+            let n = g.shape().num_elements();
+            let g: Vec<f32> = floats(g.reshape([n]));
+            let v: Vec<f32> = floats(self.0[&param.id].clone());
+            self.2 += g
+                .iter()
+                .zip(&v)
+                .map(|(a, b)| (*a as f64) * (*b as f64))
+                .sum::<f64>();
+            self.3 += 1;
+        }
+    }
+    let mut dirs = Directions(HashMap::new(), Device::flex());
+    model.visit(&mut dirs);
+    let mut dot = Dot(&dirs.0, &grads, 0.0, 0);
+    model.visit(&mut dot);
+    assert!(dot.3 > 50, "visited {} parameters", dot.3);
+
+    // Numeric, parameters: (L(θ + hv) − L(θ − hv)) / 2h.
+    let h = 1e-3;
+    let eval = |m: &Model, x: Tensor<3>| probe_loss(m, x, &probe).into_scalar::<f32>() as f64;
+    let plus = model.clone().map(&mut Perturb {
+        direction: &dirs.0,
+        h,
+    });
+    let minus = model.clone().map(&mut Perturb {
+        direction: &dirs.0,
+        h: -h,
+    });
+    let numeric = (eval(&plus, x.clone()) - eval(&minus, x.clone())) / (2.0 * h);
+    let rel = (numeric - dot.2).abs() / dot.2.abs().max(1e-3);
+    eprintln!(
+        "directional derivative: analytic {} numeric {numeric} (relative error {rel:.2e})",
+        dot.2
+    );
+    assert!(
+        rel < 1e-2,
+        "directional derivative: analytic {} numeric {numeric}",
+        dot.2
+    );
+
+    // Numeric, inputs: a few single elements of x.
+    let xv = floats(x.clone());
+    for &i in &[0usize, 17, 50, 95, 150, 191] {
+        let shifted = |d: f32| {
+            let mut v = xv.clone();
+            v[i] += d;
+            Tensor::<3>::from_data(TensorData::new(v, [2, N_ROT, 8]), &device)
+        };
+        let hx = 1e-2f32;
+        let numeric = (eval(&model, shifted(hx)) - eval(&model, shifted(-hx))) / (2.0 * hx as f64);
+        let analytic = gx[i] as f64;
+        assert!(
+            (numeric - analytic).abs() < 2e-2 * analytic.abs().max(0.1),
+            "x[{i}]: analytic {analytic} numeric {numeric}"
+        );
+    }
+}
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("stylemotion-model-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn model_files_round_trip() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let model = seeded_model(&config, 1, &device);
+    let path = temp_path("round-trip.smm");
+    let extra = serde_json::json!({ "styles": ["angry", "proud"], "step": 12 });
+    save_model(&path, &model, "ema", &config, extra.clone()).unwrap();
+
+    let header = read_header(&path).unwrap();
+    assert_eq!(
+        (header.version, header.kind.as_str()),
+        (FORMAT_VERSION, "ema")
+    );
+    assert_eq!(header.extra, extra);
+    let (loaded, _) = load_model(&path, "ema", &device).unwrap();
+    assert!(params(&loaded) == params(&model), "loaded weights differ");
+
+    let other = seeded_model(&config, 99, &device);
+    let (loaded, _) = load_module(&path, other, "ema", &config).unwrap();
+    let x = Tensor::<3>::random([1, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
+    let run = |m: &Model| {
+        floats(
+            m.forward(
+                x.clone(),
+                ints(&[3], &device),
+                ints(&[0], &device),
+                ints(&[1], &device),
+            )
+            .eps,
+        )
+    };
+    assert!(
+        run(&loaded) == run(&model),
+        "loaded model predicts differently"
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn model_files_refuse_mismatches_and_say_what_differs() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let model = seeded_model(&config, 1, &device);
+    let path = temp_path("mismatch.smm");
+    save_model(&path, &model, "model", &config, serde_json::Value::Null).unwrap();
+
+    let mut wider = config.clone();
+    wider.net.base_channels = 32;
+    let err = load_module(&path, Model::new(&wider, &device), "model", &wider)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("config differs") && err.contains("net.base_channels: 32 != 16"),
+        "{err}"
+    );
+
+    let err = load_model(&path, "ema", &device).unwrap_err().to_string();
+    assert!(
+        err.contains("holds `model` weights, expected `ema`"),
+        "{err}"
+    );
+
+    // The same file with its version field changed.
+    let bytes = std::fs::read(&path).unwrap();
+    let text_end = bytes.iter().position(|&b| b == b'\n').unwrap();
+    let header = String::from_utf8(bytes[..text_end].to_vec()).unwrap();
+    let bumped = header.replace(&format!("\"version\":{FORMAT_VERSION}"), "\"version\":99");
+    assert_ne!(bumped, header);
+    let mut file = bumped.into_bytes();
+    file.extend_from_slice(&bytes[text_end..]);
+    std::fs::write(&path, file).unwrap();
+    let err = load_model(&path, "model", &device).unwrap_err().to_string();
+    assert!(err.contains("format version 99"), "{err}");
+
+    std::fs::write(&path, b"garbage").unwrap();
+    assert!(load_model(&path, "model", &device).is_err());
+    std::fs::remove_file(&path).unwrap();
+}
