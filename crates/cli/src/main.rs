@@ -1,1 +1,100 @@
-fn main() {}
+//! The `stylemotion` command line.
+
+mod commands;
+mod table;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use stylemotion_data::PrepareSettings;
+
+#[derive(Parser)]
+#[command(
+    name = "stylemotion",
+    version,
+    about = "Styled human motion synthesis and style transfer with one diffusion model"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inspect and check motion datasets.
+    #[command(subcommand)]
+    Data(DataCommand),
+}
+
+#[derive(Subcommand)]
+enum DataCommand {
+    /// Clips, frames and minutes per content × style, the skeleton and any problems.
+    Inspect {
+        /// A dataset folder (Bandai-Namco, Xia, or BVH files with a labels.csv).
+        dir: PathBuf,
+        /// Also time preparing the dataset from its BVH files and loading it from the cache.
+        #[arg(long)]
+        timings: bool,
+        #[command(flatten)]
+        prep: PrepArgs,
+    },
+    /// Round-trip every clip through the representation and report its error; fails above the limit.
+    Check {
+        dir: PathBuf,
+        /// The largest joint position error allowed, in millimetres.
+        #[arg(long, default_value_t = 1.0)]
+        max_error_mm: f64,
+        /// List every clip, not only the 10 with the largest error.
+        #[arg(long)]
+        all: bool,
+        #[command(flatten)]
+        prep: PrepArgs,
+    },
+}
+
+/// Settings shared by the verbs that prepare a dataset.
+#[derive(Args)]
+struct PrepArgs {
+    /// Folder for prepared-dataset caches (default: $STYLEMOTION_CACHE or ~/.cache/stylemotion).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    /// Skeleton units per metre (default: known for Bandai-Namco and Xia, else estimated from the legs).
+    #[arg(long)]
+    units_per_metre: Option<f64>,
+    /// Add left/right-mirrored copies of the training clips.
+    #[arg(long)]
+    mirror: bool,
+}
+
+impl PrepArgs {
+    fn settings(&self) -> PrepareSettings {
+        PrepareSettings {
+            units_per_metre: self.units_per_metre,
+            mirror: self.mirror,
+            ..PrepareSettings::default()
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Data(DataCommand::Inspect { dir, timings, prep }) => {
+            commands::data::inspect(&dir, prep.cache.clone(), &prep.settings(), timings)
+        }
+        Command::Data(DataCommand::Check {
+            dir,
+            max_error_mm,
+            all,
+            prep,
+        }) => commands::data::check(&dir, &prep.settings(), max_error_mm, all),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

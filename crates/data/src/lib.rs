@@ -1,1 +1,18 @@
-//! placeholder
+//! stylemotion's data layer: datasets on disk, the learned motion representation, training
+//! windows, the train/test split, normalisation statistics and the prepared-dataset cache.
+
+pub mod cache;
+pub mod check;
+pub mod contacts;
+pub mod dataset;
+pub mod prepare;
+pub mod representation;
+pub mod rig;
+pub mod sources;
+pub mod split;
+pub mod stats;
+
+pub use cache::{default_cache_dir, load_or_prepare};
+pub use dataset::{Batch, PrepareSettings, PreparedClip, PreparedDataset, Window};
+pub use sources::{list_clips, ClipSource, Layout};
+pub use split::Split;

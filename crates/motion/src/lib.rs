@@ -2,6 +2,7 @@
 //! and mirroring. It has no machine-learning dependency, so it builds and tests in seconds.
 
 pub mod bvh;
+pub mod filter;
 pub mod geom;
 pub mod kinematics;
 pub mod linalg;

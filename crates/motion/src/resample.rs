@@ -5,7 +5,7 @@ use crate::motion::Motion;
 /// The clip at `fps` frames per second, covering the same time span. Integer ratios
 /// (120 → 30) pick source frames exactly; others interpolate between the two nearest frames.
 pub fn resample(motion: &Motion, fps: f64) -> Motion {
-    let src_fps = motion.fps();
+    let src_fps = nominal_fps(motion.fps());
     let frames = motion.frames();
     if frames == 0 || (src_fps - fps).abs() < 1e-9 {
         return Motion {
@@ -43,5 +43,16 @@ pub fn resample(motion: &Motion, fps: f64) -> Motion {
         frame_time: 1.0 / fps,
         rotations,
         translations,
+    }
+}
+
+/// BVH files print the frame time rounded (`0.008333` for 120 fps): a rate within 0.05 % of a
+/// whole number is taken to be that number, so that 120 → 30 picks every fourth frame exactly.
+pub fn nominal_fps(fps: f64) -> f64 {
+    let r = fps.round();
+    if r > 0.0 && (fps - r).abs() <= 5e-4 * r {
+        r
+    } else {
+        fps
     }
 }
