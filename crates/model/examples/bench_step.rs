@@ -23,31 +23,15 @@ fn main() {
     );
     let mut rng = SplitMix64::new(2);
     let frames = config.window;
-    let randn = |c: usize| {
-        Tensor::<3>::random(
-            [batch_size, c, frames],
-            burn::tensor::Distribution::Normal(0.0, 1.0),
-            &device,
-        )
-    };
+    let randn =
+        |c: usize| Tensor::<3>::random([batch_size, c, frames], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
     let mut times = Vec::new();
     for i in 0..steps + 2 {
-        let contacts = Tensor::<3>::random(
-            [batch_size, 4, frames],
-            burn::tensor::Distribution::Bernoulli(0.5),
-            &device,
-        );
+        let contacts =
+            Tensor::<3>::random([batch_size, 4, frames], burn::tensor::Distribution::Bernoulli(0.5), &device);
         let content = (0..batch_size).map(|_| rng.below(10)).collect();
         let style = (0..batch_size).map(|_| rng.below(17)).collect();
-        let batch = Batch::with_random_noise(
-            &config,
-            randn(126),
-            randn(4),
-            contacts,
-            content,
-            style,
-            &mut rng,
-        );
+        let batch = Batch::with_random_noise(&config, randn(126), randn(4), contacts, content, style, &mut rng);
         let start = Instant::now();
         let losses = trainer.step(&batch, &mut rng);
         let ms = start.elapsed().as_secs_f64() * 1e3;
@@ -57,9 +41,5 @@ fn main() {
         }
     }
     times.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    println!(
-        "median step at batch {batch_size}: {:.1} ms over {} timed steps",
-        times[times.len() / 2],
-        times.len()
-    );
+    println!("median step at batch {batch_size}: {:.1} ms over {} timed steps", times[times.len() / 2], times.len());
 }

@@ -16,9 +16,7 @@ impl AttentionBlock {
         Self {
             norm: GroupNormConfig::new(groups, channels).init(device),
             // burn's default attention dropout is 0.1; the model has no dropout anywhere.
-            mha: MultiHeadAttentionConfig::new(channels, heads)
-                .with_dropout(0.0)
-                .init(device),
+            mha: MultiHeadAttentionConfig::new(channels, heads).with_dropout(0.0).init(device),
         }
     }
 

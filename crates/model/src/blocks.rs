@@ -7,9 +7,7 @@ use burn::tensor::activation::silu;
 
 /// A k=3, padding-1 convolution (keeps the length).
 pub fn conv3(c_in: usize, c_out: usize, device: &Device) -> Conv1d {
-    Conv1dConfig::new(c_in, c_out, 3)
-        .with_padding(PaddingConfig1d::Explicit(1, 1))
-        .init(device)
+    Conv1dConfig::new(c_in, c_out, 3).with_padding(PaddingConfig1d::Explicit(1, 1)).init(device)
 }
 
 /// Residual block: GN → SiLU → conv, then GN with a conditioning scale and shift
@@ -83,9 +81,7 @@ pub struct Upsample {
 
 impl Upsample {
     pub fn new(channels: usize, device: &Device) -> Self {
-        Self {
-            conv: conv3(channels, channels, device),
-        }
+        Self { conv: conv3(channels, channels, device) }
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
@@ -96,9 +92,7 @@ impl Upsample {
 /// `[B, C, T] -> [B, C, 2T]` with frame `i` copied to `2i` and `2i + 1`.
 pub fn upsample_nearest2(x: Tensor<3>) -> Tensor<3> {
     let [b, c, t] = x.dims();
-    x.unsqueeze_dim::<4>(3)
-        .repeat_dim(3, 2)
-        .reshape([b, c, 2 * t])
+    x.unsqueeze_dim::<4>(3).repeat_dim(3, 2).reshape([b, c, 2 * t])
 }
 
 /// A small output head on decoder features: GN → SiLU → conv → SiLU → conv.

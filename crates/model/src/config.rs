@@ -157,10 +157,7 @@ impl ModelConfig {
                 groups: 4,
                 head_channels: 16,
             },
-            DiscConfig {
-                channels: 16,
-                down: 2,
-            },
+            DiscConfig { channels: 16, down: 2 },
         )
     }
 
@@ -182,10 +179,7 @@ impl ModelConfig {
                 groups: 16,
                 head_channels: 64,
             },
-            DiscConfig {
-                channels: 64,
-                down: 2,
-            },
+            DiscConfig { channels: 64, down: 2 },
         )
     }
 
@@ -206,37 +200,21 @@ impl ModelConfig {
                 groups: 32,
                 head_channels: 128,
             },
-            DiscConfig {
-                channels: 128,
-                down: 2,
-            },
+            DiscConfig { channels: 128, down: 2 },
         )
     }
 
     /// A preset by name: `tiny`, `cpu` or `paper`.
-    pub fn preset(
-        name: &str,
-        n_rot: usize,
-        n_contents: usize,
-        n_styles: usize,
-    ) -> Result<Self, ModelError> {
+    pub fn preset(name: &str, n_rot: usize, n_contents: usize, n_styles: usize) -> Result<Self, ModelError> {
         match name {
             "tiny" => Ok(Self::tiny(n_rot, n_contents, n_styles)),
             "cpu" => Ok(Self::cpu(n_rot, n_contents, n_styles)),
             "paper" => Ok(Self::paper(n_rot, n_contents, n_styles)),
-            other => Err(ModelError::Config(format!(
-                "unknown preset `{other}` (expected tiny, cpu or paper)"
-            ))),
+            other => Err(ModelError::Config(format!("unknown preset `{other}` (expected tiny, cpu or paper)"))),
         }
     }
 
-    fn with_net(
-        n_rot: usize,
-        n_contents: usize,
-        n_styles: usize,
-        net: NetConfig,
-        disc: DiscConfig,
-    ) -> Self {
+    fn with_net(n_rot: usize, n_contents: usize, n_styles: usize, net: NetConfig, disc: DiscConfig) -> Self {
         // The barebone baseline: half the channels, two levels, one block, no attention.
         let findlay_net = NetConfig {
             base_channels: (net.base_channels / 2).max(net.groups),
@@ -257,26 +235,10 @@ impl ModelConfig {
             net,
             findlay_net,
             disc,
-            weights: LossWeights {
-                noise: 1.0,
-                foot: 1.0,
-                root: 1.0,
-                adv: 1.0,
-                vel: 0.01,
-                acc: 0.01,
-            },
-            terms: Terms {
-                foot: true,
-                root: true,
-                physical: true,
-                disc: true,
-            },
+            weights: LossWeights { noise: 1.0, foot: 1.0, root: 1.0, adv: 1.0, vel: 0.01, acc: 0.01 },
+            terms: Terms { foot: true, root: true, physical: true, disc: true },
             physical_form: PhysicalForm::Literal,
-            diffusion: DiffusionConfig {
-                steps: 1000,
-                beta_start: 1e-4,
-                beta_end: 0.02,
-            },
+            diffusion: DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 },
             train: TrainConfig {
                 lr: 2e-4,
                 disc_lr: 1e-4,
@@ -296,12 +258,7 @@ impl ModelConfig {
     pub fn with_variant(mut self, variant: Variant) -> Self {
         self.variant = variant;
         let full = variant == Variant::Full;
-        self.terms = Terms {
-            foot: full,
-            root: full,
-            physical: full,
-            disc: variant != Variant::Ddpm,
-        };
+        self.terms = Terms { foot: full, root: full, physical: full, disc: variant != Variant::Ddpm };
         self
     }
 
@@ -338,11 +295,7 @@ impl ModelConfig {
     /// Frames must be divisible by this.
     pub fn frame_multiple(&self) -> usize {
         let net = 1usize << (self.active_net().channel_mult.len() - 1);
-        let disc = if self.terms.disc {
-            1usize << self.disc.down
-        } else {
-            1
-        };
+        let disc = if self.terms.disc { 1usize << self.disc.down } else { 1 };
         net.max(disc)
     }
 
@@ -356,46 +309,26 @@ impl ModelConfig {
         if net.channel_mult.is_empty() {
             return bad("channel_mult needs at least one level".into());
         }
-        if net.time_embed_dim == 0 || net.time_embed_dim % 2 != 0 {
-            return bad(format!(
-                "time_embed_dim must be even and positive, got {}",
-                net.time_embed_dim
-            ));
+        if net.time_embed_dim == 0 || !net.time_embed_dim.is_multiple_of(2) {
+            return bad(format!("time_embed_dim must be even and positive, got {}", net.time_embed_dim));
         }
         for (level, m) in net.channel_mult.iter().enumerate() {
             let ch = net.base_channels * m;
-            if ch == 0 || ch % net.groups != 0 {
-                return bad(format!(
-                    "level {level}: {ch} channels not divisible by {} groups",
-                    net.groups
-                ));
+            if ch == 0 || net.groups == 0 || !ch.is_multiple_of(net.groups) {
+                return bad(format!("level {level}: {ch} channels not divisible by {} groups", net.groups));
             }
-            if net.attention_levels.contains(&level) && ch % net.heads != 0 {
-                return bad(format!(
-                    "level {level}: {ch} channels not divisible by {} heads",
-                    net.heads
-                ));
+            if net.attention_levels.contains(&level) && (net.heads == 0 || !ch.is_multiple_of(net.heads)) {
+                return bad(format!("level {level}: {ch} channels not divisible by {} heads", net.heads));
             }
         }
-        if let Some(l) = net
-            .attention_levels
-            .iter()
-            .find(|&&l| l >= net.channel_mult.len())
-        {
-            return bad(format!(
-                "attention level {l} but only {} levels",
-                net.channel_mult.len()
-            ));
+        if let Some(l) = net.attention_levels.iter().find(|&&l| l >= net.channel_mult.len()) {
+            return bad(format!("attention level {l} but only {} levels", net.channel_mult.len()));
         }
         if self.has_heads() && net.head_channels == 0 {
             return bad("the full model needs head_channels > 0".into());
         }
-        if self.window % self.frame_multiple() != 0 {
-            return bad(format!(
-                "window {} not divisible by {}",
-                self.window,
-                self.frame_multiple()
-            ));
+        if !self.window.is_multiple_of(self.frame_multiple()) {
+            return bad(format!("window {} not divisible by {}", self.window, self.frame_multiple()));
         }
         let d = &self.diffusion;
         if d.steps == 0 || !(0.0 < d.beta_start && d.beta_start <= d.beta_end && d.beta_end < 1.0) {
@@ -405,10 +338,7 @@ impl ModelConfig {
             ));
         }
         if !(0.0..1.0).contains(&self.train.cond_dropout) {
-            return bad(format!(
-                "cond_dropout must be in [0, 1), got {}",
-                self.train.cond_dropout
-            ));
+            return bad(format!("cond_dropout must be in [0, 1), got {}", self.train.cond_dropout));
         }
         Ok(())
     }
@@ -441,11 +371,7 @@ fn diff_values(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &m
             keys.sort();
             keys.dedup();
             for k in keys {
-                let p = if path.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{path}.{k}")
-                };
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
                 match (x.get(k), y.get(k)) {
                     (Some(u), Some(v)) => diff_values(&p, u, v, out),
                     (u, v) => out.push(format!("{p}: {u:?} != {v:?}")),
@@ -479,23 +405,13 @@ mod tests {
     fn paper_defaults() {
         let c = ModelConfig::cpu(126, 10, 17);
         let w = &c.weights;
-        assert_eq!(
-            (w.noise, w.foot, w.root, w.adv, w.vel, w.acc),
-            (1.0, 1.0, 1.0, 1.0, 0.01, 0.01)
-        );
+        assert_eq!((w.noise, w.foot, w.root, w.adv, w.vel, w.acc), (1.0, 1.0, 1.0, 1.0, 0.01, 0.01));
         let t = &c.train;
         assert_eq!((t.lr, t.disc_lr, t.batch_size), (2e-4, 1e-4, 128));
         assert_eq!((t.adam_beta1, t.adam_beta2, t.adam_eps), (0.9, 0.999, 1e-8));
         assert_eq!((t.ema_decay, t.cond_dropout), (0.9999, 0.1));
         assert!(!t.alpha_bar_weighting);
-        assert_eq!(
-            (
-                c.diffusion.steps,
-                c.diffusion.beta_start,
-                c.diffusion.beta_end
-            ),
-            (1000, 1e-4, 0.02)
-        );
+        assert_eq!((c.diffusion.steps, c.diffusion.beta_start, c.diffusion.beta_end), (1000, 1e-4, 0.02));
         assert_eq!((c.n_root, c.n_contact, c.window), (4, 4, 32));
         assert_eq!(c.physical_form, PhysicalForm::Literal);
     }
@@ -505,15 +421,7 @@ mod tests {
         let full = ModelConfig::tiny(12, 3, 4);
         assert_eq!(full.diffused_channels(), 12);
         let ddpm = full.clone().with_variant(Variant::Ddpm);
-        assert_eq!(
-            ddpm.terms,
-            Terms {
-                foot: false,
-                root: false,
-                physical: false,
-                disc: false
-            }
-        );
+        assert_eq!(ddpm.terms, Terms { foot: false, root: false, physical: false, disc: false });
         assert_eq!(ddpm.diffused_channels(), 20);
         assert_eq!(ddpm.active_net(), &full.net);
         let findlay = full.clone().with_variant(Variant::Findlay);
@@ -531,9 +439,7 @@ mod tests {
         let mut c = ModelConfig::tiny(12, 3, 4);
         c.window = 30;
         assert!(c.validate().unwrap_err().to_string().contains("window 30"));
-        let text = ModelConfig::tiny(12, 3, 4)
-            .to_toml()
-            .replace("groups = 4", "groups = 3");
+        let text = ModelConfig::tiny(12, 3, 4).to_toml().replace("groups = 4", "groups = 3");
         assert!(ModelConfig::from_toml(&text).is_err());
     }
 

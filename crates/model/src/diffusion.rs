@@ -21,11 +21,7 @@ impl Schedule {
         let n = config.steps;
         let betas: Vec<f64> = (0..n)
             .map(|i| {
-                let f = if n == 1 {
-                    0.0
-                } else {
-                    i as f64 / (n - 1) as f64
-                };
+                let f = if n == 1 { 0.0 } else { i as f64 / (n - 1) as f64 };
                 config.beta_start + f * (config.beta_end - config.beta_start)
             })
             .collect();
@@ -90,11 +86,7 @@ mod tests {
     use crate::testutil::{assert_close, floats, plain, t3};
 
     fn paper_schedule() -> Schedule {
-        Schedule::new(&DiffusionConfig {
-            steps: 1000,
-            beta_start: 1e-4,
-            beta_end: 0.02,
-        })
+        Schedule::new(&DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 })
     }
 
     #[test]

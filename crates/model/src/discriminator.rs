@@ -36,11 +36,7 @@ impl Discriminator {
                     .init(device)
             })
             .collect();
-        Self {
-            input: conv3(config.disc_channels(), c, device),
-            down,
-            output: conv3(c << config.disc.down, 1, device),
-        }
+        Self { input: conv3(config.disc_channels(), c, device), down, output: conv3(c << config.disc.down, 1, device) }
     }
 
     /// `[B, n_rot + n_root + n_contact, T]` → scores `[B, 1, T / 2^down]`.

@@ -20,20 +20,12 @@ pub struct Ema<M: Module> {
 impl<M: Module> Ema<M> {
     /// Starts the average at the module's current weights.
     pub fn new(module: &M, decay: f64) -> Self {
-        Self {
-            module: module.valid(),
-            decay,
-            updates: 0,
-        }
+        Self { module: module.valid(), decay, updates: 0 }
     }
 
     /// Restores an average saved earlier (e.g. from a checkpoint) with its update count.
     pub fn from_parts(module: M, decay: f64, updates: u64) -> Self {
-        Self {
-            module: module.valid(),
-            decay,
-            updates,
-        }
+        Self { module: module.valid(), decay, updates }
     }
 
     /// The decay the next update will use.
@@ -58,10 +50,7 @@ impl<M: Module> Ema<M> {
     pub fn update(&mut self, module: &M) {
         let mut current = Collect::default();
         module.visit(&mut current);
-        let mut mapper = Blend {
-            current: current.0,
-            decay: self.current_decay(),
-        };
+        let mut mapper = Blend { current: current.0, decay: self.current_decay() };
         self.module = self.module.clone().map(&mut mapper);
         self.updates += 1;
     }
@@ -87,10 +76,7 @@ struct Blend {
 impl ModuleMapper for Blend {
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let Some(theta) = self.current.remove(&param.id) else {
-            panic!(
-                "EMA: parameter {} missing from the trained module",
-                param.id
-            );
+            panic!("EMA: parameter {} missing from the trained module", param.id);
         };
         let decay = self.decay;
         param.map(|avg| {
@@ -127,10 +113,7 @@ mod tests {
         assert!((ema.current_decay() - 0.1).abs() < 1e-12);
         ema.update(&lin);
         assert!((ema.current_decay() - 2.0 / 11.0).abs() < 1e-12);
-        assert_eq!(
-            Ema::from_parts(lin, 0.9999, 1_000_000).current_decay(),
-            0.9999
-        );
+        assert_eq!(Ema::from_parts(lin, 0.9999, 1_000_000).current_decay(), 0.9999);
     }
 
     #[test]

@@ -13,9 +13,7 @@ use burn::tensor::activation::silu;
 pub fn timestep_features(t: Tensor<1, Int>, dim: usize) -> Tensor<2> {
     let half = dim / 2;
     let device = t.device();
-    let freqs: Vec<f32> = (0..half)
-        .map(|i| (-(10000f64.ln()) * i as f64 / half as f64).exp() as f32)
-        .collect();
+    let freqs: Vec<f32> = (0..half).map(|i| (-(10000f64.ln()) * i as f64 / half as f64).exp() as f32).collect();
     let freqs = Tensor::<1>::from_floats(freqs.as_slice(), &device).unsqueeze_dim::<2>(0);
     let angles = t.float().unsqueeze_dim::<2>(1).mul(freqs);
     Tensor::cat(vec![angles.clone().sin(), angles.cos()], 1)
@@ -32,13 +30,7 @@ pub struct Conditioning {
 }
 
 impl Conditioning {
-    pub fn new(
-        time_embed_dim: usize,
-        cond_dim: usize,
-        n_contents: usize,
-        n_styles: usize,
-        device: &Device,
-    ) -> Self {
+    pub fn new(time_embed_dim: usize, cond_dim: usize, n_contents: usize, n_styles: usize, device: &Device) -> Self {
         Self {
             time_in: LinearConfig::new(time_embed_dim, cond_dim).init(device),
             time_out: LinearConfig::new(cond_dim, cond_dim).init(device),
@@ -49,12 +41,7 @@ impl Conditioning {
     }
 
     /// Conditioning from label indices (`n_contents` / `n_styles` mean "none"): `[B, cond_dim]`.
-    pub fn forward(
-        &self,
-        t: Tensor<1, Int>,
-        content: Tensor<1, Int>,
-        style: Tensor<1, Int>,
-    ) -> Tensor<2> {
+    pub fn forward(&self, t: Tensor<1, Int>, content: Tensor<1, Int>, style: Tensor<1, Int>) -> Tensor<2> {
         let c = self.content.weight.val().select(0, content);
         let s = self.style.weight.val().select(0, style);
         self.combine(t, c, s)

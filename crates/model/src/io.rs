@@ -34,37 +34,21 @@ pub struct Header {
 
 impl Header {
     pub fn new(kind: &str, config: &ModelConfig, extra: serde_json::Value) -> Self {
-        Self {
-            format: FORMAT.into(),
-            version: FORMAT_VERSION,
-            kind: kind.into(),
-            config: config.clone(),
-            extra,
-        }
+        Self { format: FORMAT.into(), version: FORMAT_VERSION, kind: kind.into(), config: config.clone(), extra }
     }
 }
 
 fn file_err(path: &Path, message: impl Into<String>) -> ModelError {
-    ModelError::File {
-        path: path.display().to_string(),
-        message: message.into(),
-    }
+    ModelError::File { path: path.display().to_string(), message: message.into() }
 }
 
 /// Writes `header` and `module`'s weights to `path`.
 pub fn save_module<M: Module>(path: &Path, module: &M, header: &Header) -> Result<(), ModelError> {
     let mut bytes = serde_json::to_vec(header).expect("a header always serialises");
     bytes.push(b'\n');
-    let weights = module
-        .clone()
-        .into_record()
-        .into_bytes()
-        .map_err(|e| file_err(path, e.to_string()))?;
+    let weights = module.clone().into_record().into_bytes().map_err(|e| file_err(path, e.to_string()))?;
     bytes.extend_from_slice(&weights);
-    std::fs::write(path, bytes).map_err(|source| ModelError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    std::fs::write(path, bytes).map_err(|source| ModelError::Io { path: path.display().to_string(), source })
 }
 
 /// Reads only the header of a model file (e.g. to build the module from its own config).
@@ -73,10 +57,7 @@ pub fn read_header(path: &Path) -> Result<Header, ModelError> {
 }
 
 fn read_parts(path: &Path) -> Result<(Header, Vec<u8>), ModelError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io { path: path.display().to_string(), source })?;
     let split = bytes
         .iter()
         .position(|&b| b == b'\n')
@@ -85,10 +66,7 @@ fn read_parts(path: &Path) -> Result<(Header, Vec<u8>), ModelError> {
         .map_err(|_| file_err(path, "not a stylemotion model file (header is not JSON)"))?;
     let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
     if format != FORMAT {
-        return Err(file_err(
-            path,
-            format!("format is `{format}`, expected `{FORMAT}`"),
-        ));
+        return Err(file_err(path, format!("format is `{format}`, expected `{FORMAT}`")));
     }
     let version = value.get("version").and_then(|v| v.as_u64());
     if version != Some(FORMAT_VERSION as u64) {
@@ -100,8 +78,7 @@ fn read_parts(path: &Path) -> Result<(Header, Vec<u8>), ModelError> {
             ),
         ));
     }
-    let header: Header =
-        serde_json::from_value(value).map_err(|e| file_err(path, format!("bad header: {e}")))?;
+    let header: Header = serde_json::from_value(value).map_err(|e| file_err(path, format!("bad header: {e}")))?;
     Ok((header, bytes[split + 1..].to_vec()))
 }
 
@@ -115,26 +92,14 @@ pub fn load_module<M: Module>(
 ) -> Result<(M, Header), ModelError> {
     let (header, weights) = read_parts(path)?;
     if header.kind != kind {
-        return Err(file_err(
-            path,
-            format!("holds `{}` weights, expected `{kind}`", header.kind),
-        ));
+        return Err(file_err(path, format!("holds `{}` weights, expected `{kind}`", header.kind)));
     }
     let diff = expected.diff(&header.config);
     if !diff.is_empty() {
-        return Err(file_err(
-            path,
-            format!(
-                "config differs (expected != file):\n  {}",
-                diff.join("\n  ")
-            ),
-        ));
+        return Err(file_err(path, format!("config differs (expected != file):\n  {}", diff.join("\n  "))));
     }
-    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(weights))
-        .map_err(|e| file_err(path, e.to_string()))?;
-    let module = module
-        .try_load_record(record)
-        .map_err(|e| file_err(path, e.to_string()))?;
+    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(weights)).map_err(|e| file_err(path, e.to_string()))?;
+    let module = module.try_load_record(record).map_err(|e| file_err(path, e.to_string()))?;
     Ok((module, header))
 }
 
@@ -153,10 +118,5 @@ pub fn save_model(
 pub fn load_model(path: &Path, kind: &str, device: &Device) -> Result<(Model, Header), ModelError> {
     let header = read_header(path)?;
     header.config.validate()?;
-    load_module(
-        path,
-        Model::new(&header.config, device),
-        kind,
-        &header.config,
-    )
+    load_module(path, Model::new(&header.config, device), kind, &header.config)
 }

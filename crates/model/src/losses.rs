@@ -80,16 +80,8 @@ mod tests {
         let a = t3(&[1.0, 2.0, 3.0, 4.0, 0.0, 0.0, 0.0, 0.0], [2, 2, 2], &d);
         let b = t3(&[0.0; 8], [2, 2, 2], &d);
         // Sample 0: (1 + 4 + 9 + 16) / 4 = 7.5; sample 1: 0.
-        assert_close(
-            &floats(per_sample_mse(a.clone(), b.clone())),
-            &[7.5, 0.0],
-            1e-6,
-        );
-        assert_close(
-            &floats(batch_mean(per_sample_mse(a, b), None)),
-            &[3.75],
-            1e-6,
-        );
+        assert_close(&floats(per_sample_mse(a.clone(), b.clone())), &[7.5, 0.0], 1e-6);
+        assert_close(&floats(batch_mean(per_sample_mse(a, b), None)), &[3.75], 1e-6);
     }
 
     #[test]
@@ -112,22 +104,10 @@ mod tests {
         let lit = PhysicalForm::Literal;
         let mat = PhysicalForm::Matched;
         // Literal: (1² + 2²) / 2 = 2.5 and 1² = 1.
-        assert_close(
-            &floats(velocity_loss(x0_hat.clone(), x0.clone(), lit)),
-            &[2.5],
-            1e-6,
-        );
-        assert_close(
-            &floats(acceleration_loss(x0_hat.clone(), x0.clone(), lit)),
-            &[1.0],
-            1e-6,
-        );
+        assert_close(&floats(velocity_loss(x0_hat.clone(), x0.clone(), lit)), &[2.5], 1e-6);
+        assert_close(&floats(acceleration_loss(x0_hat.clone(), x0.clone(), lit)), &[1.0], 1e-6);
         // Matched: velocities differ by [0, 1] → 0.5; accelerations by [1 − 0] → 1.
-        assert_close(
-            &floats(velocity_loss(x0_hat.clone(), x0.clone(), mat)),
-            &[0.5],
-            1e-6,
-        );
+        assert_close(&floats(velocity_loss(x0_hat.clone(), x0.clone(), mat)), &[0.5], 1e-6);
         assert_close(&floats(acceleration_loss(x0_hat, x0, mat)), &[1.0], 1e-6);
     }
 
@@ -137,11 +117,7 @@ mod tests {
         let real = t3(&[1.0, 0.0], [1, 1, 2], &d);
         let fake = t3(&[0.5, 0.5, 1.0, 3.0], [2, 1, 2], &d);
         // Real: ((1−1)² + (0−1)²)/2 = 0.5; fake: (0.25 + 0.25 + 1 + 9)/4 = 2.625.
-        assert_close(
-            &floats(discriminator_loss(real, fake.clone())),
-            &[3.125],
-            1e-6,
-        );
+        assert_close(&floats(discriminator_loss(real, fake.clone())), &[3.125], 1e-6);
         // Generator per sample: (0.25 + 0.25)/2 = 0.25 and (0 + 4)/2 = 2.
         assert_close(&floats(generator_adv_loss(fake)), &[0.25, 2.0], 1e-6);
     }

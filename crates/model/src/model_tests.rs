@@ -37,25 +37,12 @@ fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {
 /// A reproducible synthetic batch of `b` windows of `frames` frames.
 fn batch(config: &ModelConfig, b: usize, frames: usize, seed: u64, device: &Device) -> Batch {
     device.seed(seed);
-    let normal =
-        |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
-    let contacts = Tensor::<3>::random(
-        [b, config.n_contact, frames],
-        Distribution::Bernoulli(0.5),
-        device,
-    );
+    let normal = |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
+    let contacts = Tensor::<3>::random([b, config.n_contact, frames], Distribution::Bernoulli(0.5), device);
     let mut rng = SplitMix64::new(seed);
     let content = (0..b).map(|_| rng.below(config.n_contents)).collect();
     let style = (0..b).map(|_| rng.below(config.n_styles)).collect();
-    Batch::with_random_noise(
-        config,
-        normal(config.n_rot),
-        normal(config.n_root),
-        contacts,
-        content,
-        style,
-        &mut rng,
-    )
+    Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, &mut rng)
 }
 
 #[test]
@@ -65,10 +52,7 @@ fn parameter_counts_per_preset() {
     let device = autodiff();
     let count = |name: &str| {
         let config = ModelConfig::preset(name, 126, 10, 17).unwrap();
-        (
-            Model::new(&config, &device).num_params(),
-            Discriminator::new(&config, &device).num_params(),
-        )
+        (Model::new(&config, &device).num_params(), Discriminator::new(&config, &device).num_params())
     };
     let (tiny, tiny_d) = count("tiny");
     let (cpu, cpu_d) = count("cpu");
@@ -90,12 +74,7 @@ fn output_shapes_at_training_and_longer_lengths() {
     let model = seeded_model(&config, 1, &device);
     for frames in [32, 64, 8] {
         let x = Tensor::<3>::random([3, N_ROT, frames], Distribution::Normal(0.0, 1.0), &device);
-        let out = model.forward(
-            x,
-            ints(&[0, 500, 999], &device),
-            ints(&[0, 1, 3], &device),
-            ints(&[4, 0, 2], &device),
-        );
+        let out = model.forward(x, ints(&[0, 500, 999], &device), ints(&[0, 1, 3], &device), ints(&[4, 0, 2], &device));
         assert_eq!(out.eps.dims(), [3, N_ROT, frames]);
         assert_eq!(out.root.unwrap().dims(), [3, 4, frames]);
         let contacts = out.contacts.unwrap();
@@ -115,12 +94,7 @@ fn baselines_diffuse_root_and_contacts_and_have_no_heads() {
         let config = tiny().with_variant(variant);
         let model = seeded_model(&config, 1, &device);
         let x = Tensor::<3>::zeros([2, N_ROT + 8, 32], &device);
-        let out = model.forward(
-            x,
-            ints(&[3, 4], &device),
-            ints(&[0, 1], &device),
-            ints(&[2, 3], &device),
-        );
+        let out = model.forward(x, ints(&[3, 4], &device), ints(&[0, 1], &device), ints(&[2, 3], &device));
         assert_eq!(out.eps.dims(), [2, N_ROT + 8, 32]);
         assert!(out.root.is_none() && out.contacts.is_none());
     }
@@ -137,12 +111,7 @@ fn refuses_lengths_the_u_net_cannot_halve() {
     let device = autodiff();
     let model = seeded_model(&tiny(), 1, &device);
     let x = Tensor::<3>::zeros([1, N_ROT, 31], &device);
-    model.forward(
-        x,
-        ints(&[0], &device),
-        ints(&[0], &device),
-        ints(&[0], &device),
-    );
+    model.forward(x, ints(&[0], &device), ints(&[0], &device), ints(&[0], &device));
 }
 
 #[test]
@@ -153,31 +122,14 @@ fn one_hot_style_weights_equal_the_index_and_blends_differ() {
     let x = Tensor::<3>::random([2, N_ROT, 16], Distribution::Normal(0.0, 1.0), &device);
     let t = ints(&[10, 700], &device);
     let content = ints(&[1, 2], &device);
-    let by_index = model.forward(
-        x.clone(),
-        t.clone(),
-        content.clone(),
-        ints(&[3, 4], &device),
-    );
+    let by_index = model.forward(x.clone(), t.clone(), content.clone(), ints(&[3, 4], &device));
     let weights = one_hot(ints(&[3, 4], &device), N_STYLES + 1);
-    let by_weights =
-        model.forward_with_style_weights(x.clone(), t.clone(), content.clone(), weights);
+    let by_weights = model.forward_with_style_weights(x.clone(), t.clone(), content.clone(), weights);
     assert_close(&floats(by_index.eps.clone()), &floats(by_weights.eps), 1e-5);
-    assert_close(
-        &floats(by_index.root.unwrap()),
-        &floats(by_weights.root.unwrap()),
-        1e-5,
-    );
-    let blend = Tensor::<2>::from_floats(
-        [[0.0, 0.5, 0.0, 0.5, 0.0], [0.0, 0.5, 0.0, 0.5, 0.0]],
-        &device,
-    );
+    assert_close(&floats(by_index.root.unwrap()), &floats(by_weights.root.unwrap()), 1e-5);
+    let blend = Tensor::<2>::from_floats([[0.0, 0.5, 0.0, 0.5, 0.0], [0.0, 0.5, 0.0, 0.5, 0.0]], &device);
     let mixed = model.forward_with_style_weights(x, t, content, blend);
-    let diff: f32 = floats(mixed.eps)
-        .iter()
-        .zip(floats(by_index.eps))
-        .map(|(a, b)| (a - b).abs())
-        .sum();
+    let diff: f32 = floats(mixed.eps).iter().zip(floats(by_index.eps)).map(|(a, b)| (a - b).abs()).sum();
     assert!(diff > 1e-3);
 }
 
@@ -188,19 +140,10 @@ fn seeded_init_is_deterministic() {
     let a = Trainer::new(&tiny(), &device, 7);
     let b = Trainer::new(&tiny(), &device, 7);
     let c = Trainer::new(&tiny(), &device, 8);
-    assert!(
-        values(&a.model) == values(&b.model),
-        "same seed, different model init"
-    );
+    assert!(values(&a.model) == values(&b.model), "same seed, different model init");
     let disc = |t: &Trainer| values(t.disc.as_ref().unwrap());
-    assert!(
-        disc(&a) == disc(&b),
-        "same seed, different discriminator init"
-    );
-    assert!(
-        values(&a.model) != values(&c.model),
-        "different seeds, same init"
-    );
+    assert!(disc(&a) == disc(&b), "same seed, different discriminator init");
+    assert!(values(&a.model) != values(&c.model), "different seeds, same init");
     assert!(disc(&a) != disc(&c));
 }
 
@@ -217,23 +160,14 @@ fn the_disc_step_leaves_the_generator_unchanged_and_vice_versa() {
 
     let d_loss = trainer.disc_step(&prediction, &batch);
     assert!(d_loss > 0.0);
-    assert!(
-        params(&trainer.model) == model_before,
-        "the D step moved the generator"
-    );
+    assert!(params(&trainer.model) == model_before, "the D step moved the generator");
     let disc_after = params(trainer.disc.as_ref().unwrap());
     assert!(disc_after != disc_before, "the D step did not move D");
 
     let losses = trainer.generator_step(prediction, &batch);
     assert!(losses.adv > 0.0);
-    assert!(
-        params(trainer.disc.as_ref().unwrap()) == disc_after,
-        "the G step moved D"
-    );
-    assert!(
-        params(&trainer.model) != model_before,
-        "the G step did not move the generator"
-    );
+    assert!(params(trainer.disc.as_ref().unwrap()) == disc_after, "the G step moved D");
+    assert!(params(&trainer.model) != model_before, "the G step did not move the generator");
     // The EMA took its first (d = 0.1) step towards the new weights.
     assert_eq!(trainer.ema.updates(), 1);
     assert!(params(trainer.ema.module()) != model_before);
@@ -282,10 +216,7 @@ fn ablation_switches_zero_their_terms() {
     let mut config = tiny();
     config.terms.foot = false;
     let l = losses_with(&config);
-    assert!(
-        l.foot == 0.0 && l.root > 0.0 && l.vel > 0.0 && l.adv > 0.0,
-        "{l:?}"
-    );
+    assert!(l.foot == 0.0 && l.root > 0.0 && l.vel > 0.0 && l.adv > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
@@ -297,10 +228,7 @@ fn ablation_switches_zero_their_terms() {
     let mut config = tiny();
     config.terms.physical = false;
     let l = losses_with(&config);
-    assert!(
-        l.vel == 0.0 && l.acc == 0.0 && l.foot > 0.0 && l.adv > 0.0,
-        "{l:?}"
-    );
+    assert!(l.vel == 0.0 && l.acc == 0.0 && l.foot > 0.0 && l.adv > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
@@ -318,23 +246,13 @@ fn baselines_train_their_own_terms_only() {
     let config = tiny().with_variant(Variant::Ddpm);
     let l = losses_with(&config);
     assert!(l.noise > 0.0);
-    assert_eq!(
-        StepLosses {
-            noise: l.noise,
-            total: l.total,
-            ..Default::default()
-        },
-        l
-    );
+    assert_eq!(StepLosses { noise: l.noise, total: l.total, ..Default::default() }, l);
     assert!((l.total - l.noise).abs() < 1e-6);
 
     let config = tiny().with_variant(Variant::Findlay);
     let l = losses_with(&config);
     assert!(l.noise > 0.0 && l.adv > 0.0 && l.disc > 0.0, "{l:?}");
-    assert!(
-        l.foot == 0.0 && l.root == 0.0 && l.vel == 0.0 && l.acc == 0.0,
-        "{l:?}"
-    );
+    assert!(l.foot == 0.0 && l.root == 0.0 && l.vel == 0.0 && l.acc == 0.0, "{l:?}");
     assert_total(&l, &config);
 }
 
@@ -346,10 +264,7 @@ fn alpha_bar_weighting_changes_only_the_weighted_terms() {
     weighted.train.alpha_bar_weighting = true;
     let a = losses_with(&plain);
     let b = losses_with(&weighted);
-    assert_eq!(
-        (a.noise, a.foot, a.root, a.disc),
-        (b.noise, b.foot, b.root, b.disc)
-    );
+    assert_eq!((a.noise, a.foot, a.root, a.disc), (b.noise, b.foot, b.root, b.disc));
     assert!(b.vel < a.vel && b.acc < a.acc, "{a:?} {b:?}");
 }
 
@@ -387,21 +302,13 @@ fn training_reduces_the_loss_on_a_fixed_batch() {
         last = trainer.step(&fixed, &mut rng);
     }
     assert!(last.noise < 0.7 * first.noise, "{first:?} → {last:?}");
-    assert!(
-        last.foot < first.foot && last.root < first.root,
-        "{first:?} → {last:?}"
-    );
+    assert!(last.foot < first.foot && last.root < first.root, "{first:?} → {last:?}");
 }
 
 /// A scalar function of every output, with fixed random weights, for the gradient check.
 fn probe_loss(model: &Model, x: Tensor<3>, probe: &[Tensor<3>; 3]) -> Tensor<1> {
     let device = x.device();
-    let out = model.forward(
-        x,
-        ints(&[20, 600], &device),
-        ints(&[0, 3], &device),
-        ints(&[1, 4], &device),
-    );
+    let out = model.forward(x, ints(&[20, 600], &device), ints(&[0, 3], &device), ints(&[1, 4], &device));
     (out.eps * probe[0].clone()).sum()
         + (out.root.unwrap() * probe[1].clone()).sum()
         + (out.contacts.unwrap() * probe[2].clone()).sum()
@@ -430,8 +337,7 @@ fn gradients_match_central_finite_differences() {
     let device = autodiff();
     let config = tiny();
     let model = seeded_model(&config, 21, &device);
-    let randn =
-        |shape: [usize; 3]| Tensor::<3>::random(shape, Distribution::Normal(0.0, 1.0), &device);
+    let randn = |shape: [usize; 3]| Tensor::<3>::random(shape, Distribution::Normal(0.0, 1.0), &device);
     let probe = [randn([2, N_ROT, 8]), randn([2, 4, 8]), randn([2, 4, 8])];
     let x = randn([2, N_ROT, 8]);
 
@@ -445,32 +351,17 @@ fn gradients_match_central_finite_differences() {
     impl ModuleVisitor for Directions {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
             let n = param.shape().num_elements();
-            self.0.insert(
-                param.id,
-                Tensor::random([n], Distribution::Normal(0.0, 1.0), &self.1),
-            );
+            self.0.insert(param.id, Tensor::random([n], Distribution::Normal(0.0, 1.0), &self.1));
         }
     }
-    struct Dot<'a>(
-        &'a HashMap<ParamId, Tensor<1>>,
-        &'a burn::tensor::Gradients,
-        f64,
-        usize,
-    );
+    struct Dot<'a>(&'a HashMap<ParamId, Tensor<1>>, &'a burn::tensor::Gradients, f64, usize);
     impl ModuleVisitor for Dot<'_> {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-            let g = param
-                .val()
-                .grad(self.1)
-                .expect("every parameter gets a gradient");
+            let g = param.val().grad(self.1).expect("every parameter gets a gradient");
             let n = g.shape().num_elements();
             let g: Vec<f32> = floats(g.reshape([n]));
             let v: Vec<f32> = floats(self.0[&param.id].clone());
-            self.2 += g
-                .iter()
-                .zip(&v)
-                .map(|(a, b)| (*a as f64) * (*b as f64))
-                .sum::<f64>();
+            self.2 += g.iter().zip(&v).map(|(a, b)| (*a as f64) * (*b as f64)).sum::<f64>();
             self.3 += 1;
         }
     }
@@ -483,25 +374,12 @@ fn gradients_match_central_finite_differences() {
     // Numeric, parameters: (L(θ + hv) − L(θ − hv)) / 2h.
     let h = 1e-3;
     let eval = |m: &Model, x: Tensor<3>| probe_loss(m, x, &probe).into_scalar::<f32>() as f64;
-    let plus = model.clone().map(&mut Perturb {
-        direction: &dirs.0,
-        h,
-    });
-    let minus = model.clone().map(&mut Perturb {
-        direction: &dirs.0,
-        h: -h,
-    });
+    let plus = model.clone().map(&mut Perturb { direction: &dirs.0, h });
+    let minus = model.clone().map(&mut Perturb { direction: &dirs.0, h: -h });
     let numeric = (eval(&plus, x.clone()) - eval(&minus, x.clone())) / (2.0 * h);
     let rel = (numeric - dot.2).abs() / dot.2.abs().max(1e-3);
-    eprintln!(
-        "directional derivative: analytic {} numeric {numeric} (relative error {rel:.2e})",
-        dot.2
-    );
-    assert!(
-        rel < 1e-2,
-        "directional derivative: analytic {} numeric {numeric}",
-        dot.2
-    );
+    eprintln!("directional derivative: analytic {} numeric {numeric} (relative error {rel:.2e})", dot.2);
+    assert!(rel < 1e-2, "directional derivative: analytic {} numeric {numeric}", dot.2);
 
     // Numeric, inputs: a few single elements of x.
     let xv = floats(x.clone());
@@ -536,10 +414,7 @@ fn model_files_round_trip() {
     save_model(&path, &model, "ema", &config, extra.clone()).unwrap();
 
     let header = read_header(&path).unwrap();
-    assert_eq!(
-        (header.version, header.kind.as_str()),
-        (FORMAT_VERSION, "ema")
-    );
+    assert_eq!((header.version, header.kind.as_str()), (FORMAT_VERSION, "ema"));
     assert_eq!(header.extra, extra);
     let (loaded, _) = load_model(&path, "ema", &device).unwrap();
     assert!(params(&loaded) == params(&model), "loaded weights differ");
@@ -547,21 +422,9 @@ fn model_files_round_trip() {
     let other = seeded_model(&config, 99, &device);
     let (loaded, _) = load_module(&path, other, "ema", &config).unwrap();
     let x = Tensor::<3>::random([1, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
-    let run = |m: &Model| {
-        floats(
-            m.forward(
-                x.clone(),
-                ints(&[3], &device),
-                ints(&[0], &device),
-                ints(&[1], &device),
-            )
-            .eps,
-        )
-    };
-    assert!(
-        run(&loaded) == run(&model),
-        "loaded model predicts differently"
-    );
+    let run =
+        |m: &Model| floats(m.forward(x.clone(), ints(&[3], &device), ints(&[0], &device), ints(&[1], &device)).eps);
+    assert!(run(&loaded) == run(&model), "loaded model predicts differently");
     std::fs::remove_file(&path).unwrap();
 }
 
@@ -576,19 +439,11 @@ fn model_files_refuse_mismatches_and_say_what_differs() {
 
     let mut wider = config.clone();
     wider.net.base_channels = 32;
-    let err = load_module(&path, Model::new(&wider, &device), "model", &wider)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("config differs") && err.contains("net.base_channels: 32 != 16"),
-        "{err}"
-    );
+    let err = load_module(&path, Model::new(&wider, &device), "model", &wider).unwrap_err().to_string();
+    assert!(err.contains("config differs") && err.contains("net.base_channels: 32 != 16"), "{err}");
 
     let err = load_model(&path, "ema", &device).unwrap_err().to_string();
-    assert!(
-        err.contains("holds `model` weights, expected `ema`"),
-        "{err}"
-    );
+    assert!(err.contains("holds `model` weights, expected `ema`"), "{err}");
 
     // The same file with its version field changed.
     let bytes = std::fs::read(&path).unwrap();

@@ -61,9 +61,6 @@ mod tests {
             let u = a.uniform();
             assert!((0.0..1.0).contains(&u));
         }
-        assert!(
-            counts.iter().all(|&c| (900..1100).contains(&c)),
-            "{counts:?}"
-        );
+        assert!(counts.iter().all(|&c| (900..1100).contains(&c)), "{counts:?}");
     }
 }

@@ -15,8 +15,7 @@ use crate::diffusion::Schedule;
 use crate::discriminator::Discriminator;
 use crate::ema::{init_params, Ema};
 use crate::losses::{
-    acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse,
-    velocity_loss,
+    acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse, velocity_loss,
 };
 use crate::rng::SplitMix64;
 use crate::unet::{Model, ModelOutput};
@@ -59,15 +58,7 @@ impl Batch {
             burn::tensor::Distribution::Normal(0.0, 1.0),
             &x0.device(),
         );
-        Self {
-            x0,
-            root,
-            contacts,
-            content,
-            style,
-            t,
-            eps,
-        }
+        Self { x0, root, contacts, content, style, t, eps }
     }
 }
 
@@ -157,25 +148,13 @@ impl Trainer {
         let clean = if cfg.has_heads() {
             batch.x0.clone()
         } else {
-            Tensor::cat(
-                vec![
-                    batch.x0.clone(),
-                    batch.root.clone(),
-                    batch.contacts.clone() * 2.0 - 1.0,
-                ],
-                1,
-            )
+            Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone() * 2.0 - 1.0], 1)
         };
         let x_t = self.schedule.q_sample(clean, batch.eps.clone(), &batch.t);
-        let output = self
-            .model
-            .forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
+        let output = self.model.forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
         let x0_hat = self.schedule.predict_x0(x_t, output.eps.clone(), &batch.t);
         let fake = match (&output.root, &output.contacts) {
-            (Some(r), Some(f)) => Tensor::cat(
-                vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()],
-                1,
-            ),
+            (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
             // Baselines: the diffused tensor already holds root and ±1 contacts.
             _ => {
                 let n = cfg.n_rot + cfg.n_root;
@@ -183,11 +162,7 @@ impl Trainer {
                 Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
             }
         };
-        Prediction {
-            output,
-            x0_hat,
-            fake,
-        }
+        Prediction { output, x0_hat, fake }
     }
 
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
@@ -196,14 +171,8 @@ impl Trainer {
         let (Some(disc), Some(opt)) = (self.disc.take(), self.opt_disc.as_mut()) else {
             return 0.0;
         };
-        let real = Tensor::cat(
-            vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()],
-            1,
-        );
-        let loss = discriminator_loss(
-            disc.forward(real),
-            disc.forward(prediction.fake.clone().detach()),
-        );
+        let real = Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()], 1);
+        let loss = discriminator_loss(disc.forward(real), disc.forward(prediction.fake.clone().detach()));
         let value = scalar(&loss);
         let grads = GradientsParams::from_grads(loss.backward(), &disc);
         self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
@@ -215,16 +184,10 @@ impl Trainer {
     pub fn generator_step(&mut self, prediction: Prediction, batch: &Batch) -> StepLosses {
         let cfg = &self.config;
         let w = &cfg.weights;
-        let Prediction {
-            output,
-            x0_hat,
-            fake,
-        } = prediction;
+        let Prediction { output, x0_hat, fake } = prediction;
         let rot_hat = x0_hat.narrow(1, 0, cfg.n_rot);
-        let weights = cfg
-            .train
-            .alpha_bar_weighting
-            .then(|| self.schedule.alpha_bar_tensor(&batch.t, &batch.x0.device()));
+        let weights =
+            cfg.train.alpha_bar_weighting.then(|| self.schedule.alpha_bar_tensor(&batch.t, &batch.x0.device()));
 
         let mut losses = StepLosses::default();
         let l_noise = batch_mean(per_sample_mse(output.eps, batch.eps.clone()), None);
@@ -243,14 +206,8 @@ impl Trainer {
         }
         if cfg.terms.physical {
             let form = cfg.physical_form;
-            let vel = batch_mean(
-                velocity_loss(rot_hat.clone(), batch.x0.clone(), form),
-                weights.clone(),
-            );
-            let acc = batch_mean(
-                acceleration_loss(rot_hat, batch.x0.clone(), form),
-                weights.clone(),
-            );
+            let vel = batch_mean(velocity_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
+            let acc = batch_mean(acceleration_loss(rot_hat, batch.x0.clone(), form), weights.clone());
             losses.vel = scalar(&vel);
             losses.acc = scalar(&acc);
             total = total + vel * w.vel + acc * w.acc;
@@ -291,10 +248,7 @@ pub fn drop_conditions(
 ) -> (Vec<usize>, Vec<usize>) {
     let p = config.train.cond_dropout;
     let mut drop = |labels: &[usize], none: usize| -> Vec<usize> {
-        labels
-            .iter()
-            .map(|&l| if rng.uniform() < p { none } else { l })
-            .collect()
+        labels.iter().map(|&l| if rng.uniform() < p { none } else { l }).collect()
     };
     let content = drop(content, config.n_contents);
     let style = drop(style, config.n_styles);

@@ -25,8 +25,7 @@ pub fn params<M: Module>(module: &M) -> Vec<(ParamId, Vec<f32>)> {
     struct Snap(Vec<(ParamId, Vec<f32>)>);
     impl ModuleVisitor for Snap {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-            self.0
-                .push((param.id, floats(param.val().without_autodiff())));
+            self.0.push((param.id, floats(param.val().without_autodiff())));
         }
     }
     let mut snap = Snap(Vec::new());
@@ -37,10 +36,7 @@ pub fn params<M: Module>(module: &M) -> Vec<(ParamId, Vec<f32>)> {
 pub fn assert_close(a: &[f32], b: &[f32], tol: f32) {
     assert_eq!(a.len(), b.len(), "lengths differ");
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!(
-            (x - y).abs() <= tol,
-            "element {i}: {x} vs {y} (tolerance {tol})"
-        );
+        assert!((x - y).abs() <= tol, "element {i}: {x} vs {y} (tolerance {tol})");
     }
 }
 

@@ -76,11 +76,7 @@ impl Model {
             panic!("{e}");
         }
         let net = config.active_net();
-        let ch: Vec<usize> = net
-            .channel_mult
-            .iter()
-            .map(|m| m * net.base_channels)
-            .collect();
+        let ch: Vec<usize> = net.channel_mult.iter().map(|m| m * net.base_channels).collect();
         let levels = ch.len();
         let n_in = config.diffused_channels();
         let attended = |l: usize| net.attention_levels.contains(&l);
@@ -92,43 +88,23 @@ impl Model {
                 })
                 .collect();
             let attention = if attended(l) {
-                (0..net.res_blocks)
-                    .map(|_| AttentionBlock::new(ch[l], net.heads, net.groups, device))
-                    .collect()
+                (0..net.res_blocks).map(|_| AttentionBlock::new(ch[l], net.heads, net.groups, device)).collect()
             } else {
                 vec![]
             };
             Level { blocks, attention }
         };
 
-        let encoder = (0..levels)
-            .map(|l| level(l, if l == 0 { ch[0] } else { ch[l - 1] }))
-            .collect();
-        let downsample = (0..levels - 1)
-            .map(|l| Downsample::new(ch[l], device))
-            .collect();
+        let encoder = (0..levels).map(|l| level(l, if l == 0 { ch[0] } else { ch[l - 1] })).collect();
+        let downsample = (0..levels - 1).map(|l| Downsample::new(ch[l], device)).collect();
         // Decoder level l reads the upsampled level l+1 concatenated with encoder level l.
-        let decoder = (0..levels - 1)
-            .rev()
-            .map(|l| level(l, ch[l + 1] + ch[l]))
-            .collect();
-        let upsample = (0..levels - 1)
-            .rev()
-            .map(|l| Upsample::new(ch[l + 1], device))
-            .collect();
+        let decoder = (0..levels - 1).rev().map(|l| level(l, ch[l + 1] + ch[l])).collect();
+        let upsample = (0..levels - 1).rev().map(|l| Upsample::new(ch[l + 1], device)).collect();
 
         let heads = config.has_heads();
-        let head = |c_out: usize| {
-            heads.then(|| Head::new(ch[0], net.head_channels, c_out, net.groups, device))
-        };
+        let head = |c_out: usize| heads.then(|| Head::new(ch[0], net.head_channels, c_out, net.groups, device));
         Self {
-            cond: Conditioning::new(
-                net.time_embed_dim,
-                net.cond_dim,
-                config.n_contents,
-                config.n_styles,
-                device,
-            ),
+            cond: Conditioning::new(net.time_embed_dim, net.cond_dim, config.n_contents, config.n_styles, device),
             input: conv3(n_in, ch[0], device),
             encoder,
             downsample,
@@ -167,9 +143,7 @@ impl Model {
         style_weights: Tensor<2>,
     ) -> ModelOutput {
         let content_weights = one_hot(content, self.n_contents + 1);
-        let cond = self
-            .cond
-            .forward_weighted(t, content_weights, style_weights);
+        let cond = self.cond.forward_weighted(t, content_weights, style_weights);
         self.forward_cond(x_t, cond)
     }
 
@@ -181,7 +155,7 @@ impl Model {
     fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>) -> ModelOutput {
         let frames = x_t.dims()[2];
         assert!(
-            frames % self.frame_multiple == 0,
+            frames.is_multiple_of(self.frame_multiple),
             "clip length {frames} is not a multiple of {}",
             self.frame_multiple
         );
@@ -199,19 +173,10 @@ impl Model {
             h = Tensor::cat(vec![up.forward(h), skip], 1);
             h = level.forward(h, &cond);
         }
-        let eps = self
-            .out_conv
-            .forward(silu(self.out_norm.forward(h.clone())));
+        let eps = self.out_conv.forward(silu(self.out_norm.forward(h.clone())));
         let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
-        let contacts = self
-            .contact_head
-            .as_ref()
-            .map(|head| sigmoid(head.forward(h)));
-        ModelOutput {
-            eps,
-            root,
-            contacts,
-        }
+        let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
+        ModelOutput { eps, root, contacts }
     }
 }
 
@@ -220,9 +185,5 @@ pub fn one_hot(indices: Tensor<1, Int>, n: usize) -> Tensor<2> {
     let device = indices.device();
     let b = indices.dims()[0];
     let columns = Tensor::<1, Int>::arange(0..n as i64, &device).unsqueeze_dim::<2>(0);
-    indices
-        .unsqueeze_dim::<2>(1)
-        .expand([b, n])
-        .equal(columns.expand([b, n]))
-        .float()
+    indices.unsqueeze_dim::<2>(1).expand([b, n]).equal(columns.expand([b, n])).float()
 }
