@@ -41,6 +41,7 @@ enum DataCommand {
     },
     /// Round-trip every clip through the representation and report its error; fails above the limit.
     Check {
+        /// A dataset folder, or a single BVH file.
         dir: PathBuf,
         /// The largest joint position error allowed, in millimetres.
         #[arg(long, default_value_t = 1.0)]
@@ -48,6 +49,18 @@ enum DataCommand {
         /// List every clip, not only the 10 with the largest error.
         #[arg(long)]
         all: bool,
+        #[command(flatten)]
+        prep: PrepArgs,
+    },
+    /// Write one clip as the model sees it (encoded and decoded on the dataset's skeleton) as BVH.
+    Export {
+        dir: PathBuf,
+        /// The clip's name (its file name without `.bvh`).
+        #[arg(long)]
+        clip: String,
+        /// The BVH file to write.
+        #[arg(long)]
+        out: PathBuf,
         #[command(flatten)]
         prep: PrepArgs,
     },
@@ -69,11 +82,7 @@ struct PrepArgs {
 
 impl PrepArgs {
     fn settings(&self) -> PrepareSettings {
-        PrepareSettings {
-            units_per_metre: self.units_per_metre,
-            mirror: self.mirror,
-            ..PrepareSettings::default()
-        }
+        PrepareSettings { units_per_metre: self.units_per_metre, mirror: self.mirror, ..PrepareSettings::default() }
     }
 }
 
@@ -83,12 +92,12 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Inspect { dir, timings, prep }) => {
             commands::data::inspect(&dir, prep.cache.clone(), &prep.settings(), timings)
         }
-        Command::Data(DataCommand::Check {
-            dir,
-            max_error_mm,
-            all,
-            prep,
-        }) => commands::data::check(&dir, &prep.settings(), max_error_mm, all),
+        Command::Data(DataCommand::Check { dir, max_error_mm, all, prep }) => {
+            commands::data::check(&dir, &prep.settings(), max_error_mm, all)
+        }
+        Command::Data(DataCommand::Export { dir, clip, out, prep }) => {
+            commands::data::export(&dir, &clip, &out, prep.cache.clone(), &prep.settings())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,10 +7,7 @@ pub struct Table {
 
 impl Table {
     pub fn new<S: Into<String>>(header: impl IntoIterator<Item = S>) -> Table {
-        Table {
-            header: header.into_iter().map(Into::into).collect(),
-            rows: Vec::new(),
-        }
+        Table { header: header.into_iter().map(Into::into).collect(), rows: Vec::new() }
     }
 
     pub fn row<S: Into<String>>(&mut self, cells: impl IntoIterator<Item = S>) {
@@ -25,16 +22,16 @@ impl Table {
                 width[c] = width[c].max(cell.chars().count());
             }
         }
-        let numeric = |s: &str| {
-            !s.is_empty()
-                && s.chars()
-                    .all(|c| c.is_ascii_digit() || ".-+%e ±".contains(c))
-        };
+        let numeric = |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit() || ".-+%e ±".contains(c));
+        // A column of numbers (empty cells allowed) is right-aligned, header included.
+        let right: Vec<bool> = (0..cols)
+            .map(|c| c > 0 && self.rows.iter().all(|r| r.get(c).is_none_or(|s| s.is_empty() || s == "." || numeric(s))))
+            .collect();
         let line = |r: &Vec<String>| {
             let cells: Vec<String> = (0..cols)
                 .map(|c| {
                     let s = r.get(c).map(String::as_str).unwrap_or("");
-                    if c > 0 && numeric(s) {
+                    if right[c] {
                         format!("{s:>w$}", w = width[c])
                     } else {
                         format!("{s:<w$}", w = width[c])
@@ -45,13 +42,7 @@ impl Table {
         };
         let mut out = line(&self.header);
         out.push('\n');
-        out.push_str(
-            &width
-                .iter()
-                .map(|w| "-".repeat(*w))
-                .collect::<Vec<_>>()
-                .join("  "),
-        );
+        out.push_str(&width.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>().join("  "));
         out.push('\n');
         for r in &self.rows {
             out.push_str(&line(r));
@@ -71,9 +62,6 @@ mod tests {
         t.row(["walk", "3"]);
         t.row(["run-fast", "12"]);
         let s = t.render();
-        assert_eq!(
-            s,
-            "name       n\n--------  --\nwalk       3\nrun-fast  12\n"
-        );
+        assert_eq!(s, "name       n\n--------  --\nwalk       3\nrun-fast  12\n");
     }
 }

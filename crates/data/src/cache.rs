@@ -45,11 +45,8 @@ pub fn default_cache_dir() -> PathBuf {
 }
 
 fn cache_key(dir: &Path, list: &SourceList, settings: &PrepareSettings) -> u64 {
-    let mut text = format!(
-        "v{FORMAT_VERSION}\n{}\n{}\n",
-        dir.display(),
-        serde_json::to_string(settings).unwrap_or_default()
-    );
+    let mut text =
+        format!("v{FORMAT_VERSION}\n{}\n{}\n", dir.display(), serde_json::to_string(settings).unwrap_or_default());
     let files = list.clips.iter().map(|c| &c.path).chain(&list.label_files);
     for p in files {
         let meta = std::fs::metadata(p).ok();
@@ -75,30 +72,14 @@ pub fn load_or_prepare(
 ) -> Result<(PreparedDataset, CacheOutcome), String> {
     let t0 = Instant::now();
     let (layout, list) = list_clips(dir)?;
-    let key = cache_key(
-        &dir.canonicalize().unwrap_or(dir.to_path_buf()),
-        &list,
-        settings,
-    );
-    let stem = dir
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "dataset".into());
+    let key = cache_key(&dir.canonicalize().unwrap_or(dir.to_path_buf()), &list, settings);
+    let stem = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "dataset".into());
     let path = cache_dir.join(format!("{stem}-{key:016x}.smds"));
     let list_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     if let Ok(ds) = read_cache(&path, key) {
         let load_s = t1.elapsed().as_secs_f64();
-        return Ok((
-            ds,
-            CacheOutcome {
-                path,
-                hit: true,
-                list_s,
-                prepare_s: 0.0,
-                load_s,
-            },
-        ));
+        return Ok((ds, CacheOutcome { path, hit: true, list_s, prepare_s: 0.0, load_s }));
     }
     let ds = prepare(dir, layout, &list, settings)?;
     let prepare_s = t1.elapsed().as_secs_f64();
@@ -106,24 +87,13 @@ pub fn load_or_prepare(
     if let Err(e) = write_cache(&path, key, &ds) {
         eprintln!("warning: {e}");
     }
-    Ok((
-        ds,
-        CacheOutcome {
-            path,
-            hit: false,
-            list_s,
-            prepare_s,
-            load_s: 0.0,
-        },
-    ))
+    Ok((ds, CacheOutcome { path, hit: false, list_s, prepare_s, load_s: 0.0 }))
 }
 
 /// Writes the dataset to `path` through a temporary file and a rename, so that a crash never
 /// leaves a half-written cache.
 pub fn write_cache(path: &Path, key: u64, ds: &PreparedDataset) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| {
-        format!("{}: cannot write the dataset cache: {e}", path.display())
-    };
+    let err = |e: &dyn std::fmt::Display| format!("{}: cannot write the dataset cache: {e}", path.display());
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| err(&e))?;
     }
@@ -131,14 +101,10 @@ pub fn write_cache(path: &Path, key: u64, ds: &PreparedDataset) -> Result<(), St
     let write = || -> Result<(), String> {
         let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(|e| err(&e))?);
         w.write_all(MAGIC).map_err(|e| err(&e))?;
-        w.write_all(&FORMAT_VERSION.to_le_bytes())
-            .map_err(|e| err(&e))?;
+        w.write_all(&FORMAT_VERSION.to_le_bytes()).map_err(|e| err(&e))?;
         w.write_all(&key.to_le_bytes()).map_err(|e| err(&e))?;
         bincode::serialize_into(&mut w, ds).map_err(|e| err(&e))?;
-        w.into_inner()
-            .map_err(|e| err(&e))?
-            .sync_all()
-            .map_err(|e| err(&e))?;
+        w.into_inner().map_err(|e| err(&e))?.sync_all().map_err(|e| err(&e))?;
         std::fs::rename(&tmp, path).map_err(|e| err(&e))
     };
     let r = write();
@@ -153,27 +119,16 @@ pub fn read_cache(path: &Path, key: u64) -> Result<PreparedDataset, String> {
     let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 20, f);
     let mut head = [0u8; 16];
-    r.read_exact(&mut head)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    r.read_exact(&mut head).map_err(|e| format!("{}: {e}", path.display()))?;
     if &head[..4] != MAGIC {
-        return Err(format!(
-            "{}: not a stylemotion dataset cache",
-            path.display()
-        ));
+        return Err(format!("{}: not a stylemotion dataset cache", path.display()));
     }
     let version = u32::from_le_bytes(head[4..8].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
-        return Err(format!(
-            "{}: cache format {version}, this build reads {FORMAT_VERSION}",
-            path.display()
-        ));
+        return Err(format!("{}: cache format {version}, this build reads {FORMAT_VERSION}", path.display()));
     }
     if u64::from_le_bytes(head[8..16].try_into().expect("8 bytes")) != key {
-        return Err(format!(
-            "{}: the cache is for other sources or settings",
-            path.display()
-        ));
+        return Err(format!("{}: the cache is for other sources or settings", path.display()));
     }
-    bincode::deserialize_from(r)
-        .map_err(|e| format!("{}: corrupt dataset cache: {e}", path.display()))
+    bincode::deserialize_from(r).map_err(|e| format!("{}: corrupt dataset cache: {e}", path.display()))
 }

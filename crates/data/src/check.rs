@@ -42,9 +42,7 @@ pub fn round_trip(
     let n = rig.skeleton.len();
     let pelvis = rig.keys.pelvis;
     let mm = 1000.0 / rig.units_per_metre;
-    let body: Vec<usize> = (0..n)
-        .filter(|&j| rig.skeleton.ancestors(j).contains(&pelvis))
-        .collect();
+    let body: Vec<usize> = (0..n).filter(|&j| rig.skeleton.ancestors(j).contains(&pelvis)).collect();
     let above: Vec<usize> = (0..n).filter(|j| !body.contains(j)).collect();
     let (mut joint, mut pose, mut drift, mut above_motion) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for f in 0..enc.frames {
@@ -61,11 +59,7 @@ pub fn round_trip(
     }
     let w = enc.layout.width();
     let contacts: Vec<Vec<bool>> = (0..enc.frames)
-        .map(|f| {
-            (0..CONTACT_CHANNELS)
-                .map(|k| enc.values[f * w + enc.layout.contact_start() + k] > 0.5)
-                .collect()
-        })
+        .map(|f| (0..CONTACT_CHANNELS).map(|k| enc.values[f * w + enc.layout.contact_start() + k] > 0.5).collect())
         .collect();
     Ok(RoundTrip {
         frames: enc.frames,

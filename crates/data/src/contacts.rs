@@ -14,10 +14,7 @@ pub struct ContactThresholds {
 
 impl Default for ContactThresholds {
     fn default() -> Self {
-        ContactThresholds {
-            height_m: 0.05,
-            speed_m_s: 0.5,
-        }
+        ContactThresholds { height_m: 0.05, speed_m_s: 0.5 }
     }
 }
 
@@ -44,11 +41,7 @@ pub fn foot_contacts(
         let floor = heights.get(frames / 20).copied().unwrap_or(0.0);
         for (f, row) in out.iter_mut().enumerate() {
             let (a, b) = (f.saturating_sub(1), (f + 1).min(frames - 1));
-            let step = if b > a {
-                (p(b) - p(a)).norm() / (b - a) as f64
-            } else {
-                0.0
-            };
+            let step = if b > a { (p(b) - p(a)).norm() / (b - a) as f64 } else { 0.0 };
             row[k] = p(f).y() - floor < max_h && step < max_step;
         }
     }
@@ -73,20 +66,14 @@ mod tests {
         for f in 0..frames {
             pos.push(Vec3::new(0.0, 2.0, 0.0));
             let swing = (10..30).contains(&f);
-            pos.push(Vec3::new(
-                0.0,
-                if swing { 30.0 } else { 2.0 },
-                if swing { f as f64 * 5.0 } else { 0.0 },
-            ));
+            pos.push(Vec3::new(0.0, if swing { 30.0 } else { 2.0 }, if swing { f as f64 * 5.0 } else { 0.0 }));
         }
         let c = foot_contacts(&pos, 2, &[0, 1], 30.0, 100.0, ContactThresholds::default());
         assert!(c.iter().all(|r| r[0]));
         assert!(c[5][1] && c[35][1]);
         assert!(!c[20][1]);
         // Sliding on the floor faster than 0.5 m/s (here 0.9 m/s) is not a contact either.
-        let slide: Vec<Vec3> = (0..10)
-            .map(|f| Vec3::new(f as f64 * 3.0, 0.0, 0.0))
-            .collect();
+        let slide: Vec<Vec3> = (0..10).map(|f| Vec3::new(f as f64 * 3.0, 0.0, 0.0)).collect();
         let c = foot_contacts(&slide, 1, &[0], 30.0, 100.0, ContactThresholds::default());
         assert!(c.iter().all(|r| !r[0]));
         assert_eq!(contact_ratio(&c), 0.0);

@@ -103,11 +103,7 @@ impl PreparedDataset {
     }
 
     pub fn windows_of(&self, split: Split) -> Vec<Window> {
-        self.windows
-            .iter()
-            .copied()
-            .filter(|w| self.clips[w.clip as usize].split == split)
-            .collect()
+        self.windows.iter().copied().filter(|w| self.clips[w.clip as usize].split == split).collect()
     }
 
     pub fn train_windows(&self) -> Vec<Window> {
@@ -147,15 +143,14 @@ impl PreparedDataset {
             for (f, raw) in self.window_frames(*w).chunks_exact(width).enumerate() {
                 row.copy_from_slice(raw);
                 self.stats.normalise(&mut row);
-                for c in 0..r {
-                    b.rotations[(i * r + c) * t + f] = row[c];
+                for (c, v) in row[..r].iter().enumerate() {
+                    b.rotations[(i * r + c) * t + f] = *v;
                 }
                 for c in 0..ROOT_CHANNELS {
                     b.root[(i * ROOT_CHANNELS + c) * t + f] = row[layout.root_start() + c];
                 }
                 for c in 0..CONTACT_CHANNELS {
-                    b.contacts[(i * CONTACT_CHANNELS + c) * t + f] =
-                        raw[layout.contact_start() + c];
+                    b.contacts[(i * CONTACT_CHANNELS + c) * t + f] = raw[layout.contact_start() + c];
                 }
             }
         }
@@ -164,10 +159,6 @@ impl PreparedDataset {
 
     /// Total frames and minutes of a split (mirrored copies excluded).
     pub fn frames_of(&self, split: Split) -> usize {
-        self.clips
-            .iter()
-            .filter(|c| c.split == split && !c.mirrored)
-            .map(|c| c.frames)
-            .sum()
+        self.clips.iter().filter(|c| c.split == split && !c.mirrored).map(|c| c.frames).sum()
     }
 }

@@ -27,19 +27,12 @@ pub struct LoadedClip {
 pub fn load_clip(source: &ClipSource, fps: f64) -> Result<LoadedClip, String> {
     let bvh = read_bvh(&source.path).map_err(|e| e.to_string())?;
     let motion = Motion::from_bvh(&bvh);
-    Ok(LoadedClip {
-        source: source.clone(),
-        source_fps: bvh.fps(),
-        motion: resample(&motion, fps),
-    })
+    Ok(LoadedClip { source: source.clone(), source_fps: bvh.fps(), motion: resample(&motion, fps) })
 }
 
 /// Runs `work` on every item with one thread per core, keeping the input order.
 pub fn parallel_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(items.len().max(1));
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(items.len().max(1));
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
     std::thread::scope(|s| {
@@ -50,18 +43,11 @@ pub fn parallel_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&T) -> R + Sync
                     break;
                 }
                 let r = work(&items[i]);
-                results
-                    .lock()
-                    .expect("no worker panics while holding the lock")[i] = Some(r);
+                results.lock().expect("no worker panics while holding the lock")[i] = Some(r);
             });
         }
     });
-    results
-        .into_inner()
-        .expect("workers are done")
-        .into_iter()
-        .map(|r| r.expect("every item was processed"))
-        .collect()
+    results.into_inner().expect("workers are done").into_iter().map(|r| r.expect("every item was processed")).collect()
 }
 
 /// Encodes every clip of `list` into a prepared dataset.
@@ -71,9 +57,7 @@ pub fn prepare(
     list: &SourceList,
     settings: &PrepareSettings,
 ) -> Result<PreparedDataset, String> {
-    let upm = settings
-        .units_per_metre
-        .or_else(|| known_units_per_metre(layout));
+    let upm = settings.units_per_metre.or_else(|| known_units_per_metre(layout));
     let mut problems = list.problems.clone();
     struct Encoded {
         source: ClipSource,
@@ -83,8 +67,7 @@ pub fn prepare(
     }
     let encoded = parallel_map(&list.clips, |src| -> Result<Encoded, String> {
         let loaded = load_clip(src, settings.fps)?;
-        let rig = Rig::from_motion(&loaded.motion, upm)
-            .map_err(|e| format!("{}: {e}", src.path.display()))?;
+        let rig = Rig::from_motion(&loaded.motion, upm).map_err(|e| format!("{}: {e}", src.path.display()))?;
         let mut versions = vec![(false, loaded.motion)];
         if settings.mirror {
             let m = mirror(&versions[0].1);
@@ -92,21 +75,10 @@ pub fn prepare(
         }
         let mut clip = Vec::new();
         for (mirrored, m) in versions {
-            let enc = encode(&m, &rig, &settings.encode)
-                .map_err(|e| format!("{}: {e}", src.path.display()))?;
-            clip.push((
-                mirrored,
-                enc.values.iter().map(|&v| v as f32).collect(),
-                enc.start,
-                enc.frames,
-            ));
+            let enc = encode(&m, &rig, &settings.encode).map_err(|e| format!("{}: {e}", src.path.display()))?;
+            clip.push((mirrored, enc.values.iter().map(|&v| v as f32).collect(), enc.start, enc.frames));
         }
-        Ok(Encoded {
-            source: src.clone(),
-            source_fps: loaded.source_fps,
-            rig,
-            clip,
-        })
+        Ok(Encoded { source: src.clone(), source_fps: loaded.source_fps, rig, clip })
     });
     let mut usable = Vec::new();
     let mut reference: Option<Rig> = None;
@@ -116,38 +88,24 @@ pub fn prepare(
             Ok(e) => {
                 let reference = reference.get_or_insert_with(|| e.rig.clone());
                 if !e.rig.skeleton.same_topology(&reference.skeleton) {
-                    problems.push(format!("{}: its skeleton differs from the dataset's first clip (joint names or hierarchy); skipped", e.source.path.display()));
+                    problems.push(format!(
+                        "{}: its skeleton differs from the dataset's first clip (joint names or hierarchy); skipped",
+                        e.source.path.display()
+                    ));
                     continue;
                 }
                 usable.push(e);
             }
         }
     }
-    let rig = reference.ok_or_else(|| {
-        format!(
-            "{}: no clip could be read ({} problems)",
-            dir.display(),
-            problems.len()
-        )
-    })?;
+    let rig =
+        reference.ok_or_else(|| format!("{}: no clip could be read ({} problems)", dir.display(), problems.len()))?;
     let frame_layout = FrameLayout::of(&rig);
     let sources: Vec<ClipSource> = usable.iter().map(|e| e.source.clone()).collect();
     let (contents, styles) = vocabularies(&sources);
-    let index = |v: &[String], s: &str| {
-        v.iter()
-            .position(|x| x == s)
-            .expect("label is in its vocabulary")
-    };
-    let keys: Vec<(String, usize, usize)> = sources
-        .iter()
-        .map(|s| {
-            (
-                s.name.clone(),
-                index(&contents, &s.content),
-                index(&styles, &s.style),
-            )
-        })
-        .collect();
+    let index = |v: &[String], s: &str| v.iter().position(|x| x == s).expect("label is in its vocabulary");
+    let keys: Vec<(String, usize, usize)> =
+        sources.iter().map(|s| (s.name.clone(), index(&contents, &s.content), index(&styles, &s.style))).collect();
     let splits = stratified_split(&keys, settings.test_fraction);
     let mut clips = Vec::new();
     for ((e, split), (_, content, style)) in usable.into_iter().zip(splits).zip(&keys) {
@@ -155,11 +113,7 @@ pub fn prepare(
             if mirrored && split == Split::Test {
                 continue;
             }
-            let name = if mirrored {
-                format!("{}~mirrored", e.source.name)
-            } else {
-                e.source.name.clone()
-            };
+            let name = if mirrored { format!("{}~mirrored", e.source.name) } else { e.source.name.clone() };
             clips.push(PreparedClip {
                 name,
                 path: e.source.path.clone(),
@@ -178,16 +132,19 @@ pub fn prepare(
     for (ci, clip) in clips.iter().enumerate() {
         if clip.frames < settings.window {
             if !clip.mirrored {
-                problems.push(format!("{}: {} frames at {} fps is shorter than one {}-frame window; kept for evaluation only", clip.path.display(), clip.frames, settings.fps, settings.window));
+                problems.push(format!(
+                    "{}: {} frames at {} fps is shorter than one {}-frame window; kept for evaluation only",
+                    clip.path.display(),
+                    clip.frames,
+                    settings.fps,
+                    settings.window
+                ));
             }
             continue;
         }
         let mut s = 0;
         while s + settings.window <= clip.frames {
-            windows.push(Window {
-                clip: ci as u32,
-                start: s as u32,
-            });
+            windows.push(Window { clip: ci as u32, start: s as u32 });
             s += settings.stride;
         }
     }
@@ -203,16 +160,11 @@ pub fn prepare(
         styles,
         clips,
         windows,
-        stats: NormStats {
-            mean: vec![0.0; width],
-            std: vec![1.0; width],
-        },
+        stats: NormStats { mean: vec![0.0; width], std: vec![1.0; width] },
         problems,
     };
     let train = dataset.train_windows();
-    let rows = train
-        .iter()
-        .flat_map(|w| dataset.window_frames(*w).chunks_exact(width));
+    let rows = train.iter().flat_map(|w| dataset.window_frames(*w).chunks_exact(width));
     dataset.stats = NormStats::from_rows(rows, width, CONTACT_CHANNELS);
     Ok(dataset)
 }

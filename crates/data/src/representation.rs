@@ -36,10 +36,7 @@ pub struct EncodeSettings {
 
 impl Default for EncodeSettings {
     fn default() -> Self {
-        EncodeSettings {
-            heading_sigma: 4.0,
-            contacts: ContactThresholds::default(),
-        }
+        EncodeSettings { heading_sigma: 4.0, contacts: ContactThresholds::default() }
     }
 }
 
@@ -51,9 +48,7 @@ pub struct FrameLayout {
 
 impl FrameLayout {
     pub fn of(rig: &Rig) -> FrameLayout {
-        FrameLayout {
-            rotations: rig.rotation_channels(),
-        }
+        FrameLayout { rotations: rig.rotation_channels() }
     }
     pub fn root_start(&self) -> usize {
         self.rotations
@@ -85,48 +80,31 @@ impl Encoded {
 /// Encodes a clip whose skeleton has the rig's topology (its own bone lengths may differ).
 pub fn encode(motion: &Motion, rig: &Rig, settings: &EncodeSettings) -> Result<Encoded, String> {
     if !motion.skeleton.same_topology(&rig.skeleton) {
-        return Err(
-            "the clip's skeleton differs from the dataset's (joint names or hierarchy)".into(),
-        );
+        return Err("the clip's skeleton differs from the dataset's (joint names or hierarchy)".into());
     }
     let frames = motion.frames();
     if frames < 2 {
-        return Err(format!(
-            "a clip needs at least 2 frames, this one has {frames}"
-        ));
+        return Err(format!("a clip needs at least 2 frames, this one has {frames}"));
     }
     let n = rig.skeleton.len();
     let keys = rig.keys;
     let (world_rot, world_pos) = world_transforms(motion);
     let headings = headings(&world_pos, n, &rig.keys, settings.heading_sigma);
-    let contacts = foot_contacts(
-        &world_pos,
-        n,
-        &keys.feet,
-        motion.fps(),
-        rig.units_per_metre,
-        settings.contacts,
-    );
+    let contacts = foot_contacts(&world_pos, n, &keys.feet, motion.fps(), rig.units_per_metre, settings.contacts);
     let layout = FrameLayout::of(rig);
     let w = layout.width();
     let mut values = Vec::with_capacity(frames * w);
     for f in 0..frames {
         let heading = Quat::from_axis_angle(Vec3::Y, headings[f]);
         for &j in &rig.animated {
-            let r = if j == keys.pelvis {
-                heading.conjugate() * world_rot[f * n + j]
-            } else {
-                motion.rotation(f, j)
-            };
+            let r = if j == keys.pelvis { heading.conjugate() * world_rot[f * n + j] } else { motion.rotation(f, j) };
             values.extend(r.to_mat3().to_6d());
         }
         // Velocities look one frame ahead; the last frame repeats the one before.
         let g = f.min(frames - 2);
         let p = world_pos[g * n + keys.pelvis];
         let p_next = world_pos[(g + 1) * n + keys.pelvis];
-        let step = Quat::from_axis_angle(Vec3::Y, headings[g])
-            .conjugate()
-            .rotate(p_next - p);
+        let step = Quat::from_axis_angle(Vec3::Y, headings[g]).conjugate().rotate(p_next - p);
         values.extend([
             step.x(),
             step.z(),
@@ -136,33 +114,18 @@ pub fn encode(motion: &Motion, rig: &Rig, settings: &EncodeSettings) -> Result<E
         values.extend(contacts[f].iter().map(|&c| if c { 1.0 } else { 0.0 }));
     }
     let p0 = world_pos[keys.pelvis];
-    Ok(Encoded {
-        layout,
-        frames,
-        values,
-        start: Start {
-            x: p0.x(),
-            z: p0.z(),
-            heading: headings[0],
-        },
-    })
+    Ok(Encoded { layout, frames, values, start: Start { x: p0.x(), z: p0.z(), heading: headings[0] } })
 }
 
 /// The yaw of the body's facing direction in every frame: `across × up`, where `across` points
 /// from the right hip and shoulder to the left ones, smoothed over time.
-fn headings(
-    world_pos: &[Vec3],
-    n: usize,
-    keys: &stylemotion_motion::KeyJoints,
-    sigma: f64,
-) -> Vec<f64> {
+fn headings(world_pos: &[Vec3], n: usize, keys: &stylemotion_motion::KeyJoints, sigma: f64) -> Vec<f64> {
     let frames = world_pos.len() / n;
     let mut last = Vec3::Z;
     let forward: Vec<Vec3> = (0..frames)
         .map(|f| {
             let p = |j: usize| world_pos[f * n + j];
-            let across = (p(keys.left_hip) - p(keys.right_hip))
-                + (p(keys.left_shoulder) - p(keys.right_shoulder));
+            let across = (p(keys.left_hip) - p(keys.right_hip)) + (p(keys.left_shoulder) - p(keys.right_shoulder));
             let fwd = across.cross(Vec3::Y);
             if let Some(d) = Vec3::new(fwd.x(), 0.0, fwd.z()).normalized() {
                 last = d;
@@ -170,10 +133,7 @@ fn headings(
             last
         })
         .collect();
-    smooth_vec3(&forward, sigma)
-        .into_iter()
-        .map(|d| d.x().atan2(d.z()))
-        .collect()
+    smooth_vec3(&forward, sigma).into_iter().map(|d| d.x().atan2(d.z())).collect()
 }
 
 /// Decodes `frames × width` values into a clip on the rig's skeleton, starting at `start`.
@@ -196,11 +156,7 @@ pub fn decode(values: &[f64], rig: &Rig, start: Start, fps: f64) -> Motion {
         for (k, &j) in rig.animated.iter().enumerate() {
             let six: [f64; 6] = std::array::from_fn(|i| row[6 * k + i]);
             let r = Quat::from_mat3(&Mat3::from_6d(&six));
-            rots[j] = if j == pelvis {
-                above_rot.conjugate() * heading_q * r
-            } else {
-                r
-            };
+            rots[j] = if j == pelvis { above_rot.conjugate() * heading_q * r } else { r };
         }
         let world = Vec3::new(pos.x(), root[3], pos.z());
         motion.translations[f * n + pelvis] = above_rot.conjugate().rotate(world - above_pos);

@@ -36,22 +36,11 @@ impl Rig {
         }
         let fixed_rotations = motion.frame_rotations(0).to_vec();
         let mut animated: Vec<usize> = (0..sk.len())
-            .filter(|&j| {
-                j != keys.pelvis
-                    && sk.ancestors(j).contains(&keys.pelvis)
-                    && sk.joints[j].has_rotation()
-            })
+            .filter(|&j| j != keys.pelvis && sk.ancestors(j).contains(&keys.pelvis) && sk.joints[j].has_rotation())
             .collect();
         animated.insert(0, keys.pelvis);
-        let units_per_metre =
-            units_per_metre.unwrap_or_else(|| estimate_units_per_metre(&skeleton, &keys));
-        Ok(Rig {
-            skeleton,
-            keys,
-            animated,
-            fixed_rotations,
-            units_per_metre,
-        })
+        let units_per_metre = units_per_metre.unwrap_or_else(|| estimate_units_per_metre(&skeleton, &keys));
+        Ok(Rig { skeleton, keys, animated, fixed_rotations, units_per_metre })
     }
 
     pub fn rotation_channels(&self) -> usize {
@@ -66,8 +55,7 @@ impl Rig {
     }
 
     pub fn from_bvh_text(text: &str, units_per_metre: f64) -> Result<Rig, String> {
-        let bvh: Bvh =
-            parse_bvh(text, std::path::Path::new("<stored rig>")).map_err(|e| e.to_string())?;
+        let bvh: Bvh = parse_bvh(text, std::path::Path::new("<stored rig>")).map_err(|e| e.to_string())?;
         Rig::from_motion(&Motion::from_bvh(&bvh), Some(units_per_metre))
     }
 
@@ -90,11 +78,7 @@ impl Rig {
 
 fn estimate_units_per_metre(sk: &Skeleton, keys: &KeyJoints) -> f64 {
     let leg = |ankle: usize, hip: usize| -> f64 {
-        sk.ancestors(ankle)
-            .iter()
-            .take_while(|&&j| j != hip)
-            .map(|&j| sk.joints[j].offset.norm())
-            .sum()
+        sk.ancestors(ankle).iter().take_while(|&&j| j != hip).map(|&j| sk.joints[j].offset.norm()).sum()
     };
     let len = 0.5 * (leg(keys.feet[0], keys.left_hip) + leg(keys.feet[2], keys.right_hip));
     if len > 0.0 {

@@ -87,11 +87,7 @@ pub fn list_clips(dir: &Path) -> Result<(Layout, SourceList), String> {
     list.clips.sort_by(|a, b| a.name.cmp(&b.name));
     for pair in list.clips.windows(2) {
         if pair[0].name == pair[1].name {
-            list.problems.push(format!(
-                "{}: clip name `{}` appears twice",
-                pair[1].path.display(),
-                pair[1].name
-            ));
+            list.problems.push(format!("{}: clip name `{}` appears twice", pair[1].path.display(), pair[1].name));
         }
     }
     list.clips.dedup_by(|a, b| a.name == b.name);
@@ -104,18 +100,14 @@ fn bandai_parts(dir: &Path) -> Vec<PathBuf> {
     if is_part(dir) {
         return vec![dir.to_path_buf()];
     }
-    let mut parts: Vec<PathBuf> = sorted_entries(dir)
-        .into_iter()
-        .filter(|p| is_part(p))
-        .collect();
+    let mut parts: Vec<PathBuf> = sorted_entries(dir).into_iter().filter(|p| is_part(p)).collect();
     parts.sort();
     parts
 }
 
 fn sorted_entries(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
+    let mut v: Vec<PathBuf> =
+        std::fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
     v.sort();
     v
 }
@@ -123,8 +115,7 @@ fn sorted_entries(dir: &Path) -> Vec<PathBuf> {
 /// Label names of a Bandai-Namco table, with the `dataset-N_` prefix dropped so that both
 /// datasets' vocabularies merge by name.
 fn read_label_table(path: &Path) -> Result<Vec<String>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     Ok(text
         .lines()
         .map(str::trim)
@@ -157,17 +148,11 @@ fn list_bandai(dir: &Path) -> SourceList {
         };
         list.label_files.push(part.join("cfg/content_label.txt"));
         list.label_files.push(part.join("cfg/style_label.txt"));
-        for bvh in sorted_entries(&part.join("data"))
-            .into_iter()
-            .filter(|p| has_extension(p, "bvh"))
-        {
+        for bvh in sorted_entries(&part.join("data")).into_iter().filter(|p| has_extension(p, "bvh")) {
             let json = bvh.with_extension("json");
             let labels = std::fs::read_to_string(&json)
                 .map_err(|e| format!("{}: cannot read the label file: {e}", json.display()))
-                .and_then(|t| {
-                    serde_json::from_str::<Labels>(&t)
-                        .map_err(|e| format!("{}: {e}", json.display()))
-                })
+                .and_then(|t| serde_json::from_str::<Labels>(&t).map_err(|e| format!("{}: {e}", json.display())))
                 .and_then(|l| match (contents.get(l.content), styles.get(l.style)) {
                     (Some(c), Some(s)) => Ok((c.clone(), s.clone())),
                     _ => Err(format!(
@@ -182,12 +167,7 @@ fn list_bandai(dir: &Path) -> SourceList {
             match labels {
                 Ok((content, style)) => {
                     list.label_files.push(json);
-                    list.clips.push(ClipSource {
-                        name: file_stem(&bvh),
-                        path: bvh,
-                        content,
-                        style,
-                    });
+                    list.clips.push(ClipSource { name: file_stem(&bvh), path: bvh, content, style });
                 }
                 Err(e) => list.problems.push(e),
             }
@@ -204,32 +184,14 @@ fn list_xia(dir: &Path) -> Result<SourceList, String> {
         content_names: Vec<String>,
     }
     let yml = dir.join("xia_dataset.yml");
-    let text = std::fs::read_to_string(&yml)
-        .map_err(|e| format!("{}: cannot read: {e}", yml.display()))?;
-    let meta: XiaYaml =
-        serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", yml.display()))?;
-    let mut list = SourceList {
-        label_files: vec![yml.clone()],
-        ..SourceList::default()
-    };
-    for bvh in sorted_entries(dir)
-        .into_iter()
-        .filter(|p| has_extension(p, "bvh"))
-    {
+    let text = std::fs::read_to_string(&yml).map_err(|e| format!("{}: cannot read: {e}", yml.display()))?;
+    let meta: XiaYaml = serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", yml.display()))?;
+    let mut list = SourceList { label_files: vec![yml.clone()], ..SourceList::default() };
+    for bvh in sorted_entries(dir).into_iter().filter(|p| has_extension(p, "bvh")) {
         let name = file_stem(&bvh);
-        let parsed = parse_xia_name(
-            &name,
-            &meta.style_names,
-            &meta.content_full_names,
-            &meta.content_names,
-        );
+        let parsed = parse_xia_name(&name, &meta.style_names, &meta.content_full_names, &meta.content_names);
         match parsed {
-            Ok((content, style)) => list.clips.push(ClipSource {
-                path: bvh,
-                name,
-                content,
-                style,
-            }),
+            Ok((content, style)) => list.clips.push(ClipSource { path: bvh, name, content, style }),
             Err(e) => list.problems.push(format!("{}: {e}", bvh.display())),
         }
     }
@@ -249,13 +211,9 @@ fn parse_xia_name(
         return Err("expected a name `{style}_{NN}_{take}`".into());
     };
     if !styles.iter().any(|s| s == style) {
-        return Err(format!(
-            "style `{style}` is not in xia_dataset.yml's style_names"
-        ));
+        return Err(format!("style `{style}` is not in xia_dataset.yml's style_names"));
     }
-    let idx: usize = nn
-        .parse()
-        .map_err(|_| format!("content number `{nn}` is not a number"))?;
+    let idx: usize = nn.parse().map_err(|_| format!("content number `{nn}` is not a number"))?;
     let full_name = idx
         .checked_sub(1)
         .and_then(|i| full.get(i))
@@ -271,61 +229,39 @@ fn list_csv(dir: &Path) -> Result<SourceList, String> {
         .trim(csv::Trim::All)
         .from_path(&csv_path)
         .map_err(|e| format!("{}: cannot read: {e}", csv_path.display()))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| format!("{}:1: {e}", csv_path.display()))?
-        .clone();
+    let headers = reader.headers().map_err(|e| format!("{}:1: {e}", csv_path.display()))?.clone();
     let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h.eq_ignore_ascii_case(name))
-            .ok_or_else(|| {
-                format!(
-                    "{}:1: the header must name the columns `file,content,style` (found `{}`)",
-                    csv_path.display(),
-                    headers.iter().collect::<Vec<_>>().join(",")
-                )
-            })
+        headers.iter().position(|h| h.eq_ignore_ascii_case(name)).ok_or_else(|| {
+            format!(
+                "{}:1: the header must name the columns `file,content,style` (found `{}`)",
+                csv_path.display(),
+                headers.iter().collect::<Vec<_>>().join(",")
+            )
+        })
     };
     let (fc, cc, sc) = (col("file")?, col("content")?, col("style")?);
-    let mut list = SourceList {
-        label_files: vec![csv_path.clone()],
-        ..SourceList::default()
-    };
+    let mut list = SourceList { label_files: vec![csv_path.clone()], ..SourceList::default() };
     for (i, record) in reader.records().enumerate() {
         let line = i + 2;
         let record = match record {
             Ok(r) => r,
             Err(e) => {
-                list.problems
-                    .push(format!("{}:{line}: {e}", csv_path.display()));
+                list.problems.push(format!("{}:{line}: {e}", csv_path.display()));
                 continue;
             }
         };
         let field = |c: usize| record.get(c).unwrap_or("").to_string();
         let (file, content, style) = (field(fc), field(cc), field(sc));
         if file.is_empty() || content.is_empty() || style.is_empty() {
-            list.problems.push(format!(
-                "{}:{line}: file, content and style must all be given",
-                csv_path.display()
-            ));
+            list.problems.push(format!("{}:{line}: file, content and style must all be given", csv_path.display()));
             continue;
         }
         let path = dir.join(&file);
         if !path.is_file() {
-            list.problems.push(format!(
-                "{}:{line}: clip `{}` does not exist",
-                csv_path.display(),
-                path.display()
-            ));
+            list.problems.push(format!("{}:{line}: clip `{}` does not exist", csv_path.display(), path.display()));
             continue;
         }
-        list.clips.push(ClipSource {
-            name: file_stem(&path),
-            path,
-            content,
-            style,
-        });
+        list.clips.push(ClipSource { name: file_stem(&path), path, content, style });
     }
     Ok(list)
 }
@@ -335,9 +271,7 @@ fn has_extension(p: &Path, ext: &str) -> bool {
 }
 
 fn file_stem(p: &Path) -> String {
-    p.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
+    p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
 /// Sorted label vocabularies of a clip list.
@@ -348,10 +282,7 @@ pub fn vocabularies(clips: &[ClipSource]) -> (Vec<String>, Vec<String>) {
         contents.insert(&c.content, ());
         styles.insert(&c.style, ());
     }
-    (
-        contents.keys().map(|s| s.to_string()).collect(),
-        styles.keys().map(|s| s.to_string()).collect(),
-    )
+    (contents.keys().map(|s| s.to_string()).collect(), styles.keys().map(|s| s.to_string()).collect())
 }
 
 #[cfg(test)]
@@ -367,20 +298,13 @@ mod tests {
         let styles = s(&["angry", "neutral"]);
         let full = s(&["walk_s1", "walk_s2", "run", "trans_jump2walk"]);
         let contents = s(&["walk", "run", "trans"]);
-        assert_eq!(
-            parse_xia_name("angry_02_000", &styles, &full, &contents).unwrap(),
-            ("walk".into(), "angry".into())
-        );
+        assert_eq!(parse_xia_name("angry_02_000", &styles, &full, &contents).unwrap(), ("walk".into(), "angry".into()));
         assert_eq!(
             parse_xia_name("neutral_04_001", &styles, &full, &contents).unwrap(),
             ("trans".into(), "neutral".into())
         );
-        assert!(parse_xia_name("happy_01_000", &styles, &full, &contents)
-            .unwrap_err()
-            .contains("happy"));
-        assert!(parse_xia_name("angry_09_000", &styles, &full, &contents)
-            .unwrap_err()
-            .contains("outside"));
+        assert!(parse_xia_name("happy_01_000", &styles, &full, &contents).unwrap_err().contains("happy"));
+        assert!(parse_xia_name("angry_09_000", &styles, &full, &contents).unwrap_err().contains("outside"));
         assert!(parse_xia_name("angry_x_000", &styles, &full, &contents).is_err());
         assert!(parse_xia_name("angry", &styles, &full, &contents).is_err());
     }
@@ -405,11 +329,7 @@ mod tests {
             "{:?}",
             list.problems
         );
-        assert!(
-            list.problems[1].contains("labels.csv:4"),
-            "{:?}",
-            list.problems
-        );
+        assert!(list.problems[1].contains("labels.csv:4"), "{:?}", list.problems);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -13,9 +13,7 @@ pub enum Split {
 /// FNV-1a, 64 bit: a stable hash for names and cache keys (the same on every machine and
 /// Rust version, unlike `std`'s hasher).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf29ce484222325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x100000001b3)
-    })
+    bytes.iter().fold(0xcbf29ce484222325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100000001b3))
 }
 
 /// Assigns each clip to train or test. Within each (content, style) group the clips are ordered
@@ -33,8 +31,7 @@ pub fn stratified_split(keys: &[(String, usize, usize)], test_fraction: f64) -> 
             continue;
         }
         members.sort_by_key(|&i| (fnv1a(keys[i].0.as_bytes()), keys[i].0.clone()));
-        let k =
-            ((test_fraction * members.len() as f64).round() as usize).clamp(1, members.len() - 1);
+        let k = ((test_fraction * members.len() as f64).round() as usize).clamp(1, members.len() - 1);
         for &i in &members[..k] {
             out[i] = Split::Test;
         }
@@ -47,9 +44,7 @@ mod tests {
     use super::*;
 
     fn keys(spec: &[(usize, usize, usize)]) -> Vec<(String, usize, usize)> {
-        spec.iter()
-            .flat_map(|&(c, s, n)| (0..n).map(move |i| (format!("clip_{c}_{s}_{i:03}"), c, s)))
-            .collect()
+        spec.iter().flat_map(|&(c, s, n)| (0..n).map(move |i| (format!("clip_{c}_{s}_{i:03}"), c, s))).collect()
     }
 
     #[test]
@@ -65,11 +60,7 @@ mod tests {
         rev.reverse();
         let b = stratified_split(&rev, 0.1);
         let by_name = |keys: &[(String, usize, usize)], s: &[Split]| {
-            let mut v: Vec<(String, Split)> = keys
-                .iter()
-                .map(|k| k.0.clone())
-                .zip(s.iter().copied())
-                .collect();
+            let mut v: Vec<(String, Split)> = keys.iter().map(|k| k.0.clone()).zip(s.iter().copied()).collect();
             v.sort_by(|x, y| x.0.cmp(&y.0));
             v
         };

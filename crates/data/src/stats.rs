@@ -17,11 +17,7 @@ pub const STD_FLOOR: f64 = 1e-3;
 impl NormStats {
     /// Statistics over the given frames (rows of `width` values); the last `unnormalised`
     /// channels get mean 0, std 1.
-    pub fn from_rows<'a>(
-        rows: impl Iterator<Item = &'a [f32]>,
-        width: usize,
-        unnormalised: usize,
-    ) -> NormStats {
+    pub fn from_rows<'a>(rows: impl Iterator<Item = &'a [f32]>, width: usize, unnormalised: usize) -> NormStats {
         let mut sum = vec![0.0f64; width];
         let mut sq = vec![0.0f64; width];
         let mut n = 0usize;

@@ -8,9 +8,7 @@ pub fn gaussian_kernel(sigma: f64) -> Vec<f64> {
         return vec![1.0];
     }
     let r = (3.0 * sigma).ceil() as i64;
-    let w: Vec<f64> = (-r..=r)
-        .map(|i| (-(i as f64).powi(2) / (2.0 * sigma * sigma)).exp())
-        .collect();
+    let w: Vec<f64> = (-r..=r).map(|i| (-(i as f64).powi(2) / (2.0 * sigma * sigma)).exp()).collect();
     let sum: f64 = w.iter().sum();
     w.into_iter().map(|x| x / sum).collect()
 }
@@ -47,9 +45,7 @@ mod tests {
 
     #[test]
     fn smoothing_a_step_spreads_it() {
-        let v: Vec<Vec3> = (0..20)
-            .map(|i| Vec3::new(if i < 10 { 0.0 } else { 1.0 }, 0.0, 0.0))
-            .collect();
+        let v: Vec<Vec3> = (0..20).map(|i| Vec3::new(if i < 10 { 0.0 } else { 1.0 }, 0.0, 0.0)).collect();
         let s = smooth_vec3(&v, 1.5);
         assert!(s[9].x() > 0.2 && s[9].x() < 0.5 && s[10].x() > 0.5 && s[10].x() < 0.8);
         assert_eq!(s[0].x(), 0.0);

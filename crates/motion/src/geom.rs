@@ -113,22 +113,14 @@ impl Mat3 {
     }
 
     pub fn from_columns(a: Vec3, b: Vec3, c: Vec3) -> Mat3 {
-        Mat3([
-            [a.0[0], b.0[0], c.0[0]],
-            [a.0[1], b.0[1], c.0[1]],
-            [a.0[2], b.0[2], c.0[2]],
-        ])
+        Mat3([[a.0[0], b.0[0], c.0[0]], [a.0[1], b.0[1], c.0[1]], [a.0[2], b.0[2], c.0[2]]])
     }
     pub fn column(&self, c: usize) -> Vec3 {
         Vec3([self.0[0][c], self.0[1][c], self.0[2][c]])
     }
     pub fn transpose(&self) -> Mat3 {
         let m = &self.0;
-        Mat3([
-            [m[0][0], m[1][0], m[2][0]],
-            [m[0][1], m[1][1], m[2][1]],
-            [m[0][2], m[1][2], m[2][2]],
-        ])
+        Mat3([[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]])
     }
     pub fn mul_vec(&self, v: Vec3) -> Vec3 {
         let m = &self.0;
@@ -160,10 +152,7 @@ impl Mat3 {
         let a = Vec3([v[0], v[1], v[2]]);
         let b = Vec3([v[3], v[4], v[5]]);
         let c0 = a.normalized().unwrap_or(Vec3::X);
-        let c1 = (b - c0 * c0.dot(b))
-            .normalized()
-            .or_else(|| (Vec3::Y - c0 * c0.y()).normalized())
-            .unwrap_or(Vec3::Z);
+        let c1 = (b - c0 * c0.dot(b)).normalized().or_else(|| (Vec3::Y - c0 * c0.y()).normalized()).unwrap_or(Vec3::Z);
         Mat3::from_columns(c0, c1, c0.cross(c1))
     }
 
@@ -217,46 +206,26 @@ pub struct Quat {
 }
 
 impl Quat {
-    pub const IDENTITY: Quat = Quat {
-        w: 1.0,
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-    };
+    pub const IDENTITY: Quat = Quat { w: 1.0, x: 0.0, y: 0.0, z: 0.0 };
 
     pub fn from_axis_angle(axis: Vec3, angle: f64) -> Quat {
         let a = axis.normalized().unwrap_or(Vec3::X);
         let (s, c) = (angle * 0.5).sin_cos();
-        Quat {
-            w: c,
-            x: a.0[0] * s,
-            y: a.0[1] * s,
-            z: a.0[2] * s,
-        }
+        Quat { w: c, x: a.0[0] * s, y: a.0[1] * s, z: a.0[2] * s }
     }
 
     pub fn dot(self, o: Quat) -> f64 {
         self.w * o.w + self.x * o.x + self.y * o.y + self.z * o.z
     }
     pub fn conjugate(self) -> Quat {
-        Quat {
-            w: self.w,
-            x: -self.x,
-            y: -self.y,
-            z: -self.z,
-        }
+        Quat { w: self.w, x: -self.x, y: -self.y, z: -self.z }
     }
     pub fn normalized(self) -> Quat {
         let n = self.dot(self).sqrt();
         if n < 1e-12 {
             Quat::IDENTITY
         } else {
-            Quat {
-                w: self.w / n,
-                x: self.x / n,
-                y: self.y / n,
-                z: self.z / n,
-            }
+            Quat { w: self.w / n, x: self.x / n, y: self.y / n, z: self.z / n }
         }
     }
     pub fn rotate(self, v: Vec3) -> Vec3 {
@@ -267,21 +236,9 @@ impl Quat {
     pub fn to_mat3(self) -> Mat3 {
         let Quat { w, x, y, z } = self;
         Mat3([
-            [
-                1.0 - 2.0 * (y * y + z * z),
-                2.0 * (x * y - w * z),
-                2.0 * (x * z + w * y),
-            ],
-            [
-                2.0 * (x * y + w * z),
-                1.0 - 2.0 * (x * x + z * z),
-                2.0 * (y * z - w * x),
-            ],
-            [
-                2.0 * (x * z - w * y),
-                2.0 * (y * z + w * x),
-                1.0 - 2.0 * (x * x + y * y),
-            ],
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
         ])
     }
 
@@ -291,36 +248,16 @@ impl Quat {
         let trace = m[0][0] + m[1][1] + m[2][2];
         let q = if trace > 0.0 {
             let s = (trace + 1.0).sqrt() * 2.0;
-            Quat {
-                w: 0.25 * s,
-                x: (m[2][1] - m[1][2]) / s,
-                y: (m[0][2] - m[2][0]) / s,
-                z: (m[1][0] - m[0][1]) / s,
-            }
+            Quat { w: 0.25 * s, x: (m[2][1] - m[1][2]) / s, y: (m[0][2] - m[2][0]) / s, z: (m[1][0] - m[0][1]) / s }
         } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
             let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
-            Quat {
-                w: (m[2][1] - m[1][2]) / s,
-                x: 0.25 * s,
-                y: (m[0][1] + m[1][0]) / s,
-                z: (m[0][2] + m[2][0]) / s,
-            }
+            Quat { w: (m[2][1] - m[1][2]) / s, x: 0.25 * s, y: (m[0][1] + m[1][0]) / s, z: (m[0][2] + m[2][0]) / s }
         } else if m[1][1] > m[2][2] {
             let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
-            Quat {
-                w: (m[0][2] - m[2][0]) / s,
-                x: (m[0][1] + m[1][0]) / s,
-                y: 0.25 * s,
-                z: (m[1][2] + m[2][1]) / s,
-            }
+            Quat { w: (m[0][2] - m[2][0]) / s, x: (m[0][1] + m[1][0]) / s, y: 0.25 * s, z: (m[1][2] + m[2][1]) / s }
         } else {
             let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
-            Quat {
-                w: (m[1][0] - m[0][1]) / s,
-                x: (m[0][2] + m[2][0]) / s,
-                y: (m[1][2] + m[2][1]) / s,
-                z: 0.25 * s,
-            }
+            Quat { w: (m[1][0] - m[0][1]) / s, x: (m[0][2] + m[2][0]) / s, y: (m[1][2] + m[2][1]) / s, z: 0.25 * s }
         };
         q.normalized()
     }
@@ -341,36 +278,18 @@ impl Quat {
         let mut d = self.dot(o);
         let o = if d < 0.0 {
             d = -d;
-            Quat {
-                w: -o.w,
-                x: -o.x,
-                y: -o.y,
-                z: -o.z,
-            }
+            Quat { w: -o.w, x: -o.x, y: -o.y, z: -o.z }
         } else {
             o
         };
         if d > 0.9995 {
             let lerp = |a: f64, b: f64| a + (b - a) * t;
-            return Quat {
-                w: lerp(self.w, o.w),
-                x: lerp(self.x, o.x),
-                y: lerp(self.y, o.y),
-                z: lerp(self.z, o.z),
-            }
-            .normalized();
+            return Quat { w: lerp(self.w, o.w), x: lerp(self.x, o.x), y: lerp(self.y, o.y), z: lerp(self.z, o.z) }
+                .normalized();
         }
         let theta = d.acos();
-        let (a, b) = (
-            ((1.0 - t) * theta).sin() / theta.sin(),
-            (t * theta).sin() / theta.sin(),
-        );
-        Quat {
-            w: a * self.w + b * o.w,
-            x: a * self.x + b * o.x,
-            y: a * self.y + b * o.y,
-            z: a * self.z + b * o.z,
-        }
+        let (a, b) = (((1.0 - t) * theta).sin() / theta.sin(), (t * theta).sin() / theta.sin());
+        Quat { w: a * self.w + b * o.w, x: a * self.x + b * o.x, y: a * self.y + b * o.y, z: a * self.z + b * o.z }
     }
 
     /// The angle (radians, in [0, π]) of the rotation taking `self` to `o`.
@@ -430,12 +349,7 @@ mod tests {
 
     #[test]
     fn euler_round_trips_in_every_order() {
-        let samples = [
-            [0.3, -0.7, 1.1],
-            [2.5, 1.2, -2.9],
-            [-0.1, 0.0, 0.05],
-            [1.0, FRAC_PI_2, 0.4],
-        ];
+        let samples = [[0.3, -0.7, 1.1], [2.5, 1.2, -2.9], [-0.1, 0.0, 0.05], [1.0, FRAC_PI_2, 0.4]];
         for order in ORDERS {
             for a in samples {
                 let m = Mat3::from_euler(order, a);
@@ -447,10 +361,7 @@ mod tests {
                 assert!(q.to_mat3().max_abs_diff(&m) < 1e-12);
                 if (a[1].abs() - FRAC_PI_2).abs() > 1e-6 {
                     for k in 0..3 {
-                        assert!(
-                            (wrap_angle(back[k] - a[k])).abs() < 1e-9,
-                            "{order:?} {a:?} -> {back:?}"
-                        );
+                        assert!((wrap_angle(back[k] - a[k])).abs() < 1e-9, "{order:?} {a:?} -> {back:?}");
                     }
                 }
             }
@@ -495,12 +406,7 @@ mod tests {
         let mid = a.slerp(b, 0.5);
         assert!(mid.angle_to(Quat::from_axis_angle(Vec3::Z, 0.5)) < 1e-9);
         // Takes the short way even when the second quaternion is on the other hemisphere.
-        let neg_b = Quat {
-            w: -b.w,
-            x: -b.x,
-            y: -b.y,
-            z: -b.z,
-        };
+        let neg_b = Quat { w: -b.w, x: -b.x, y: -b.y, z: -b.z };
         assert!(a.slerp(neg_b, 0.5).angle_to(mid) < 1e-9);
     }
 

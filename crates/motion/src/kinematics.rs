@@ -41,21 +41,12 @@ pub fn world_transforms(motion: &Motion) -> (Vec<Quat>, Vec<Vec3>) {
     for f in 0..frames {
         let r = f * n..(f + 1) * n;
         let (wr, wp) = (&mut rot[r.clone()], &mut pos[r]);
-        forward_frame(
-            &motion.skeleton,
-            motion.frame_rotations(f),
-            motion.frame_translations(f),
-            wr,
-            wp,
-        );
+        forward_frame(&motion.skeleton, motion.frame_rotations(f), motion.frame_translations(f), wr, wp);
     }
     (rot, pos)
 }
 
 /// Largest distance between corresponding joints of two equal-shape position arrays.
 pub fn max_position_error(a: &[Vec3], b: &[Vec3]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (*p - *q).norm())
-        .fold(0.0, f64::max)
+    a.iter().zip(b).map(|(p, q)| (*p - *q).norm()).fold(0.0, f64::max)
 }

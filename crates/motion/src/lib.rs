@@ -10,6 +10,7 @@ pub mod mirror;
 pub mod motion;
 pub mod resample;
 pub mod skeleton;
+pub mod synthetic;
 
 pub use bvh::{read_bvh, write_bvh, Bvh, BvhError};
 pub use geom::{Axis, Mat3, Quat, Vec3};

@@ -10,12 +10,7 @@ pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
     for i in 0..n {
         v[i * n + i] = 1.0;
     }
-    let scale: f64 = m
-        .iter()
-        .map(|x| x * x)
-        .sum::<f64>()
-        .sqrt()
-        .max(f64::MIN_POSITIVE);
+    let scale: f64 = m.iter().map(|x| x * x).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
     for _sweep in 0..100 {
         let off: f64 = (0..n)
             .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
@@ -73,11 +68,7 @@ mod tests {
     fn eigen_reconstructs_a_known_matrix() {
         // A = Q diag(5, 2, -1) Qᵀ for a rotation Q.
         let q = crate::geom::Mat3::from_euler(
-            [
-                crate::geom::Axis::Z,
-                crate::geom::Axis::X,
-                crate::geom::Axis::Y,
-            ],
+            [crate::geom::Axis::Z, crate::geom::Axis::X, crate::geom::Axis::Y],
             [0.3, 1.1, -0.7],
         );
         let d = [5.0, 2.0, -1.0];

@@ -20,12 +20,7 @@ fn reflect(v: Vec3) -> Vec3 {
 
 /// `M R M` for the reflection `M = diag(−1, 1, 1)`: a proper rotation again.
 fn reflect_rotation(q: Quat) -> Quat {
-    Quat {
-        w: q.w,
-        x: q.x,
-        y: -q.y,
-        z: -q.z,
-    }
+    Quat { w: q.w, x: q.x, y: -q.y, z: -q.z }
 }
 
 /// The clip mirrored left/right. Joints without a mirror partner mirror onto themselves.
@@ -39,25 +34,13 @@ pub fn mirror(motion: &Motion) -> Motion {
     let mut translations = vec![Vec3::ZERO; frames * n];
     for f in 0..frames {
         for j in 0..n {
-            let parent_c = sk.joints[j]
-                .parent
-                .map(|p| fit[p])
-                .unwrap_or(Quat::IDENTITY);
+            let parent_c = sk.joints[j].parent.map(|p| fit[p]).unwrap_or(Quat::IDENTITY);
             let out = f * n + pair[j];
-            rotations[out] =
-                (parent_c.conjugate() * reflect_rotation(motion.rotation(f, j)) * fit[j])
-                    .normalized();
-            translations[out] = parent_c
-                .conjugate()
-                .rotate(reflect(motion.translation(f, j)));
+            rotations[out] = (parent_c.conjugate() * reflect_rotation(motion.rotation(f, j)) * fit[j]).normalized();
+            translations[out] = parent_c.conjugate().rotate(reflect(motion.translation(f, j)));
         }
     }
-    Motion {
-        skeleton: sk.clone(),
-        frame_time: motion.frame_time,
-        rotations,
-        translations,
-    }
+    Motion { skeleton: sk.clone(), frame_time: motion.frame_time, rotations, translations }
 }
 
 /// `C_j` for every joint, parents first. A joint keeps its parent's correction when that already
@@ -74,15 +57,8 @@ fn frame_corrections(motion: &Motion, pair: &[usize]) -> Vec<Quat> {
             .map(|k| (bone(pair[k]), reflect(bone(k))))
             .filter(|(a, b)| a.norm() > 1e-9 && b.norm() > 1e-9)
             .collect();
-        let inherited = sk.joints[j]
-            .parent
-            .map(|p| fit[p])
-            .unwrap_or(Quat::IDENTITY);
-        fit[j] = if pairs.is_empty() || fits(inherited, &pairs) {
-            inherited
-        } else {
-            best_rotation(&pairs)
-        };
+        let inherited = sk.joints[j].parent.map(|p| fit[p]).unwrap_or(Quat::IDENTITY);
+        fit[j] = if pairs.is_empty() || fits(inherited, &pairs) { inherited } else { best_rotation(&pairs) };
     }
     fit
 }
@@ -94,25 +70,16 @@ fn has_fixed_translation(motion: &Motion, k: usize) -> bool {
 }
 
 fn fits(c: Quat, pairs: &[(Vec3, Vec3)]) -> bool {
-    pairs
-        .iter()
-        .all(|(a, b)| (c.rotate(*a) - *b).norm() <= 1e-4 * b.norm())
+    pairs.iter().all(|(a, b)| (c.rotate(*a) - *b).norm() <= 1e-4 * b.norm())
 }
 
 /// The rotation that best maps every `a` onto its `b` (Horn's quaternion method), or the minimal
 /// rotation between them when all bones are collinear.
 fn best_rotation(pairs: &[(Vec3, Vec3)]) -> Quat {
-    let spans_plane = pairs.iter().any(|(a, _)| {
-        pairs
-            .iter()
-            .any(|(a2, _)| a.cross(*a2).norm() > 1e-6 * a.norm() * a2.norm())
-    });
+    let spans_plane =
+        pairs.iter().any(|(a, _)| pairs.iter().any(|(a2, _)| a.cross(*a2).norm() > 1e-6 * a.norm() * a2.norm()));
     if !spans_plane {
-        let (a, b) = pairs
-            .iter()
-            .fold((Vec3::ZERO, Vec3::ZERO), |(sa, sb), (a, b)| {
-                (sa + *a, sb + *b)
-            });
+        let (a, b) = pairs.iter().fold((Vec3::ZERO, Vec3::ZERO), |(sa, sb), (a, b)| (sa + *a, sb + *b));
         return minimal_rotation(a, b);
     }
     let mut s = [[0.0; 3]; 3];
@@ -143,13 +110,7 @@ fn best_rotation(pairs: &[(Vec3, Vec3)]) -> Quat {
         -sxx - syy + szz,
     ];
     let (_, vecs) = symmetric_eigen(&n, 4);
-    Quat {
-        w: vecs[0],
-        x: vecs[4],
-        y: vecs[8],
-        z: vecs[12],
-    }
-    .normalized()
+    Quat { w: vecs[0], x: vecs[4], y: vecs[8], z: vecs[12] }.normalized()
 }
 
 fn minimal_rotation(a: Vec3, b: Vec3) -> Quat {
@@ -165,10 +126,7 @@ fn minimal_rotation(a: Vec3, b: Vec3) -> Quat {
         return Quat::IDENTITY;
     }
     // Opposite vectors: a half turn about the world-up-most axis perpendicular to `a`.
-    let perp = (Vec3::Y - a * a.y())
-        .normalized()
-        .or_else(|| (Vec3::Z - a * a.z()).normalized())
-        .unwrap_or(Vec3::X);
+    let perp = (Vec3::Y - a * a.y()).normalized().or_else(|| (Vec3::Z - a * a.z()).normalized()).unwrap_or(Vec3::X);
     Quat::from_axis_angle(perp, std::f64::consts::PI)
 }
 

@@ -74,12 +74,7 @@ impl Motion {
                 translations.push(t);
             }
         }
-        Motion {
-            skeleton: sk.clone(),
-            frame_time: bvh.frame_time,
-            rotations,
-            translations,
-        }
+        Motion { skeleton: sk.clone(), frame_time: bvh.frame_time, rotations, translations }
     }
 
     /// Back to channel values in the skeleton's own layout and rotation orders.
@@ -90,16 +85,13 @@ impl Motion {
         for f in 0..frames {
             for (j, joint) in sk.joints.iter().enumerate() {
                 let t = self.translation(f, j);
-                let euler = joint
-                    .rotation_order()
-                    .map(|order| (order, self.rotation(f, j).to_euler(order)));
+                let euler = joint.rotation_order().map(|order| (order, self.rotation(f, j).to_euler(order)));
                 let mut rot_i = 0;
                 for ch in &joint.channels {
                     match ch {
                         Channel::Position(a) => values.push(t.0[a.index()]),
                         Channel::Rotation(_) => {
-                            let (_, angles) =
-                                euler.expect("joints with rotation channels have three of them");
+                            let (_, angles) = euler.expect("joints with rotation channels have three of them");
                             values.push(angles[rot_i].to_degrees());
                             rot_i += 1;
                         }
@@ -107,12 +99,7 @@ impl Motion {
                 }
             }
         }
-        Bvh {
-            skeleton: sk.clone(),
-            frame_time: self.frame_time,
-            frames,
-            values,
-        }
+        Bvh { skeleton: sk.clone(), frame_time: self.frame_time, frames, values }
     }
 
     /// A motion of `frames` frames in the rest pose (identity rotations, offsets as translations).
@@ -122,12 +109,7 @@ impl Motion {
         for _ in 0..frames {
             translations.extend(skeleton.joints.iter().map(|j| j.offset));
         }
-        Motion {
-            skeleton: skeleton.clone(),
-            frame_time,
-            rotations: vec![Quat::IDENTITY; frames * n],
-            translations,
-        }
+        Motion { skeleton: skeleton.clone(), frame_time, rotations: vec![Quat::IDENTITY; frames * n], translations }
     }
 
     /// The frames `start..end` as a new motion.
@@ -143,10 +125,6 @@ impl Motion {
 
     /// Largest rotation angle (radians) between the same joint in two motions of equal shape.
     pub fn max_rotation_difference(&self, other: &Motion) -> f64 {
-        self.rotations
-            .iter()
-            .zip(&other.rotations)
-            .map(|(a, b)| a.angle_to(*b))
-            .fold(0.0, f64::max)
+        self.rotations.iter().zip(&other.rotations).map(|(a, b)| a.angle_to(*b)).fold(0.0, f64::max)
     }
 }

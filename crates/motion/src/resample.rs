@@ -8,10 +8,7 @@ pub fn resample(motion: &Motion, fps: f64) -> Motion {
     let src_fps = nominal_fps(motion.fps());
     let frames = motion.frames();
     if frames == 0 || (src_fps - fps).abs() < 1e-9 {
-        return Motion {
-            frame_time: 1.0 / fps,
-            ..motion.clone()
-        };
+        return Motion { frame_time: 1.0 / fps, ..motion.clone() };
     }
     let n = motion.skeleton.len();
     let span = (frames - 1) as f64 / src_fps;
@@ -21,11 +18,7 @@ pub fn resample(motion: &Motion, fps: f64) -> Motion {
     for k in 0..out_frames {
         let x = k as f64 * src_fps / fps;
         let nearest = x.round();
-        let (i, t) = if (x - nearest).abs() < 1e-6 {
-            (nearest as usize, 0.0)
-        } else {
-            (x.floor() as usize, x.fract())
-        };
+        let (i, t) = if (x - nearest).abs() < 1e-6 { (nearest as usize, 0.0) } else { (x.floor() as usize, x.fract()) };
         let i = i.min(frames - 1);
         let i1 = (i + 1).min(frames - 1);
         for j in 0..n {
@@ -38,12 +31,7 @@ pub fn resample(motion: &Motion, fps: f64) -> Motion {
             }
         }
     }
-    Motion {
-        skeleton: motion.skeleton.clone(),
-        frame_time: 1.0 / fps,
-        rotations,
-        translations,
-    }
+    Motion { skeleton: motion.skeleton.clone(), frame_time: 1.0 / fps, rotations, translations }
 }
 
 /// BVH files print the frame time rounded (`0.008333` for 120 fps): a rate within 0.05 % of a

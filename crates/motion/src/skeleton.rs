@@ -62,15 +62,11 @@ impl Joint {
     }
 
     pub fn has_position(&self) -> bool {
-        self.channels
-            .iter()
-            .any(|c| matches!(c, Channel::Position(_)))
+        self.channels.iter().any(|c| matches!(c, Channel::Position(_)))
     }
 
     pub fn has_rotation(&self) -> bool {
-        self.channels
-            .iter()
-            .any(|c| matches!(c, Channel::Rotation(_)))
+        self.channels.iter().any(|c| matches!(c, Channel::Rotation(_)))
     }
 }
 
@@ -118,11 +114,7 @@ impl Skeleton {
     }
 
     pub fn children(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
-        self.joints
-            .iter()
-            .enumerate()
-            .filter(move |(_, c)| c.parent == Some(j))
-            .map(|(i, _)| i)
+        self.joints.iter().enumerate().filter(move |(_, c)| c.parent == Some(j)).map(|(i, _)| i)
     }
 
     /// `j` and its ancestors, from `j` up to the root.
@@ -143,53 +135,32 @@ impl Skeleton {
     /// True when both skeletons have the same joints, in the same order and hierarchy.
     pub fn same_topology(&self, other: &Skeleton) -> bool {
         self.len() == other.len()
-            && self
-                .joints
-                .iter()
-                .zip(&other.joints)
-                .all(|(a, b)| a.name == b.name && a.parent == b.parent)
+            && self.joints.iter().zip(&other.joints).all(|(a, b)| a.name == b.name && a.parent == b.parent)
     }
 
     /// For every joint, its mirror joint (itself for centre joints), matched by swapping the
     /// left/right marker in its name (`Left`/`Right`, `_L`/`_R`, `L`/`R` prefixes).
     pub fn mirror_map(&self) -> Vec<usize> {
-        (0..self.len())
-            .map(|j| {
-                swap_side(&self.joints[j].name)
-                    .and_then(|n| self.find(&n))
-                    .unwrap_or(j)
-            })
-            .collect()
+        (0..self.len()).map(|j| swap_side(&self.joints[j].name).and_then(|n| self.find(&n)).unwrap_or(j)).collect()
     }
 
     /// Finds the pelvis, feet, hips and shoulders by name and hierarchy. Returns a message that
     /// names what is missing, for skeletons that lack a recognisable pair of legs or arms.
     pub fn key_joints(&self) -> Result<KeyJoints, String> {
-        let find_role =
-            |side: Side, role: &dyn Fn(&str) -> bool, what: &str| -> Result<usize, String> {
-                // The shallowest joint of that side whose name plays the role (`LeftHand` over `LeftHandIndex1`).
-                self.joints
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, j)| {
-                        side_of(&j.name) == Some(side) && role(&j.name.to_ascii_lowercase())
-                    })
-                    .min_by_key(|(i, _)| self.depth(*i))
-                    .map(|(i, _)| i)
-                    .ok_or_else(|| {
-                        format!(
-                            "no {side:?} {what} joint found among {}",
-                            self.joint_names().join(", ")
-                        )
-                    })
-            };
+        let find_role = |side: Side, role: &dyn Fn(&str) -> bool, what: &str| -> Result<usize, String> {
+            // The shallowest joint of that side whose name plays the role (`LeftHand` over `LeftHandIndex1`).
+            self.joints
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| side_of(&j.name) == Some(side) && role(&j.name.to_ascii_lowercase()))
+                .min_by_key(|(i, _)| self.depth(*i))
+                .map(|(i, _)| i)
+                .ok_or_else(|| format!("no {side:?} {what} joint found among {}", self.joint_names().join(", ")))
+        };
         let is_toe = |n: &str| n.contains("toe");
         let is_ankle = |n: &str| (n.contains("foot") || n.contains("ankle")) && !n.contains("toe");
-        let is_hand = |n: &str| {
-            (n.contains("hand") || n.contains("wrist"))
-                && !n.contains("index")
-                && !n.contains("thumb")
-        };
+        let is_hand =
+            |n: &str| (n.contains("hand") || n.contains("wrist")) && !n.contains("index") && !n.contains("thumb");
         let is_head = |n: &str| n.contains("head");
         let la = find_role(Side::Left, &is_ankle, "ankle/foot")?;
         let lt = find_role(Side::Left, &is_toe, "toe")?;
@@ -221,11 +192,7 @@ impl Skeleton {
     /// The deepest joint that is an ancestor of (or equal to) every joint given.
     pub fn common_ancestor(&self, joints: &[usize]) -> usize {
         let chains: Vec<Vec<usize>> = joints.iter().map(|&j| self.ancestors(j)).collect();
-        chains[0]
-            .iter()
-            .copied()
-            .find(|a| chains[1..].iter().all(|c| c.contains(a)))
-            .unwrap_or(0)
+        chains[0].iter().copied().find(|a| chains[1..].iter().all(|c| c.contains(a))).unwrap_or(0)
     }
 
     pub fn joint_names(&self) -> Vec<&str> {
@@ -244,8 +211,7 @@ pub fn side_of(name: &str) -> Option<Side> {
     }
     for (marker, side) in [('l', Side::Left), ('r', Side::Right)] {
         let sep = |c: char| c == '_' || c == '.' || c == '-' || c == ' ';
-        let ends =
-            lower.len() >= 2 && lower.ends_with(marker) && lower[..lower.len() - 1].ends_with(sep);
+        let ends = lower.len() >= 2 && lower.ends_with(marker) && lower[..lower.len() - 1].ends_with(sep);
         let starts = lower.len() >= 2 && lower.starts_with(marker) && lower[1..].starts_with(sep);
         // `LHipJoint`: a capital L or R followed by another capital.
         let bytes = name.as_bytes();
@@ -270,17 +236,12 @@ pub fn swap_side(name: &str) -> Option<String> {
             return Some(name.replacen(from, to, 1));
         }
     }
-    let (from, to) = if side == Side::Left {
-        ('L', 'R')
-    } else {
-        ('R', 'L')
-    };
+    let (from, to) = if side == Side::Left { ('L', 'R') } else { ('R', 'L') };
     let (from_l, to_l) = (from.to_ascii_lowercase(), to.to_ascii_lowercase());
     let chars: Vec<char> = name.chars().collect();
     let n = chars.len();
     let mut out = chars.clone();
-    if n >= 2 && (chars[n - 1] == from || chars[n - 1] == from_l) && !chars[n - 2].is_alphanumeric()
-    {
+    if n >= 2 && (chars[n - 1] == from || chars[n - 1] == from_l) && !chars[n - 2].is_alphanumeric() {
         out[n - 1] = if chars[n - 1] == from { to } else { to_l };
     } else if n >= 2 && (chars[0] == from || chars[0] == from_l) {
         out[0] = if chars[0] == from { to } else { to_l };
@@ -296,29 +257,13 @@ mod tests {
 
     #[test]
     fn sides_are_read_from_common_naming_schemes() {
-        for n in [
-            "LeftArm",
-            "Hand_L",
-            "l_hand",
-            "LThumb",
-            "hand.L",
-            "LHipJoint",
-            "Toes_L",
-        ] {
+        for n in ["LeftArm", "Hand_L", "l_hand", "LThumb", "hand.L", "LHipJoint", "Toes_L"] {
             assert_eq!(side_of(n), Some(Side::Left), "{n}");
         }
         for n in ["RightUpLeg", "Foot_R", "RHipJoint", "r_foot"] {
             assert_eq!(side_of(n), Some(Side::Right), "{n}");
         }
-        for n in [
-            "Hips",
-            "LowerBack",
-            "Spine1",
-            "Head",
-            "joint_Root",
-            "Neck",
-            "Chest",
-        ] {
+        for n in ["Hips", "LowerBack", "Spine1", "Head", "joint_Root", "Neck", "Chest"] {
             assert_eq!(side_of(n), None, "{n}");
         }
     }
@@ -334,14 +279,8 @@ mod tests {
 
     #[test]
     fn channels_parse_case_insensitively() {
-        assert_eq!(
-            Channel::parse("Xposition"),
-            Some(Channel::Position(Axis::X))
-        );
-        assert_eq!(
-            Channel::parse("zROTATION"),
-            Some(Channel::Rotation(Axis::Z))
-        );
+        assert_eq!(Channel::parse("Xposition"), Some(Channel::Position(Axis::X)));
+        assert_eq!(Channel::parse("zROTATION"), Some(Channel::Rotation(Axis::Z)));
         assert_eq!(Channel::parse("Wrotation"), None);
         assert_eq!(Channel::parse(""), None);
         assert_eq!(Channel::Rotation(Axis::Y).bvh_name(), "Yrotation");

@@ -1,20 +1,16 @@
-//! Synthetic skeletons and motions for the tests: a small humanoid with mixed channel layouts.
-#![allow(dead_code)]
+//! Synthetic skeletons and motions with known structure, for tests across the workspace (no
+//! real data needed): a small humanoid and a smooth, turning walk-like motion.
 
-use stylemotion_motion::geom::{Axis, Quat, Vec3};
-use stylemotion_motion::skeleton::{Channel, Joint, Skeleton};
-use stylemotion_motion::Motion;
+use crate::geom::{Axis, Quat, Vec3};
+use crate::motion::Motion;
+use crate::skeleton::{Channel, Joint, Skeleton};
 
-pub fn rot_channels(order: [Axis; 3]) -> Vec<Channel> {
+fn rot_channels(order: [Axis; 3]) -> Vec<Channel> {
     order.iter().map(|a| Channel::Rotation(*a)).collect()
 }
 
 fn pos_rot(order: [Axis; 3]) -> Vec<Channel> {
-    let mut c = vec![
-        Channel::Position(Axis::X),
-        Channel::Position(Axis::Y),
-        Channel::Position(Axis::Z),
-    ];
+    let mut c = vec![Channel::Position(Axis::X), Channel::Position(Axis::Y), Channel::Position(Axis::Z)];
     c.extend(rot_channels(order));
     c
 }
@@ -24,11 +20,7 @@ fn pos_rot(order: [Axis; 3]) -> Vec<Channel> {
 pub fn humanoid(order: [Axis; 3]) -> Skeleton {
     let mut joints: Vec<Joint> = Vec::new();
     let mut add = |name: &str, parent: Option<usize>, offset: [f64; 3], end: Option<[f64; 3]>| {
-        let channels = if parent.is_none() {
-            pos_rot(order)
-        } else {
-            rot_channels(order)
-        };
+        let channels = if parent.is_none() { pos_rot(order) } else { rot_channels(order) };
         joints.push(Joint {
             name: name.into(),
             parent,
@@ -40,48 +32,18 @@ pub fn humanoid(order: [Axis; 3]) -> Skeleton {
     };
     let hips = add("Hips", None, [0.0, 0.0, 0.0], None);
     let spine = add("Spine", Some(hips), [0.0, 10.0, 0.0], None);
-    add(
-        "Head",
-        Some(spine),
-        [0.0, 40.0, 0.0],
-        Some([0.0, 15.0, 0.0]),
-    );
+    add("Head", Some(spine), [0.0, 40.0, 0.0], Some([0.0, 15.0, 0.0]));
     // Parents first and depth first, as a BVH file lists joints: arms under the spine, then legs.
     for (side, sx) in [("Left", 1.0), ("Right", -1.0)] {
-        let arm = add(
-            &format!("{side}Arm"),
-            Some(spine),
-            [sx * 18.0, 35.0, 0.0],
-            None,
-        );
-        let fore = add(
-            &format!("{side}ForeArm"),
-            Some(arm),
-            [sx * 28.0, 0.0, 0.0],
-            None,
-        );
-        add(
-            &format!("{side}Hand"),
-            Some(fore),
-            [sx * 25.0, 0.0, 0.0],
-            Some([sx * 8.0, 0.0, 0.0]),
-        );
+        let arm = add(&format!("{side}Arm"), Some(spine), [sx * 18.0, 35.0, 0.0], None);
+        let fore = add(&format!("{side}ForeArm"), Some(arm), [sx * 28.0, 0.0, 0.0], None);
+        add(&format!("{side}Hand"), Some(fore), [sx * 25.0, 0.0, 0.0], Some([sx * 8.0, 0.0, 0.0]));
     }
     for (side, sx) in [("Left", 1.0), ("Right", -1.0)] {
-        let up = add(
-            &format!("{side}UpLeg"),
-            Some(hips),
-            [sx * 10.0, -5.0, 0.0],
-            None,
-        );
+        let up = add(&format!("{side}UpLeg"), Some(hips), [sx * 10.0, -5.0, 0.0], None);
         let leg = add(&format!("{side}Leg"), Some(up), [0.0, -40.0, 0.0], None);
         let foot = add(&format!("{side}Foot"), Some(leg), [0.0, -40.0, 0.0], None);
-        add(
-            &format!("{side}ToeBase"),
-            Some(foot),
-            [0.0, -5.0, 12.0],
-            Some([0.0, 0.0, 5.0]),
-        );
+        add(&format!("{side}ToeBase"), Some(foot), [0.0, -5.0, 12.0], Some([0.0, 0.0, 5.0]));
     }
     Skeleton { joints }
 }
@@ -107,9 +69,7 @@ impl Rng {
 pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> Motion {
     let mut rng = Rng(seed);
     let n = skeleton.len();
-    let params: Vec<[f64; 6]> = (0..n)
-        .map(|_| std::array::from_fn(|_| rng.uniform(-1.0, 1.0)))
-        .collect();
+    let params: Vec<[f64; 6]> = (0..n).map(|_| std::array::from_fn(|_| rng.uniform(-1.0, 1.0))).collect();
     let mut m = Motion::rest(skeleton, frames, 1.0 / fps);
     for f in 0..frames {
         let t = f as f64 / fps;
@@ -125,11 +85,7 @@ pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> M
         // The root walks forward along a curve and turns slowly; its height bobs.
         let heading = 0.4 * t;
         m.rotations[f * n] = Quat::from_axis_angle(Vec3::Y, heading) * m.rotations[f * n];
-        m.translations[f * n] = Vec3::new(
-            50.0 * (0.3 * t).sin(),
-            90.0 + 2.0 * (6.0 * t).sin(),
-            100.0 * t,
-        );
+        m.translations[f * n] = Vec3::new(50.0 * (0.3 * t).sin(), 90.0 + 2.0 * (6.0 * t).sin(), 100.0 * t);
     }
     m
 }

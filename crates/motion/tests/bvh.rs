@@ -1,14 +1,12 @@
 //! BVH reading and writing: exact round trips, every layout, and clear errors on bad input.
 
-mod common;
-
 use std::path::Path;
 
-use common::{humanoid, wavy_motion};
 use proptest::prelude::*;
 use stylemotion_motion::bvh::{parse_bvh, to_bvh_string};
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::{max_position_error, world_positions};
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
 use stylemotion_motion::{Bvh, Motion};
 
 const ORDERS: [[Axis; 3]; 6] = [
@@ -87,9 +85,7 @@ fn parses_a_small_file_with_end_sites_and_mixed_layouts() {
     // Frame 0: the spine is rotated, but its own position is just the root + offset.
     assert!((p[1].y() - 100.0).abs() < 1e-9);
     // Tabs, braces on the joint line and lower-case keywords parse the same.
-    let compact = SMALL
-        .replace("  ", "\t")
-        .replace("ROOT Hips\n{", "root Hips {");
+    let compact = SMALL.replace("  ", "\t").replace("ROOT Hips\n{", "root Hips {");
     assert_eq!(parse(&compact).unwrap(), bvh);
 }
 
@@ -110,49 +106,26 @@ fn truncated_files_name_the_last_line() {
     // Cut after the first frame row: the header promised two.
     let cut = lines[..19].join("\n");
     let e = error_of(&cut);
-    assert!(
-        e.starts_with("test.bvh:19: ") && e.contains("found only 1"),
-        "{e}"
-    );
+    assert!(e.starts_with("test.bvh:19: ") && e.contains("found only 1"), "{e}");
     // Cut inside the hierarchy.
     let cut = lines[..8].join("\n");
     let e = error_of(&cut);
-    assert!(
-        e.starts_with("test.bvh:8: ") && e.contains("ends early"),
-        "{e}"
-    );
+    assert!(e.starts_with("test.bvh:8: ") && e.contains("ends early"), "{e}");
 }
 
 #[test]
 fn garbled_values_name_their_line() {
     let e = error_of(&SMALL.replace("1 90 0 0 0 0 0 45 0", "1 90 0 zero 0 0 0 45 0"));
-    assert!(
-        e.starts_with("test.bvh:20: ") && e.contains("`zero`"),
-        "{e}"
-    );
+    assert!(e.starts_with("test.bvh:20: ") && e.contains("`zero`"), "{e}");
     let e = error_of(&SMALL.replace("1 90 0 0 0 0 0 45 0", "1 90 0 0 0 0 0 45"));
-    assert!(
-        e.starts_with("test.bvh:20: ") && e.contains("8 values, expected 9"),
-        "{e}"
-    );
+    assert!(e.starts_with("test.bvh:20: ") && e.contains("8 values, expected 9"), "{e}");
     let e = error_of(&SMALL.replace("OFFSET 0 10 0", "OFFSET 0 nan 0"));
     assert!(e.starts_with("test.bvh:8: "), "{e}");
-    let e = error_of(&SMALL.replace(
-        "Zrotation Xrotation Yrotation\n    End",
-        "Zrotation Xrotation Wrotation\n    End",
-    ));
-    assert!(
-        e.starts_with("test.bvh:9: ") && e.contains("Wrotation"),
-        "{e}"
-    );
-    let e = error_of(&SMALL.replace(
-        "CHANNELS 3 Zrotation Xrotation Yrotation",
-        "CHANNELS 2 Zrotation Xrotation",
-    ));
-    assert!(
-        e.starts_with("test.bvh:9: ") && e.contains("2 rotation channels"),
-        "{e}"
-    );
+    let e =
+        error_of(&SMALL.replace("Zrotation Xrotation Yrotation\n    End", "Zrotation Xrotation Wrotation\n    End"));
+    assert!(e.starts_with("test.bvh:9: ") && e.contains("Wrotation"), "{e}");
+    let e = error_of(&SMALL.replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 2 Zrotation Xrotation"));
+    assert!(e.starts_with("test.bvh:9: ") && e.contains("2 rotation channels"), "{e}");
     let e = error_of(&SMALL.replace("Frame Time: 0.0083333", "Frame Time: -1"));
     assert!(e.starts_with("test.bvh:18: "), "{e}");
 }
@@ -160,11 +133,7 @@ fn garbled_values_name_their_line() {
 #[test]
 fn missing_files_are_reported_with_their_path() {
     let e = stylemotion_motion::read_bvh(Path::new("/no/such/clip.bvh")).unwrap_err();
-    assert!(
-        e.to_string()
-            .starts_with("/no/such/clip.bvh: cannot read file"),
-        "{e}"
-    );
+    assert!(e.to_string().starts_with("/no/such/clip.bvh: cannot read file"), "{e}");
 }
 
 proptest! {

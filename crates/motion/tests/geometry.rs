@@ -1,12 +1,10 @@
 //! Forward kinematics, resampling and mirroring on synthetic skeletons with known answers.
 
-mod common;
-
-use common::{humanoid, wavy_motion};
 use stylemotion_motion::geom::{Axis, Quat, Vec3};
 use stylemotion_motion::kinematics::{max_position_error, world_positions, world_transforms};
 use stylemotion_motion::mirror::{mirror, unpaired_joints};
 use stylemotion_motion::resample::resample;
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
 use stylemotion_motion::Motion;
 
 const ZXY: [Axis; 3] = [Axis::Z, Axis::X, Axis::Y];
@@ -60,11 +58,7 @@ fn resampling_up_interpolates_rotations_on_the_sphere() {
     assert_eq!(r.frames(), 3);
     // The midpoint rotation is the half angle (a per-Euler-channel average would be too, for one
     // axis; two axes below show the difference).
-    assert!(
-        r.rotation(1, 3)
-            .angle_to(Quat::from_axis_angle(Vec3::X, 0.6))
-            < 1e-9
-    );
+    assert!(r.rotation(1, 3).angle_to(Quat::from_axis_angle(Vec3::X, 0.6)) < 1e-9);
     assert!((r.translation(1, 0) - Vec3::new(5.0, 0.0, 0.0)).norm() < 1e-12);
     // A rotation about a tilted axis stays on that axis at the midpoint.
     let axis = Vec3::new(1.0, 1.0, 0.0);
@@ -86,21 +80,14 @@ fn mirrored_positions_are_reflected_and_sides_swapped() {
         for j in 0..n {
             let expect = p[f * n + j];
             let got = q[f * n + pair[j]];
-            assert!(
-                (got - Vec3::new(-expect.x(), expect.y(), expect.z())).norm() < 1e-9,
-                "frame {f} joint {j}"
-            );
+            assert!((got - Vec3::new(-expect.x(), expect.y(), expect.z())).norm() < 1e-9, "frame {f} joint {j}");
         }
     }
 }
 
 #[test]
 fn mirroring_twice_is_identity() {
-    for order in [
-        ZXY,
-        [Axis::X, Axis::Y, Axis::Z],
-        [Axis::Y, Axis::Z, Axis::X],
-    ] {
+    for order in [ZXY, [Axis::X, Axis::Y, Axis::Z], [Axis::Y, Axis::Z, Axis::X]] {
         let sk = humanoid(order);
         let m = wavy_motion(&sk, 25, 30.0, 11);
         let back = mirror(&mirror(&m));

@@ -43,11 +43,7 @@ pub struct BvhError {
 
 impl BvhError {
     pub fn new(path: &Path, line: Option<usize>, message: impl Into<String>) -> Self {
-        BvhError {
-            path: path.to_path_buf(),
-            line,
-            message: message.into(),
-        }
+        BvhError { path: path.to_path_buf(), line, message: message.into() }
     }
 }
 

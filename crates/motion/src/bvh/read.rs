@@ -9,18 +9,13 @@ use crate::skeleton::{Channel, Joint, Skeleton};
 
 /// Reads and parses a BVH file.
 pub fn read_bvh(path: &Path) -> Result<Bvh, BvhError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| BvhError::new(path, None, format!("cannot read file: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| BvhError::new(path, None, format!("cannot read file: {e}")))?;
     parse_bvh(&String::from_utf8_lossy(&bytes), path)
 }
 
 /// Parses BVH text; `source` is used in error messages.
 pub fn parse_bvh(text: &str, source: &Path) -> Result<Bvh, BvhError> {
-    let mut lines = Lines {
-        iter: text.lines().enumerate(),
-        source,
-        last_line: 0,
-    };
+    let mut lines = Lines { iter: text.lines().enumerate(), source, last_line: 0 };
     let skeleton = parse_hierarchy(&mut lines)?;
     parse_motion(&mut lines, skeleton)
 }
@@ -48,10 +43,7 @@ impl<'a, I: Iterator<Item = (usize, &'a str)>> Lines<'a, I> {
     }
 
     fn eof(&self, what: &str) -> BvhError {
-        self.err(
-            self.last_line.max(1),
-            format!("file ends early: expected {what}"),
-        )
+        self.err(self.last_line.max(1), format!("file ends early: expected {what}"))
     }
 }
 
@@ -90,8 +82,7 @@ impl<'a, I: Iterator<Item = (usize, &'a str)>> Tokens<'a, '_, I> {
     fn next(&mut self, what: &str) -> Result<(usize, &'a str), BvhError> {
         while self.pending.is_empty() {
             let (n, line) = self.lines.next_line().ok_or_else(|| self.lines.eof(what))?;
-            self.pending
-                .extend(tokens(line).into_iter().map(|t| (n, t)));
+            self.pending.extend(tokens(line).into_iter().map(|t| (n, t)));
         }
         Ok(self.pending.pop_front().expect("pending is non-empty"))
     }
@@ -112,11 +103,7 @@ impl<'a, I: Iterator<Item = (usize, &'a str)>> Tokens<'a, '_, I> {
 
     fn offset(&mut self) -> Result<Vec3, BvhError> {
         self.expect("OFFSET")?;
-        Ok(Vec3::new(
-            self.number("offset x")?,
-            self.number("offset y")?,
-            self.number("offset z")?,
-        ))
+        Ok(Vec3::new(self.number("offset x")?, self.number("offset y")?, self.number("offset z")?))
     }
 }
 
@@ -129,38 +116,22 @@ fn parse_finite(t: &str) -> Option<f64> {
 const MAX_JOINTS: usize = 10_000;
 const MAX_CHANNELS_PER_JOINT: usize = 64;
 
-fn parse_hierarchy<'a, I: Iterator<Item = (usize, &'a str)>>(
-    lines: &mut Lines<'a, I>,
-) -> Result<Skeleton, BvhError> {
-    let mut toks = Tokens {
-        lines,
-        pending: Default::default(),
-    };
+fn parse_hierarchy<'a, I: Iterator<Item = (usize, &'a str)>>(lines: &mut Lines<'a, I>) -> Result<Skeleton, BvhError> {
+    let mut toks = Tokens { lines, pending: Default::default() };
     toks.expect("HIERARCHY")?;
     let (n, root) = toks.next("`ROOT`")?;
     if !root.eq_ignore_ascii_case("ROOT") {
-        return Err(toks
-            .lines
-            .err(n, format!("expected `ROOT`, found `{root}`")));
+        return Err(toks.lines.err(n, format!("expected `ROOT`, found `{root}`")));
     }
     let mut joints: Vec<Joint> = Vec::new();
     parse_joint(&mut toks, &mut joints, None)?;
     let (n, t) = toks.next("`MOTION`")?;
     if !t.eq_ignore_ascii_case("MOTION") {
-        let hint = if t.eq_ignore_ascii_case("ROOT") {
-            " (a file with several ROOTs is not supported)"
-        } else {
-            ""
-        };
-        return Err(toks.lines.err(
-            n,
-            format!("expected `MOTION` after the hierarchy, found `{t}`{hint}"),
-        ));
+        let hint = if t.eq_ignore_ascii_case("ROOT") { " (a file with several ROOTs is not supported)" } else { "" };
+        return Err(toks.lines.err(n, format!("expected `MOTION` after the hierarchy, found `{t}`{hint}")));
     }
     if let Some((n, t)) = toks.pending.pop_front() {
-        return Err(toks
-            .lines
-            .err(n, format!("unexpected `{t}` after `MOTION`")));
+        return Err(toks.lines.err(n, format!("unexpected `{t}` after `MOTION`")));
     }
     Ok(Skeleton { joints })
 }
@@ -179,52 +150,32 @@ fn parse_joint<'a, I: Iterator<Item = (usize, &'a str)>>(
         return Err(toks.lines.err(n, format!("more than {MAX_JOINTS} joints")));
     }
     if joints.iter().any(|j| j.name == name) {
-        return Err(toks
-            .lines
-            .err(n, format!("joint name `{name}` is used twice")));
+        return Err(toks.lines.err(n, format!("joint name `{name}` is used twice")));
     }
     toks.expect("{")?;
     let offset = toks.offset()?;
     let channel_line = toks.expect("CHANNELS")?;
     let (cn, count) = toks.next("the channel count")?;
-    let count: usize = count
-        .parse()
-        .ok()
-        .filter(|c| *c <= MAX_CHANNELS_PER_JOINT)
-        .ok_or_else(|| {
-            toks.lines.err(
-                cn,
-                format!("expected a channel count (0..={MAX_CHANNELS_PER_JOINT}), found `{count}`"),
-            )
-        })?;
+    let count: usize = count.parse().ok().filter(|c| *c <= MAX_CHANNELS_PER_JOINT).ok_or_else(|| {
+        toks.lines.err(cn, format!("expected a channel count (0..={MAX_CHANNELS_PER_JOINT}), found `{count}`"))
+    })?;
     let mut channels = Vec::with_capacity(count);
     for _ in 0..count {
         let (n, c) = toks.next("a channel name")?;
-        let ch =
-            Channel::parse(c).ok_or_else(|| toks.lines.err(n, format!("unknown channel `{c}`")))?;
+        let ch = Channel::parse(c).ok_or_else(|| toks.lines.err(n, format!("unknown channel `{c}`")))?;
         if channels.contains(&ch) {
-            return Err(toks
-                .lines
-                .err(n, format!("channel `{c}` appears twice for joint `{name}`")));
+            return Err(toks.lines.err(n, format!("channel `{c}` appears twice for joint `{name}`")));
         }
         channels.push(ch);
     }
-    let joint = Joint {
-        name: name.to_string(),
-        parent,
-        offset,
-        channels,
-        end_sites: Vec::new(),
-    };
-    let rotations = joint
-        .channels
-        .iter()
-        .filter(|c| matches!(c, Channel::Rotation(_)))
-        .count();
+    let joint = Joint { name: name.to_string(), parent, offset, channels, end_sites: Vec::new() };
+    let rotations = joint.channels.iter().filter(|c| matches!(c, Channel::Rotation(_))).count();
     if rotations != 0 && rotations != 3 {
         return Err(toks.lines.err(
             channel_line,
-            format!("joint `{name}` has {rotations} rotation channels; stylemotion needs 0 or 3 (X, Y and Z in any order)"),
+            format!(
+                "joint `{name}` has {rotations} rotation channels; stylemotion needs 0 or 3 (X, Y and Z in any order)"
+            ),
         ));
     }
     let index = joints.len();
@@ -241,12 +192,7 @@ fn parse_joint<'a, I: Iterator<Item = (usize, &'a str)>>(
                 joints[index].end_sites.push(end);
             }
             "}" => return Ok(()),
-            _ => {
-                return Err(toks.lines.err(
-                    n,
-                    format!("expected `JOINT`, `End Site` or `}}`, found `{t}`"),
-                ))
-            }
+            _ => return Err(toks.lines.err(n, format!("expected `JOINT`, `End Site` or `}}`, found `{t}`"))),
         }
     }
 }
@@ -256,9 +202,7 @@ fn parse_motion<'a, I: Iterator<Item = (usize, &'a str)>>(
     skeleton: Skeleton,
 ) -> Result<Bvh, BvhError> {
     let header = |lines: &mut Lines<'a, I>, key: &str| -> Result<(usize, &'a str), BvhError> {
-        let (n, line) = lines
-            .next_line()
-            .ok_or_else(|| lines.eof(&format!("`{key}`")))?;
+        let (n, line) = lines.next_line().ok_or_else(|| lines.eof(&format!("`{key}`")))?;
         let lower = line.to_ascii_lowercase();
         let key_lower = key.to_ascii_lowercase();
         if !lower.starts_with(&key_lower) {
@@ -267,53 +211,34 @@ fn parse_motion<'a, I: Iterator<Item = (usize, &'a str)>>(
         Ok((n, line[key.len()..].trim()))
     };
     let (n, frames) = header(lines, "Frames:")?;
-    let frames: usize = frames
-        .parse()
-        .map_err(|_| lines.err(n, format!("expected a frame count, found `{frames}`")))?;
+    let frames: usize =
+        frames.parse().map_err(|_| lines.err(n, format!("expected a frame count, found `{frames}`")))?;
     let (n, ft) = header(lines, "Frame Time:")?;
-    let frame_time = parse_finite(ft).filter(|t| *t > 0.0).ok_or_else(|| {
-        lines.err(
-            n,
-            format!("expected a positive frame time in seconds, found `{ft}`"),
-        )
-    })?;
+    let frame_time = parse_finite(ft)
+        .filter(|t| *t > 0.0)
+        .ok_or_else(|| lines.err(n, format!("expected a positive frame time in seconds, found `{ft}`")))?;
     let per_frame = skeleton.channel_count();
     // Do not trust the header's frame count for the allocation: a corrupt one could ask for terabytes.
     let mut values = Vec::with_capacity(per_frame.saturating_mul(frames.min(100_000)));
     for f in 0..frames {
-        let (n, line) = lines.next_line().ok_or_else(|| {
-            lines.eof(&format!(
-                "{frames} frames (the header's count), found only {f}"
-            ))
-        })?;
+        let (n, line) = lines
+            .next_line()
+            .ok_or_else(|| lines.eof(&format!("{frames} frames (the header's count), found only {f}")))?;
         let before = values.len();
         for tok in line.split_whitespace() {
-            let v = parse_finite(tok)
-                .ok_or_else(|| lines.err(n, format!("expected a number, found `{tok}`")))?;
+            let v = parse_finite(tok).ok_or_else(|| lines.err(n, format!("expected a number, found `{tok}`")))?;
             values.push(v);
         }
         let found = values.len() - before;
         if found != per_frame {
-            return Err(lines.err(
-                n,
-                format!(
-                    "frame {} has {found} values, expected {per_frame} (one per channel)",
-                    f + 1
-                ),
-            ));
+            return Err(
+                lines.err(n, format!("frame {} has {found} values, expected {per_frame} (one per channel)", f + 1))
+            );
         }
     }
     if let Some((n, line)) = lines.next_line() {
         let preview: String = line.chars().take(40).collect();
-        return Err(lines.err(
-            n,
-            format!("more data after the {frames} frames that the header announces: `{preview}`"),
-        ));
+        return Err(lines.err(n, format!("more data after the {frames} frames that the header announces: `{preview}`")));
     }
-    Ok(Bvh {
-        skeleton,
-        frame_time,
-        frames,
-        values,
-    })
+    Ok(Bvh { skeleton, frame_time, frames, values })
 }

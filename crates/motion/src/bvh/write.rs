@@ -34,10 +34,8 @@ pub fn to_bvh_string(bvh: &Bvh) -> String {
         starts.push(acc);
         acc += j.channels.len();
     }
-    let columns: Vec<usize> = depth_first(sk)
-        .into_iter()
-        .flat_map(|j| starts[j]..starts[j] + sk.joints[j].channels.len())
-        .collect();
+    let columns: Vec<usize> =
+        depth_first(sk).into_iter().flat_map(|j| starts[j]..starts[j] + sk.joints[j].channels.len()).collect();
     for f in 0..bvh.frames {
         let row = &bvh.values[f * acc..(f + 1) * acc];
         for (i, &c) in columns.iter().enumerate() {
@@ -68,11 +66,7 @@ fn depth_first(sk: &Skeleton) -> Vec<usize> {
 fn write_joint(out: &mut String, skeleton: &Skeleton, j: usize, depth: usize) {
     let joint = &skeleton.joints[j];
     let pad = "\t".repeat(depth);
-    let keyword = if joint.parent.is_none() {
-        "ROOT"
-    } else {
-        "JOINT"
-    };
+    let keyword = if joint.parent.is_none() { "ROOT" } else { "JOINT" };
     let _ = writeln!(out, "{pad}{keyword} {}", joint.name);
     let _ = writeln!(out, "{pad}{{");
     let _ = writeln!(out, "{pad}\tOFFSET {}", vec3(joint.offset));

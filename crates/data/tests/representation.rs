@@ -1,0 +1,80 @@
+//! The representation on synthetic clips: exact round trips, independence from facing and
+//! position, and decoding of non-rotation inputs.
+
+use stylemotion_data::check::round_trip;
+use stylemotion_data::representation::{decode, encode, EncodeSettings, Start};
+use stylemotion_data::rig::Rig;
+use stylemotion_motion::geom::Axis;
+use stylemotion_motion::kinematics::{max_position_error, world_positions};
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::{Motion, Quat, Vec3};
+
+fn clip() -> Motion {
+    wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 90, 30.0, 4)
+}
+
+#[test]
+fn decode_inverts_encode_exactly() {
+    let m = clip();
+    let rt = round_trip(&m, Some(100.0), &EncodeSettings::default()).unwrap();
+    assert_eq!(rt.frames, 90);
+    assert!(rt.max_joint_error_mm < 1e-3, "{rt:?}");
+    assert!(rt.root_drift_mm < 1e-3, "{rt:?}");
+}
+
+/// The same clip turned to face another way and moved elsewhere.
+fn turned_and_moved(m: &Motion, yaw: f64, shift: Vec3) -> Motion {
+    let mut out = m.clone();
+    let q = Quat::from_axis_angle(Vec3::Y, yaw);
+    let n = m.skeleton.len();
+    for f in 0..m.frames() {
+        out.rotations[f * n] = q * m.rotations[f * n];
+        out.translations[f * n] = q.rotate(m.translations[f * n]) + shift;
+    }
+    out
+}
+
+#[test]
+fn features_do_not_depend_on_facing_or_position() {
+    let m = clip();
+    let rig = Rig::from_motion(&m, Some(100.0)).unwrap();
+    let s = EncodeSettings::default();
+    let a = encode(&m, &rig, &s).unwrap();
+    let b = encode(&turned_and_moved(&m, 2.1, Vec3::new(300.0, 0.0, -50.0)), &rig, &s).unwrap();
+    let diff = a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(diff < 1e-9, "features differ by {diff}");
+    assert!((b.start.x - a.start.x).abs() > 1.0, "the start carries the placement");
+    // Decoding b's features from a's start gives a back.
+    let back = decode(&b.values, &rig, a.start, 30.0);
+    let err = max_position_error(&world_positions(&m), &world_positions(&back));
+    assert!(err < 1e-6, "{err}");
+}
+
+#[test]
+fn decode_orthonormalises_noisy_rotation_channels() {
+    let m = clip();
+    let rig = Rig::from_motion(&m, Some(100.0)).unwrap();
+    let mut enc = encode(&m, &rig, &EncodeSettings::default()).unwrap();
+    let w = enc.layout.width();
+    for f in 0..enc.frames {
+        for c in 0..enc.layout.rotations {
+            enc.values[f * w + c] *= 1.0 + 0.01 * ((f * 7 + c) % 5) as f64;
+        }
+    }
+    let out = decode(&enc.values, &rig, Start::default(), 30.0);
+    for q in &out.rotations {
+        let norm = (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z).sqrt();
+        assert!((norm - 1.0).abs() < 1e-9);
+    }
+    assert_eq!(out.frames(), 90);
+}
+
+#[test]
+fn other_skeletons_are_refused() {
+    let m = clip();
+    let rig = Rig::from_motion(&m, Some(100.0)).unwrap();
+    let mut other = m.clone();
+    other.skeleton.joints[3].name = "Renamed".into();
+    let e = encode(&other, &rig, &EncodeSettings::default()).unwrap_err();
+    assert!(e.contains("skeleton differs"), "{e}");
+}
