@@ -1,19 +1,29 @@
 //! Measures parameter counts and the time of one full training step (D step + G step + EMA)
 //! on synthetic data: `cargo run --release -p stylemotion-model --example bench_step -- cpu 128 5`.
-//! Arguments: preset (tiny, cpu, paper), batch size, timed steps; Bandai-Namco sizes
-//! (126 rotation channels, 32 frames) with 10 contents and 17 styles.
+//! Arguments: preset (tiny, cpu, paper), batch size, timed steps, then any of the flags
+//! `weighted` (ᾱ_t weighting), `matched` (matched physical form), `ddpm`, `findlay`.
+//! Bandai-Namco sizes: 126 rotation channels, 32 frames, 10 contents, 17 styles.
 
 use std::time::Instant;
 
 use burn::prelude::*;
-use stylemotion_model::{Batch, ModelConfig, SplitMix64, Trainer};
+use stylemotion_model::{Batch, ModelConfig, PhysicalForm, SplitMix64, Trainer, Variant};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let preset = args.get(1).map_or("tiny", String::as_str);
     let batch_size: usize = args.get(2).map_or(16, |s| s.parse().expect("batch size"));
     let steps: usize = args.get(3).map_or(5, |s| s.parse().expect("steps"));
-    let config = ModelConfig::preset(preset, 126, 10, 17).expect("preset");
+    let mut config = ModelConfig::preset(preset, 126, 10, 17).expect("preset");
+    for flag in args.iter().skip(4) {
+        match flag.as_str() {
+            "weighted" => config.train.alpha_bar_weighting = true,
+            "matched" => config.physical_form = PhysicalForm::Matched,
+            "ddpm" => config = config.with_variant(Variant::Ddpm),
+            "findlay" => config = config.with_variant(Variant::Findlay),
+            other => panic!("unknown flag {other}"),
+        }
+    }
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(&config, &device, 1);
     println!(

@@ -17,6 +17,7 @@
 //! - [`losses`]: each term of paper eq. 11 (element means).
 //! - [`ema`]: [`Ema`], the warm-up EMA of the weights, and [`init_params`].
 //! - [`step`]: [`Trainer`] and [`Batch`]: one D step + one G step, with condition dropout.
+//! - [`backend`]: the device by name (`flex`, `wgpu`, `cuda`).
 //! - [`io`]: model files (JSON header with config and format version + burnpack weights).
 //!
 //! ```no_run
@@ -35,11 +36,27 @@
 //! println!("{losses:?}");
 //! ```
 //!
+//! ## Choices made here (where the paper and the design notes are silent)
+//!
+//! - Losses are element means (see [`losses`]); ᾱ_t weighting of the physical and adversarial
+//!   terms is a per-sample weighted mean, `Σ ᾱ_b L_b / Σ ᾱ_b`, off by default. Without it the
+//!   literal physical terms are dominated by large t: x̂0 − x0 = −√((1−ᾱ)/ᾱ)(ε̂ − ε), so an
+//!   error in ε̂ is amplified up to ~157× at t = 999 (the benchmark example prints the terms).
+//! - Conditioning: time MLP + content row + style row, then SiLU, into every residual block as
+//!   GroupNorm scale and shift.
+//! - The discriminator is unconditional (it judges whether x, r and f fit together) and has no
+//!   normalisation layers.
+//! - Baselines (`ddpm`, `findlay`) have no root/contact heads; they diffuse rotations, root and
+//!   contacts (mapped to ±1) together, so they still generate whole clips for evaluation.
+//! - The `findlay` network is the same U-Net code at half width, two levels, one block per level
+//!   and no attention (the paper gives no sizes; its authors' code is not public).
+//!
 //! Seeding: burn creates parameters lazily. [`Trainer::new`] seeds the device, builds the
 //! model, initialises its parameters ([`init_params`]), then builds the discriminator, so the
 //! init depends only on the seed.
 
 pub mod attention;
+pub mod backend;
 pub mod blocks;
 pub mod config;
 pub mod diffusion;

@@ -173,6 +173,49 @@ fn the_disc_step_leaves_the_generator_unchanged_and_vice_versa() {
     assert!(params(trainer.ema.module()) != model_before);
 }
 
+#[test]
+fn the_disc_loss_sends_no_gradient_to_the_generator() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let trainer = Trainer::new(&config, &device, 3);
+    let batch = batch(&config, 2, 32, 1, &device);
+    let prediction = trainer.predict(&batch, &batch.content, &batch.style);
+    let disc = trainer.disc.as_ref().unwrap();
+    let real = Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()], 1);
+    let loss = crate::losses::discriminator_loss(disc.forward(real), disc.forward(prediction.fake.detach()));
+    let grads = loss.backward();
+
+    struct Count<'a>(&'a burn::tensor::Gradients, usize, usize);
+    impl ModuleVisitor for Count<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            match param.val().grad(self.0) {
+                Some(_) => self.1 += 1,
+                None => self.2 += 1,
+            }
+        }
+    }
+    let mut generator = Count(&grads, 0, 0);
+    trainer.model.visit(&mut generator);
+    assert_eq!(generator.1, 0, "generator parameters got gradients from the D loss");
+    let mut critic = Count(&grads, 0, 0);
+    disc.visit(&mut critic);
+    assert_eq!(critic.2, 0, "some discriminator parameters got no gradient");
+}
+
+#[test]
+#[should_panic(expected = "batch: eps is [4, 12, 32], expected [4, 20, 32]")]
+fn batches_that_do_not_fit_the_config_are_refused() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let full = tiny();
+    let ddpm = tiny().with_variant(Variant::Ddpm);
+    let trainer = Trainer::new(&ddpm, &device, 1);
+    // ε drawn for the full model's 12 diffused channels, not the baseline's 20.
+    let b = batch(&full, 4, 32, 1, &device);
+    trainer.predict(&b, &b.content, &b.style);
+}
+
 fn losses_with(config: &ModelConfig) -> StepLosses {
     let device = autodiff();
     let mut trainer = Trainer::new(config, &device, 5);

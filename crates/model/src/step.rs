@@ -62,6 +62,26 @@ impl Batch {
     }
 }
 
+impl Batch {
+    /// Panics with a clear message when the batch does not fit the config.
+    pub fn check(&self, config: &ModelConfig) {
+        let [b, c, frames] = self.x0.dims();
+        let want = |name: &str, got: [usize; 3], channels: usize| {
+            assert!(got == [b, channels, frames], "batch: {name} is {got:?}, expected [{b}, {channels}, {frames}]");
+        };
+        assert_eq!(c, config.n_rot, "batch: x0 has {c} channels, config n_rot is {}", config.n_rot);
+        want("root", self.root.dims(), config.n_root);
+        want("contacts", self.contacts.dims(), config.n_contact);
+        want("eps", self.eps.dims(), config.diffused_channels());
+        for (name, labels) in [("content", &self.content), ("style", &self.style), ("t", &self.t)] {
+            assert_eq!(labels.len(), b, "batch: {} {name} values for {b} windows", labels.len());
+        }
+        assert!(self.content.iter().all(|&c| c < config.n_contents), "batch: content label out of range");
+        assert!(self.style.iter().all(|&s| s < config.n_styles), "batch: style label out of range");
+        assert!(self.t.iter().all(|&t| t < config.diffusion.steps), "batch: t out of range");
+    }
+}
+
 /// Every term of one step as f32 for logging; a term that is switched off is 0.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepLosses {
@@ -140,6 +160,7 @@ impl Trainer {
     /// The generator's forward pass on `batch` with the given (already dropped-out) labels.
     pub fn predict(&self, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
         let cfg = &self.config;
+        batch.check(cfg);
         let device = batch.x0.device();
         let ints = |v: &[usize]| {
             let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();

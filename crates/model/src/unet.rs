@@ -68,7 +68,7 @@ pub struct Model {
 
 impl Model {
     /// Builds the network the config's variant trains. Parameters are initialised lazily by
-    /// burn; call [`crate::materialize`] right after seeding for a reproducible init.
+    /// burn; call [`crate::init_params`] right after seeding for a reproducible init.
     ///
     /// Panics if the config is invalid (`ModelConfig::validate` says why).
     pub fn new(config: &ModelConfig, device: &Device) -> Self {
