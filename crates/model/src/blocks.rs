@@ -117,3 +117,29 @@ impl Head {
         self.conv2.forward(silu(h))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{autodiff, floats, t3};
+
+    #[test]
+    fn nearest_upsampling_repeats_each_frame() {
+        let d = autodiff();
+        let x = t3(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [1, 2, 3], &d);
+        let up = floats(upsample_nearest2(x));
+        assert_eq!(up, [1.0, 1.0, 2.0, 2.0, 3.0, 3.0, 4.0, 4.0, 5.0, 5.0, 6.0, 6.0]);
+    }
+
+    #[test]
+    fn down_and_up_sampling_lengths() {
+        let d = autodiff();
+        let x = Tensor::<3>::zeros([2, 8, 32], &d);
+        let down = Downsample::new(8, &d).forward(x.clone());
+        assert_eq!(down.dims(), [2, 8, 16]);
+        assert_eq!(Upsample::new(8, &d).forward(down).dims(), [2, 8, 32]);
+        let block = ResBlock::new(8, 16, 12, 4, &d);
+        let out = block.forward(x, Tensor::zeros([2, 12], &d));
+        assert_eq!(out.dims(), [2, 16, 32]);
+    }
+}

@@ -353,6 +353,20 @@ impl ModelConfig {
         Ok(config)
     }
 
+    /// Reads and validates a TOML config file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ModelError::Io { path: path.display().to_string(), source })?;
+        Self::from_toml(&text)
+            .map_err(|e| ModelError::File { path: path.display().to_string(), message: e.to_string() })
+    }
+
+    /// Writes the config as TOML.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), ModelError> {
+        std::fs::write(path, self.to_toml())
+            .map_err(|source| ModelError::Io { path: path.display().to_string(), source })
+    }
+
     /// Field-by-field differences, as `path: ours != theirs` lines (empty when equal).
     pub fn diff(&self, other: &Self) -> Vec<String> {
         let a = serde_json::to_value(self).expect("serialisable");
@@ -399,6 +413,18 @@ mod tests {
             }
         }
         assert!(ModelConfig::preset("huge", 126, 10, 17).is_err());
+    }
+
+    #[test]
+    fn toml_files() {
+        let path = std::env::temp_dir().join(format!("stylemotion-config-{}.toml", std::process::id()));
+        let c = ModelConfig::paper(126, 10, 17).with_variant(Variant::Findlay);
+        c.save(&path).unwrap();
+        assert_eq!(ModelConfig::load(&path).unwrap(), c);
+        std::fs::write(&path, "n_rot = 3").unwrap();
+        let err = ModelConfig::load(&path).unwrap_err().to_string();
+        assert!(err.contains("missing field"), "{err}");
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]

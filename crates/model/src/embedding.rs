@@ -66,3 +66,31 @@ impl Conditioning {
         silu(time + content + style)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_close, floats, plain};
+
+    #[test]
+    fn sinusoidal_features_by_hand() {
+        let d = plain();
+        let f = floats(timestep_features(Tensor::from_ints([0, 1, 100], &d), 4));
+        // dim 4: frequencies 1 and 10000^(-1/2) = 0.01; layout [sin f0, sin f1, cos f0, cos f1].
+        let expect = [
+            0.0,
+            0.0,
+            1.0,
+            1.0, //
+            1f32.sin(),
+            0.01f32.sin(),
+            1f32.cos(),
+            0.01f32.cos(), //
+            100f32.sin(),
+            1f32.sin(),
+            100f32.cos(),
+            1f32.cos(),
+        ];
+        assert_close(&f, &expect, 1e-5);
+    }
+}
