@@ -4,9 +4,9 @@
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::Motion;
 
-use crate::contacts::contact_ratio;
 use crate::representation::{decode, encode, EncodeSettings, CONTACT_CHANNELS};
 use crate::rig::Rig;
+use stylemotion_motion::contacts::contact_ratio;
 
 /// Errors in millimetres, and the share of foot-contact labels that are on.
 ///

@@ -3,7 +3,6 @@
 
 pub mod cache;
 pub mod check;
-pub mod contacts;
 pub mod dataset;
 pub mod prepare;
 pub mod representation;

@@ -12,8 +12,8 @@ use stylemotion_motion::geom::wrap_angle;
 use stylemotion_motion::kinematics::world_transforms;
 use stylemotion_motion::{Mat3, Motion, Quat, Vec3};
 
-use crate::contacts::{foot_contacts, ContactThresholds};
 use crate::rig::Rig;
+use stylemotion_motion::contacts::{foot_contacts, ContactThresholds};
 
 pub const ROOT_CHANNELS: usize = 4;
 pub const CONTACT_CHANNELS: usize = 4;

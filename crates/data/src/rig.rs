@@ -39,7 +39,7 @@ impl Rig {
             .filter(|&j| j != keys.pelvis && sk.ancestors(j).contains(&keys.pelvis) && sk.joints[j].has_rotation())
             .collect();
         animated.insert(0, keys.pelvis);
-        let units_per_metre = units_per_metre.unwrap_or_else(|| estimate_units_per_metre(&skeleton, &keys));
+        let units_per_metre = units_per_metre.unwrap_or_else(|| skeleton.estimate_units_per_metre(&keys));
         Ok(Rig { skeleton, keys, animated, fixed_rotations, units_per_metre })
     }
 
@@ -73,17 +73,5 @@ impl Rig {
             rot = rot * self.fixed_rotations[j];
         }
         (rot, pos)
-    }
-}
-
-fn estimate_units_per_metre(sk: &Skeleton, keys: &KeyJoints) -> f64 {
-    let leg = |ankle: usize, hip: usize| -> f64 {
-        sk.ancestors(ankle).iter().take_while(|&&j| j != hip).map(|&j| sk.joints[j].offset.norm()).sum()
-    };
-    let len = 0.5 * (leg(keys.feet[0], keys.left_hip) + leg(keys.feet[2], keys.right_hip));
-    if len > 0.0 {
-        len / 0.8
-    } else {
-        1.0
     }
 }

@@ -1,10 +1,10 @@
 //! Foot contacts from foot height *and* speed, with thresholds in metres and metres per second
 //! converted by the skeleton's scale and the frame rate.
 
-use serde::{Deserialize, Serialize};
-use stylemotion_motion::Vec3;
+use crate::geom::Vec3;
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactThresholds {
     /// Height above the joint's own floor level, in metres.
     pub height_m: f64,
@@ -48,6 +48,46 @@ pub fn foot_contacts(
     out
 }
 
+/// Foot-skating ratio (GMD's definition, research/peers.md §3.5a): a foot skates in frame t when it
+/// is below `height_m` above its floor level in frames t and t+1 while its planar speed, and the
+/// 5-frame moving average of that speed, exceed `speed_m_s`. A frame skates if any foot does; the
+/// ratio is over the clip's T − 1 frame pairs. Floor levels are per joint, as for the contacts.
+pub fn foot_skating_ratio(
+    positions: &[Vec3],
+    joints: usize,
+    feet: &[usize],
+    fps: f64,
+    units_per_metre: f64,
+    th: ContactThresholds,
+) -> f64 {
+    let frames = positions.len() / joints.max(1);
+    if frames < 2 {
+        return 0.0;
+    }
+    let max_h = th.height_m * units_per_metre;
+    let max_speed = th.speed_m_s * units_per_metre;
+    let mut skating = vec![false; frames - 1];
+    for &j in feet {
+        let p = |f: usize| positions[f * joints + j];
+        let mut heights: Vec<f64> = (0..frames).map(|f| p(f).y()).collect();
+        heights.sort_by(f64::total_cmp);
+        let floor = heights[frames / 20];
+        let speed: Vec<f64> = (0..frames - 1)
+            .map(|f| {
+                let d = p(f + 1) - p(f);
+                (d.x() * d.x() + d.z() * d.z()).sqrt() * fps
+            })
+            .collect();
+        for (t, skate) in skating.iter_mut().enumerate() {
+            let (lo, hi) = (t.saturating_sub(2), (t + 3).min(frames - 1));
+            let avg = speed[lo..hi].iter().sum::<f64>() / (hi - lo) as f64;
+            let low = p(t).y() - floor < max_h && p(t + 1).y() - floor < max_h;
+            *skate |= low && speed[t] > max_speed && avg > max_speed;
+        }
+    }
+    skating.iter().filter(|s| **s).count() as f64 / skating.len() as f64
+}
+
 /// Fraction of (frame, foot) entries in contact.
 pub fn contact_ratio(contacts: &[Vec<bool>]) -> f64 {
     let total = contacts.iter().map(|r| r.len()).sum::<usize>().max(1);
@@ -77,5 +117,21 @@ mod tests {
         let c = foot_contacts(&slide, 1, &[0], 30.0, 100.0, ContactThresholds::default());
         assert!(c.iter().all(|r| !r[0]));
         assert_eq!(contact_ratio(&c), 0.0);
+    }
+
+    #[test]
+    fn skating_counts_frames_where_a_low_foot_slides() {
+        // One foot on the floor: still for 10 frames, then sliding at 0.9 m/s for 10 frames.
+        let pos: Vec<Vec3> =
+            (0..20).map(|f| Vec3::new(if f < 10 { 0.0 } else { (f - 9) as f64 * 3.0 }, 1.0, 0.0)).collect();
+        let r = foot_skating_ratio(&pos, 1, &[0], 30.0, 100.0, ContactThresholds::default());
+        // Pairs 9..18 move 3 cm per frame (0.9 m/s); the centred 5-frame average at pair 9 is
+        // 3 × 0.9 / 5 = 0.54 m/s, also above 0.5: 10 of the 19 pairs skate.
+        assert!((r - 10.0 / 19.0).abs() < 1e-9, "{r}");
+        // Lifted off the floor, the same slide is not skating.
+        let lifted: Vec<Vec3> =
+            pos.iter().enumerate().map(|(f, p)| if f >= 10 { Vec3::new(p.x(), 30.0, 0.0) } else { *p }).collect();
+        let r = foot_skating_ratio(&lifted, 1, &[0], 30.0, 100.0, ContactThresholds::default());
+        assert_eq!(r, 0.0);
     }
 }

@@ -2,12 +2,14 @@
 //! and mirroring. It has no machine-learning dependency, so it builds and tests in seconds.
 
 pub mod bvh;
+pub mod contacts;
 pub mod filter;
 pub mod geom;
 pub mod kinematics;
 pub mod linalg;
 pub mod mirror;
 pub mod motion;
+pub mod postprocess;
 pub mod resample;
 pub mod skeleton;
 pub mod synthetic;

@@ -195,6 +195,20 @@ impl Skeleton {
         chains[0].iter().copied().find(|a| chains[1..].iter().all(|c| c.contains(a))).unwrap_or(0)
     }
 
+    /// Distance units per metre, estimated from the legs: an adult's hip-to-ankle length is taken
+    /// as 0.8 m. For skeletons whose scale is not known otherwise.
+    pub fn estimate_units_per_metre(&self, keys: &KeyJoints) -> f64 {
+        let leg = |ankle: usize, hip: usize| -> f64 {
+            self.ancestors(ankle).iter().take_while(|&&j| j != hip).map(|&j| self.joints[j].offset.norm()).sum()
+        };
+        let len = 0.5 * (leg(keys.feet[0], keys.left_hip) + leg(keys.feet[2], keys.right_hip));
+        if len > 0.0 {
+            len / 0.8
+        } else {
+            1.0
+        }
+    }
+
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }

@@ -1,0 +1,283 @@
+//! Post-processing of generated motion (paper §4.1): a Gaussian filter along time on the joint
+//! rotations, then foot clean-up — feet pinned during contact by two-bone IK on each leg, blended
+//! in and out over a few frames at the ends of every contact.
+
+use crate::filter::gaussian_kernel;
+use crate::geom::{Mat3, Quat, Vec3};
+use crate::kinematics::world_transforms;
+use crate::motion::Motion;
+use crate::skeleton::KeyJoints;
+
+/// Settings of [`postprocess`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PostProcess {
+    /// Gaussian σ in frames for the rotations and the pelvis path; 0 turns smoothing off.
+    pub sigma: f64,
+    /// Pin feet during predicted contacts.
+    pub foot_cleanup: bool,
+    /// Frames over which a pinned foot blends back to its own path after (and before) a contact.
+    pub blend_frames: usize,
+}
+
+impl Default for PostProcess {
+    fn default() -> Self {
+        PostProcess { sigma: 1.5, foot_cleanup: true, blend_frames: 5 }
+    }
+}
+
+/// Smoothing then foot clean-up. `contacts[f][k]` is the probability (or 0/1 label) that foot
+/// joint `keys.feet[k]` (left ankle, left toe, right ankle, right toe) touches the ground in frame
+/// `f`; it is thresholded at 0.5.
+pub fn postprocess(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], settings: &PostProcess) -> Motion {
+    let mut out = if settings.sigma > 0.0 { smooth(motion, settings.sigma) } else { motion.clone() };
+    if settings.foot_cleanup {
+        out = clean_feet(&out, keys, contacts, settings.blend_frames);
+    }
+    out
+}
+
+/// Each joint's local rotation filtered in the 6-D form and re-orthonormalised; the translations
+/// of joints whose translation moves (the pelvis) filtered too.
+pub fn smooth(motion: &Motion, sigma: f64) -> Motion {
+    let kernel = gaussian_kernel(sigma);
+    let r = (kernel.len() / 2) as i64;
+    let frames = motion.frames();
+    let n = motion.skeleton.len();
+    let mut out = motion.clone();
+    let six: Vec<[f64; 6]> = motion.rotations.iter().map(|q| q.to_mat3().to_6d()).collect();
+    for f in 0..frames {
+        for j in 0..n {
+            let mut acc = [0.0; 6];
+            let mut t = Vec3::ZERO;
+            for (o, w) in kernel.iter().enumerate() {
+                let g = (f as i64 + o as i64 - r).clamp(0, frames as i64 - 1) as usize;
+                for (a, v) in acc.iter_mut().zip(six[g * n + j]) {
+                    *a += w * v;
+                }
+                t = t + motion.translation(g, j) * *w;
+            }
+            out.rotations[f * n + j] = Quat::from_mat3(&Mat3::from_6d(&acc));
+            out.translations[f * n + j] = t;
+        }
+    }
+    out
+}
+
+/// Contact runs `[start, end)` of one foot, thresholded at 0.5.
+fn contact_runs(contacts: &[[f64; 4]], k: usize) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    for (f, c) in contacts.iter().enumerate() {
+        match (c[k] > 0.5, start) {
+            (true, None) => start = Some(f),
+            (false, Some(s)) => {
+                runs.push((s, f));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        runs.push((s, contacts.len()));
+    }
+    runs
+}
+
+/// Where each foot joint should be in each frame: during a contact run, the run's mean position;
+/// within `blend` frames of a run, a cubic blend (2t³ − 3t² + 1) from the pinned position back to
+/// the joint's own path; elsewhere `None` (leave it alone).
+fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Option<Vec3>> {
+    let frames = path.len();
+    let mut target: Vec<Option<Vec3>> = vec![None; frames];
+    let mut weight = vec![0.0f64; frames];
+    for &(s, e) in runs {
+        let pin = path[s..e].iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / (e - s) as f64);
+        for f in s..e {
+            target[f] = Some(pin);
+            weight[f] = 1.0;
+        }
+        for d in 1..=blend {
+            let t = d as f64 / (blend + 1) as f64;
+            let w = 2.0 * t.powi(3) - 3.0 * t.powi(2) + 1.0;
+            for f in [s.checked_sub(d), Some(e - 1 + d).filter(|f| *f < frames)].into_iter().flatten() {
+                if w > weight[f] {
+                    weight[f] = w;
+                    target[f] = Some(path[f].lerp(pin, w));
+                }
+            }
+        }
+    }
+    target
+}
+
+/// Pins the feet: the ankles by two-bone IK on hip, knee and ankle; the toes by turning the ankle
+/// so that the toe lands on its target. The ankle keeps its world orientation otherwise, so the
+/// foot does not tilt with the leg.
+pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blend: usize) -> Motion {
+    let frames = motion.frames().min(contacts.len());
+    let n = motion.skeleton.len();
+    let (_, world_pos) = world_transforms(motion);
+    let path = |j: usize| -> Vec<Vec3> { (0..frames).map(|f| world_pos[f * n + j]).collect() };
+    let targets: Vec<Vec<Option<Vec3>>> =
+        (0..4).map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend)).collect();
+    let mut out = motion.clone();
+    for f in 0..frames {
+        for (ankle_k, toe_k) in [(0usize, 1usize), (2, 3)] {
+            let (ankle, toe) = (keys.feet[ankle_k], keys.feet[toe_k]);
+            if let Some(goal) = targets[ankle_k][f] {
+                solve_leg(&mut out, f, ankle, goal);
+            }
+            if let Some(goal) = targets[toe_k][f] {
+                aim_joint(&mut out, f, ankle, toe, goal);
+            }
+        }
+    }
+    out
+}
+
+/// World rotation of every joint's parent chain in one frame, and positions.
+fn frame_world(m: &Motion, f: usize) -> (Vec<Quat>, Vec<Vec3>) {
+    let n = m.skeleton.len();
+    let mut rot = vec![Quat::IDENTITY; n];
+    let mut pos = vec![Vec3::ZERO; n];
+    crate::kinematics::forward_frame(&m.skeleton, m.frame_rotations(f), m.frame_translations(f), &mut rot, &mut pos);
+    (rot, pos)
+}
+
+/// The shortest rotation taking direction `a` to direction `b`.
+fn rotation_between(a: Vec3, b: Vec3) -> Quat {
+    let (Some(a), Some(b)) = (a.normalized(), b.normalized()) else { return Quat::IDENTITY };
+    let axis = a.cross(b);
+    let s = axis.norm();
+    if s < 1e-12 {
+        return Quat::IDENTITY;
+    }
+    Quat::from_axis_angle(axis, s.atan2(a.dot(b)))
+}
+
+/// Sets joint `j`'s world rotation in frame `f` to `world`, by changing its local rotation.
+fn set_world_rotation(m: &mut Motion, f: usize, j: usize, world: Quat, rot: &[Quat]) {
+    let parent = m.skeleton.joints[j].parent.map(|p| rot[p]).unwrap_or(Quat::IDENTITY);
+    let n = m.skeleton.len();
+    m.rotations[f * n + j] = (parent.conjugate() * world).normalized();
+}
+
+/// Two-bone IK: bends the knee so that hip–ankle has the goal's distance, then swings the hip so
+/// that the ankle reaches the goal. The ankle's world rotation is kept.
+fn solve_leg(m: &mut Motion, f: usize, ankle: usize, goal: Vec3) {
+    let Some(knee) = m.skeleton.joints[ankle].parent else { return };
+    let Some(hip) = m.skeleton.joints[knee].parent else { return };
+    let (rot, pos) = frame_world(m, f);
+    let ankle_world = rot[ankle];
+    let (h, k, a) = (pos[hip], pos[knee], pos[ankle]);
+    let (l1, l2) = ((k - h).norm(), (a - k).norm());
+    if l1 < 1e-9 || l2 < 1e-9 {
+        return;
+    }
+    let d = (goal - h).norm().clamp((l1 - l2).abs() + 1e-6, l1 + l2 - 1e-6);
+    let current = angle_between(h - k, a - k);
+    let wanted = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0).acos();
+    // The knee bends in the leg's plane; a straight leg bends about the hip's local X axis.
+    let axis = (h - k).cross(a - k).normalized().unwrap_or_else(|| rot[hip].rotate(Vec3::X));
+    let bend = Quat::from_axis_angle(axis, wanted - current);
+    set_world_rotation(m, f, knee, bend * rot[knee], &rot);
+    let (rot, pos) = frame_world(m, f);
+    let swing = rotation_between(pos[ankle] - pos[hip], goal - pos[hip]);
+    set_world_rotation(m, f, hip, swing * rot[hip], &rot);
+    let (rot, _) = frame_world(m, f);
+    set_world_rotation(m, f, ankle, ankle_world, &rot);
+}
+
+/// Turns joint `j` so that its child `c` points at `goal`.
+fn aim_joint(m: &mut Motion, f: usize, j: usize, c: usize, goal: Vec3) {
+    let (rot, pos) = frame_world(m, f);
+    let turn = rotation_between(pos[c] - pos[j], goal - pos[j]);
+    set_world_rotation(m, f, j, turn * rot[j], &rot);
+}
+
+fn angle_between(a: Vec3, b: Vec3) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contacts::{foot_skating_ratio, ContactThresholds};
+    use crate::geom::Axis;
+    use crate::kinematics::world_positions;
+    use crate::synthetic::{humanoid, wavy_motion};
+
+    #[test]
+    fn smoothing_keeps_rotations_valid_and_constant_clips_unchanged() {
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let still = Motion::rest(&sk, 10, 1.0 / 30.0);
+        let s = smooth(&still, 2.0);
+        assert!(still.max_rotation_difference(&s) < 1e-12);
+        let m = wavy_motion(&sk, 40, 30.0, 2);
+        let s = smooth(&m, 2.0);
+        for q in &s.rotations {
+            assert!(((q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z) - 1.0).abs() < 1e-9);
+        }
+        // Smoothing moves a wavy clip, but only a little.
+        let d = m.max_rotation_difference(&s);
+        assert!(d > 1e-4 && d < 0.2, "{d}");
+    }
+
+    #[test]
+    fn two_bone_ik_reaches_reachable_goals() {
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let keys = sk.key_joints().unwrap();
+        let mut m = wavy_motion(&sk, 1, 30.0, 3);
+        let ankle = keys.feet[0];
+        let before = world_positions(&m)[ankle];
+        let goal = before + Vec3::new(6.0, 8.0, -5.0);
+        solve_leg(&mut m, 0, ankle, goal);
+        let after = world_positions(&m)[ankle];
+        assert!((after - goal).norm() < 1e-6, "{:?} vs {:?}", after, goal);
+    }
+
+    #[test]
+    fn foot_cleanup_removes_skating_during_contacts() {
+        // The pelvis stands still while the left hip swings the straight leg forward at 1.2 m/s:
+        // the foot slides along the floor while it is labelled in contact.
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let keys = sk.key_joints().unwrap();
+        let n = sk.len();
+        let mut m = Motion::rest(&sk, 20, 1.0 / 30.0);
+        for f in 0..20 {
+            m.translations[f * n] = Vec3::new(0.0, 85.0, 0.0);
+            let angle = (-0.25 + 0.05 * (f as f64 - 5.0)).clamp(-0.25, 0.25);
+            m.rotations[f * n + keys.left_hip] = Quat::from_axis_angle(Vec3::X, angle);
+        }
+        let contacts = vec![[1.0, 0.0, 0.0, 0.0]; 20];
+        let th = ContactThresholds::default();
+        let ankle = keys.feet[0];
+        let before = world_positions(&m);
+        let skate_before = foot_skating_ratio(&before, n, &[ankle], 30.0, 100.0, th);
+        let cleaned = clean_feet(&m, &keys, &contacts, 5);
+        let after = world_positions(&cleaned);
+        let skate_after = foot_skating_ratio(&after, n, &[ankle], 30.0, 100.0, th);
+        assert!(skate_before > 0.3, "{skate_before}");
+        assert_eq!(skate_after, 0.0);
+        // Pinned: the ankle stays at one spot (the mean of its path) in every frame.
+        let pin = (0..20).fold(Vec3::ZERO, |a, f| a + before[f * n + ankle]) * (1.0 / 20.0);
+        for f in 0..20 {
+            let d = (after[f * n + ankle] - pin).norm();
+            assert!(d < 1e-6, "frame {f}: {d}");
+        }
+        // The other leg is untouched.
+        let right = keys.feet[2];
+        assert!((after[7 * n + right] - before[7 * n + right]).norm() < 1e-9);
+    }
+
+    #[test]
+    fn contact_runs_and_blends() {
+        let c: Vec<[f64; 4]> = [0.0, 0.9, 0.8, 0.1, 0.7].iter().map(|&v| [v, 0.0, 0.0, 0.0]).collect();
+        assert_eq!(contact_runs(&c, 0), vec![(1, 3), (4, 5)]);
+        let path: Vec<Vec3> = (0..5).map(|f| Vec3::new(f as f64, 0.0, 0.0)).collect();
+        let t = foot_targets(&path, &[(1, 3)], 1);
+        assert_eq!(t[1], Some(Vec3::new(1.5, 0.0, 0.0)));
+        assert_eq!(t[2], Some(Vec3::new(1.5, 0.0, 0.0)));
+        assert!(t[0].is_some() && t[3].is_some() && t[4].is_none());
+    }
+}
