@@ -168,6 +168,10 @@ fn the_disc_step_leaves_the_generator_unchanged_and_vice_versa() {
     assert!(losses.adv > 0.0);
     assert!(params(trainer.disc.as_ref().unwrap()) == disc_after, "the G step moved D");
     assert!(params(&trainer.model) != model_before, "the G step did not move the generator");
+    // The frozen copy of D used for L_adv left D trainable: the next D step moves it again.
+    let prediction = trainer.predict(&batch, &batch.content, &batch.style);
+    trainer.disc_step(&prediction, &batch);
+    assert!(params(trainer.disc.as_ref().unwrap()) != disc_after, "D stopped learning");
     // The EMA took its first (d = 0.1) step towards the new weights.
     assert_eq!(trainer.ema.updates(), 1);
     assert!(params(trainer.ema.module()) != model_before);

@@ -210,43 +210,73 @@ impl Trainer {
         let weights =
             cfg.train.alpha_bar_weighting.then(|| self.schedule.alpha_bar_tensor(&batch.t, &batch.x0.device()));
 
-        let mut losses = StepLosses::default();
+        // Terms are read back together after the backward pass: one device sync per step.
+        let mut logged: Vec<(Term, Tensor<1>)> = Vec::new();
         let l_noise = batch_mean(per_sample_mse(output.eps, batch.eps.clone()), None);
-        losses.noise = scalar(&l_noise);
+        logged.push((Term::Noise, l_noise.clone()));
         let mut total = l_noise * w.noise;
 
         if let (true, Some(contacts_hat)) = (cfg.terms.foot, output.contacts) {
             let l = batch_mean(per_sample_mse(contacts_hat, batch.contacts.clone()), None);
-            losses.foot = scalar(&l);
+            logged.push((Term::Foot, l.clone()));
             total = total + l * w.foot;
         }
         if let (true, Some(root_hat)) = (cfg.terms.root, output.root) {
             let l = batch_mean(per_sample_mse(root_hat, batch.root.clone()), None);
-            losses.root = scalar(&l);
+            logged.push((Term::Root, l.clone()));
             total = total + l * w.root;
         }
         if cfg.terms.physical {
             let form = cfg.physical_form;
             let vel = batch_mean(velocity_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
             let acc = batch_mean(acceleration_loss(rot_hat, batch.x0.clone(), form), weights.clone());
-            losses.vel = scalar(&vel);
-            losses.acc = scalar(&acc);
+            logged.push((Term::Vel, vel.clone()));
+            logged.push((Term::Acc, acc.clone()));
             total = total + vel * w.vel + acc * w.acc;
         }
         if let Some(disc) = &self.disc {
-            let adv = batch_mean(generator_adv_loss(disc.forward(fake)), weights);
-            losses.adv = scalar(&adv);
+            // A copy of D that tracks no weight gradients: L_adv reaches the generator through
+            // D's input, and D's own step has already been taken.
+            let frozen = disc.clone().no_grad();
+            let adv = batch_mean(generator_adv_loss(frozen.forward(fake)), weights);
+            logged.push((Term::Adv, adv.clone()));
             total = total + adv * w.adv;
         }
+        logged.push((Term::Total, total.clone()));
 
-        losses.total = scalar(&total);
-        // D's parameters also receive gradients from L_adv; only the model's are applied.
         let grads = GradientsParams::from_grads(total.backward(), &self.model);
         self.model = self.opt_model.step(cfg.train.lr, self.model.clone(), grads);
         self.ema.update(&self.model);
         self.steps += 1;
+
+        let values = Tensor::cat(logged.iter().map(|(_, t)| t.clone().detach()).collect(), 0);
+        let values = values.into_data().try_into_vec::<f32>().expect("f32 losses");
+        let mut losses = StepLosses::default();
+        for ((term, _), value) in logged.iter().zip(values) {
+            *match term {
+                Term::Noise => &mut losses.noise,
+                Term::Foot => &mut losses.foot,
+                Term::Root => &mut losses.root,
+                Term::Vel => &mut losses.vel,
+                Term::Acc => &mut losses.acc,
+                Term::Adv => &mut losses.adv,
+                Term::Total => &mut losses.total,
+            } = value;
+        }
         losses
     }
+}
+
+/// The logged terms of a generator step.
+#[derive(Debug, Clone, Copy)]
+enum Term {
+    Noise,
+    Foot,
+    Root,
+    Vel,
+    Acc,
+    Adv,
+    Total,
 }
 
 /// The generator's forward pass, kept for the discriminator and generator steps.
