@@ -25,6 +25,8 @@ enum Command {
     /// Inspect and check motion datasets.
     #[command(subcommand)]
     Data(DataCommand),
+    /// Train a model: checkpoints, metrics log and loss plot in a run folder; resumable.
+    Train(Box<commands::train::TrainArgs>),
 }
 
 #[derive(Subcommand)]
@@ -98,6 +100,7 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Export { dir, clip, out, prep }) => {
             commands::data::export(&dir, &clip, &out, prep.cache.clone(), &prep.settings())
         }
+        Command::Train(args) => commands::train::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,87 @@
+//! `stylemotion train`: the flags of a training run, handed to `stylemotion_train::train`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use stylemotion_data::default_cache_dir;
+use stylemotion_train::options::parse_baseline;
+use stylemotion_train::{train, Ablation, RunPaths, TrainOptions};
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// The dataset folder (Bandai-Namco, Xia, or BVH files with a labels.csv).
+    #[arg(long)]
+    data: PathBuf,
+    /// Model preset: tiny, cpu or paper (default cpu).
+    #[arg(long)]
+    preset: Option<String>,
+    /// A TOML model config (as written to a run's config.toml) instead of a preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Total training steps (a resumed run continues up to this).
+    #[arg(long, default_value_t = 10_000)]
+    steps: u64,
+    /// The run folder: checkpoint, model file, metrics log, loss plot.
+    #[arg(long, default_value = "runs/train")]
+    out: PathBuf,
+    /// Continue the run in --out from its checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Seed of the init, the batches, t, the noise and the condition dropout (default 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Loss terms to switch off, comma-separated: foot, root, physical, disc.
+    #[arg(long)]
+    ablate: Option<String>,
+    /// Train a baseline of paper Table 2 instead: ddpm or findlay.
+    #[arg(long)]
+    baseline: Option<String>,
+    /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
+    #[arg(long, default_value = "flex")]
+    device: String,
+    /// Windows per step (default: the config's, 128).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Write a checkpoint every N steps (and always at the end).
+    #[arg(long, default_value_t = 500)]
+    checkpoint_every: u64,
+    #[command(flatten)]
+    prep: crate::PrepArgs,
+}
+
+pub fn run(args: &TrainArgs) -> Result<()> {
+    let opts = TrainOptions {
+        data: args.data.clone(),
+        cache_dir: args.prep.cache.clone().unwrap_or_else(default_cache_dir),
+        prepare: args.prep.settings(),
+        preset: args.preset.clone(),
+        config_file: args.config.clone(),
+        ablate: args.ablate.as_deref().map(Ablation::parse_list).transpose()?.unwrap_or_default(),
+        baseline: args.baseline.as_deref().map(parse_baseline).transpose()?,
+        batch: args.batch,
+        steps: args.steps,
+        out: args.out.clone(),
+        resume: args.resume,
+        seed: args.seed,
+        device: args.device.clone(),
+        checkpoint_every: args.checkpoint_every,
+        progress: std::io::stderr().is_terminal(),
+    };
+    let summary = train(&opts)?;
+    let paths = RunPaths::new(&opts.out);
+    if let (Some(first), Some(last)) = (summary.first, summary.last) {
+        println!(
+            "steps {}..{} in {:.1} s ({:.2} steps/s); total loss {:.4} -> {:.4}",
+            summary.started_at + 1,
+            summary.finished_at,
+            summary.seconds,
+            (summary.finished_at - summary.started_at) as f64 / summary.seconds.max(1e-9),
+            first.total,
+            last.total
+        );
+    }
+    println!("run folder {}: model file {}", paths.dir.display(), paths.model.display());
+    Ok(())
+}

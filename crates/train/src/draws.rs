@@ -1,0 +1,144 @@
+//! Every random draw of a training step as a pure function of (seed, step).
+//!
+//! Nothing here keeps state between steps, so a resumed run makes exactly the draws an
+//! uninterrupted one would: the windows of the batch (a per-epoch permutation seeded by
+//! (seed, epoch)), the diffusion steps t, the noise ε (drawn on the CPU and uploaded, because a
+//! device generator's state cannot be saved) and the seed of the condition dropout.
+
+use stylemotion_model::SplitMix64;
+
+/// Independent streams of one run, so that e.g. more windows never shift the noise.
+#[derive(Clone, Copy, Debug)]
+enum Stream {
+    Permutation = 1,
+    Timesteps = 2,
+    Noise = 3,
+    Dropout = 4,
+}
+
+/// A generator for `stream` at `index` (a step or an epoch) of the run seeded `seed`.
+fn generator(seed: u64, stream: Stream, index: u64) -> SplitMix64 {
+    let mut mix = SplitMix64::new(seed ^ (stream as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    let base = mix.next_u64();
+    let mut mix = SplitMix64::new(base ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    SplitMix64::new(mix.next_u64())
+}
+
+/// The order in which epoch `epoch` visits `n` training windows (Fisher–Yates).
+pub fn epoch_permutation(seed: u64, epoch: u64, n: usize) -> Vec<usize> {
+    let mut rng = generator(seed, Stream::Permutation, epoch);
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        order.swap(i, rng.below(i + 1));
+    }
+    order
+}
+
+/// Picks the windows of each step: step `k` takes positions `k·B .. (k+1)·B` of the endless
+/// sequence of epoch permutations, so every window is seen once per epoch.
+#[derive(Debug)]
+pub struct BatchPicker {
+    seed: u64,
+    n: usize,
+    batch: usize,
+    cached: Option<(u64, Vec<usize>)>,
+}
+
+impl BatchPicker {
+    /// `n` training windows (> 0), `batch` windows per step (> 0).
+    pub fn new(seed: u64, n: usize, batch: usize) -> Self {
+        assert!(n > 0 && batch > 0, "BatchPicker needs windows and a positive batch size");
+        Self { seed, n, batch, cached: None }
+    }
+
+    /// Indices into the training windows for step `step` (0-based).
+    pub fn pick(&mut self, step: u64) -> Vec<usize> {
+        let first = step as u128 * self.batch as u128;
+        (0..self.batch as u128)
+            .map(|j| {
+                let pos = first + j;
+                let epoch = (pos / self.n as u128) as u64;
+                let at = (pos % self.n as u128) as usize;
+                if self.cached.as_ref().is_none_or(|(e, _)| *e != epoch) {
+                    self.cached = Some((epoch, epoch_permutation(self.seed, epoch, self.n)));
+                }
+                self.cached.as_ref().map(|(_, order)| order[at]).unwrap_or(at)
+            })
+            .collect()
+    }
+}
+
+/// Diffusion steps `t` of step `step`, uniform in `0..steps`, one per window.
+pub fn timesteps(seed: u64, step: u64, batch: usize, steps: usize) -> Vec<usize> {
+    let mut rng = generator(seed, Stream::Timesteps, step);
+    (0..batch).map(|_| rng.below(steps)).collect()
+}
+
+/// `len` standard normal values for step `step` (Box–Muller on the run's generator).
+pub fn noise(seed: u64, step: u64, len: usize) -> Vec<f32> {
+    let mut rng = generator(seed, Stream::Noise, step);
+    let mut out = Vec::with_capacity(len + 1);
+    while out.len() < len {
+        // 1 − u is in (0, 1], so the logarithm is finite.
+        let u1 = 1.0 - rng.uniform();
+        let u2 = rng.uniform();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let a = std::f64::consts::TAU * u2;
+        out.push((r * a.cos()) as f32);
+        out.push((r * a.sin()) as f32);
+    }
+    out.truncate(len);
+    out
+}
+
+/// The generator the model's condition dropout draws from at step `step`.
+pub fn dropout_rng(seed: u64, step: u64) -> SplitMix64 {
+    generator(seed, Stream::Dropout, step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permutations_are_seeded_and_complete() {
+        let p = epoch_permutation(3, 0, 50);
+        let mut sorted = p.clone();
+        sorted.sort();
+        assert_eq!(sorted, (0..50).collect::<Vec<_>>());
+        assert_eq!(p, epoch_permutation(3, 0, 50));
+        assert_ne!(p, epoch_permutation(3, 1, 50));
+        assert_ne!(p, epoch_permutation(4, 0, 50));
+    }
+
+    #[test]
+    fn each_epoch_visits_every_window_once_and_steps_do_not_depend_on_history() {
+        let mut picker = BatchPicker::new(9, 10, 4);
+        let seen: Vec<usize> = (0..5).flat_map(|k| picker.pick(k)).collect();
+        // 20 picks = two epochs of 10 windows.
+        for epoch in seen.chunks(10) {
+            let mut e = epoch.to_vec();
+            e.sort();
+            assert_eq!(e, (0..10).collect::<Vec<_>>());
+        }
+        // A fresh picker asked for step 3 directly (as after a resume) gives the same windows.
+        assert_eq!(BatchPicker::new(9, 10, 4).pick(3), seen[12..16].to_vec());
+        // A batch larger than the data spans epochs.
+        assert_eq!(BatchPicker::new(9, 3, 7).pick(0).len(), 7);
+    }
+
+    #[test]
+    fn noise_is_standard_normal_and_seeded() {
+        let a = noise(1, 5, 20_001);
+        assert_eq!(a.len(), 20_001);
+        assert_eq!(a, noise(1, 5, 20_001));
+        assert_ne!(a[..10], noise(1, 6, 10)[..]);
+        let mean = a.iter().map(|&x| x as f64).sum::<f64>() / a.len() as f64;
+        let var = a.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / a.len() as f64;
+        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "mean {mean}, var {var}");
+        let t = timesteps(1, 5, 1000, 10);
+        assert!(t.iter().all(|&x| x < 10));
+        assert_eq!(t, timesteps(1, 5, 1000, 10));
+        assert_eq!(dropout_rng(2, 3).next_u64(), dropout_rng(2, 3).next_u64());
+    }
+}

@@ -1,0 +1,99 @@
+//! What a training run is asked to do: the command line's flags, as plain data.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use stylemotion_data::PrepareSettings;
+use stylemotion_model::Variant;
+
+/// A loss term (or group) that `--ablate` switches off (paper Table 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ablation {
+    Foot,
+    Root,
+    Physical,
+    Disc,
+}
+
+impl Ablation {
+    /// Parses a comma-separated list such as `foot,disc`.
+    pub fn parse_list(text: &str) -> Result<Vec<Ablation>> {
+        text.split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| match s {
+                "foot" => Ok(Ablation::Foot),
+                "root" => Ok(Ablation::Root),
+                "physical" => Ok(Ablation::Physical),
+                "disc" => Ok(Ablation::Disc),
+                other => bail!("unknown ablation `{other}` (expected foot, root, physical or disc)"),
+            })
+            .collect()
+    }
+}
+
+/// Parses `--baseline`: `ddpm` or `findlay` (paper Table 2).
+pub fn parse_baseline(text: &str) -> Result<Variant> {
+    match text {
+        "ddpm" => Ok(Variant::Ddpm),
+        "findlay" => Ok(Variant::Findlay),
+        other => bail!("unknown baseline `{other}` (expected ddpm or findlay)"),
+    }
+}
+
+/// Every setting of `stylemotion train`. The `Option` fields shape the model config; on
+/// `--resume` any that are given must agree with the checkpoint's config.
+#[derive(Clone, Debug)]
+pub struct TrainOptions {
+    /// The dataset folder.
+    pub data: PathBuf,
+    /// Where prepared datasets are cached.
+    pub cache_dir: PathBuf,
+    pub prepare: PrepareSettings,
+    /// `tiny`, `cpu` or `paper`; `cpu` when neither this nor `config_file` is given.
+    pub preset: Option<String>,
+    /// A TOML model config (see `ModelConfig::to_toml`), instead of a preset.
+    pub config_file: Option<PathBuf>,
+    pub ablate: Vec<Ablation>,
+    pub baseline: Option<Variant>,
+    /// Overrides the config's batch size.
+    pub batch: Option<usize>,
+    /// Total steps of the run (a resumed run continues up to it).
+    pub steps: u64,
+    /// The run folder.
+    pub out: PathBuf,
+    pub resume: bool,
+    /// The run's seed; 0 when not given (a resumed run keeps its checkpoint's).
+    pub seed: Option<u64>,
+    /// `flex`, `wgpu` or `cuda`.
+    pub device: String,
+    pub checkpoint_every: u64,
+    /// Show the progress bar (hidden anyway when stderr is not a terminal).
+    pub progress: bool,
+}
+
+impl TrainOptions {
+    /// Whether any flag that shapes the model config was given.
+    pub fn shapes_config(&self) -> bool {
+        self.preset.is_some()
+            || self.config_file.is_some()
+            || !self.ablate.is_empty()
+            || self.baseline.is_some()
+            || self.batch.is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_ablations_and_baselines_with_clear_errors() {
+        assert_eq!(Ablation::parse_list("foot, disc").unwrap(), vec![Ablation::Foot, Ablation::Disc]);
+        assert!(Ablation::parse_list("").unwrap().is_empty());
+        let e = Ablation::parse_list("foot,feet").unwrap_err().to_string();
+        assert!(e.contains("`feet`") && e.contains("physical"), "{e}");
+        assert_eq!(parse_baseline("findlay").unwrap(), Variant::Findlay);
+        assert!(parse_baseline("gan").unwrap_err().to_string().contains("ddpm or findlay"));
+    }
+}

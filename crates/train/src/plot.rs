@@ -1,0 +1,180 @@
+//! The loss curve of a run as a PNG: every switched-on term against the step, log-scaled, with
+//! decade grid lines and a legend. Drawn pixel by pixel (see [`crate::font`]).
+
+use anyhow::{Context, Result};
+
+use crate::font::{glyph, ADVANCE};
+use crate::metrics::Record;
+
+const W: usize = 900;
+const H: usize = 500;
+const LEFT: usize = 70;
+const RIGHT: usize = 130;
+const TOP: usize = 20;
+const BOTTOM: usize = 40;
+
+type Rgb = [u8; 3];
+const COLOURS: [Rgb; 8] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [0, 0, 0],
+];
+
+struct Canvas {
+    pixels: Vec<u8>,
+}
+
+impl Canvas {
+    fn new() -> Self {
+        Self { pixels: vec![255; W * H * 3] }
+    }
+
+    fn set(&mut self, x: i64, y: i64, c: Rgb) {
+        if (0..W as i64).contains(&x) && (0..H as i64).contains(&y) {
+            let i = (y as usize * W + x as usize) * 3;
+            self.pixels[i..i + 3].copy_from_slice(&c);
+        }
+    }
+
+    /// Bresenham's line.
+    fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), c: Rgb) {
+        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
+        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
+        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
+        loop {
+            self.set(x, y, c);
+            if x == x1 && y == y1 {
+                break;
+            }
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y += sy;
+            }
+        }
+    }
+
+    /// Text with its top-left corner at (x, y), at `scale`.
+    fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
+        for (i, ch) in s.chars().enumerate() {
+            let ox = x + (i * ADVANCE) as i64 * scale;
+            for (row, bits) in glyph(ch).iter().enumerate() {
+                for col in 0..5 {
+                    if bits & (0x10 >> col) != 0 {
+                        for d in 0..scale * scale {
+                            self.set(ox + col * scale + d % scale, y + row as i64 * scale + d / scale, c);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn png(self) -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        let mut enc = png::Encoder::new(&mut out, W as u32, H as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().context("encoding the loss plot")?;
+        writer.write_image_data(&self.pixels).context("encoding the loss plot")?;
+        writer.finish().context("encoding the loss plot")?;
+        Ok(out)
+    }
+}
+
+/// The loss curve of `records` as PNG bytes (a blank frame when there is nothing to plot).
+pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
+    let mut canvas = Canvas::new();
+    let series: Vec<(&str, Vec<(u64, f64)>)> = [
+        "noise", "foot", "root", "vel", "acc", "adv", "disc", "total",
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, name)| {
+        let points = records
+            .iter()
+            .map(|r| (r.step, crate::metrics::terms(&r.losses())[i].1 as f64))
+            .filter(|(_, v)| v.is_finite() && *v > 0.0)
+            .collect();
+        (*name, points)
+    })
+    .collect();
+    let values = series.iter().flat_map(|(_, p)| p.iter().map(|(_, v)| v.log10()));
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (plot_w, plot_h) = ((W - LEFT - RIGHT) as f64, (H - TOP - BOTTOM) as f64);
+    let grey = [200, 200, 200];
+    let dark = [60, 60, 60];
+    canvas.line((LEFT as i64, TOP as i64), (LEFT as i64, (H - BOTTOM) as i64), dark);
+    canvas.line((LEFT as i64, (H - BOTTOM) as i64), ((W - RIGHT) as i64, (H - BOTTOM) as i64), dark);
+    if !lo.is_finite() {
+        return canvas.png();
+    }
+    let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
+    let first = records.first().map_or(0, |r| r.step) as f64;
+    let last = records.last().map_or(1, |r| r.step).max(first as u64 + 1) as f64;
+    let px = |step: u64| LEFT as i64 + ((step as f64 - first) / (last - first) * plot_w).round() as i64;
+    let py = |v: f64| TOP as i64 + ((hi - v.log10()) / (hi - lo) * plot_h).round() as i64;
+    for decade in lo as i64..=hi as i64 {
+        let y = py(10f64.powi(decade as i32));
+        canvas.line((LEFT as i64, y), ((W - RIGHT) as i64, y), grey);
+        canvas.text(8, y - 7, &format!("1e{decade}"), 2, dark);
+    }
+    for i in 0..=4 {
+        let step = (first + (last - first) * i as f64 / 4.0).round() as u64;
+        let x = px(step);
+        canvas.line((x, (H - BOTTOM) as i64), (x, (H - BOTTOM + 5) as i64), dark);
+        let label = step.to_string();
+        canvas.text(x - (label.len() * ADVANCE) as i64, (H - BOTTOM + 10) as i64, &label, 2, dark);
+    }
+    let mut legend_y = TOP as i64;
+    for (i, (name, points)) in series.iter().enumerate().filter(|(_, (_, p))| !p.is_empty()) {
+        let colour = COLOURS[i];
+        for pair in points.windows(2) {
+            canvas.line((px(pair[0].0), py(pair[0].1)), (px(pair[1].0), py(pair[1].1)), colour);
+        }
+        let x = (W - RIGHT + 12) as i64;
+        for d in 0..3 {
+            canvas.line((x, legend_y + 6 + d), (x + 20, legend_y + 6 + d), colour);
+        }
+        canvas.text(x + 28, legend_y, name, 2, dark);
+        legend_y += 22;
+    }
+    canvas.png()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stylemotion_model::StepLosses;
+
+    #[test]
+    fn draws_a_decodable_png_with_the_curves() {
+        let records: Vec<Record> = (1..=50)
+            .map(|s| {
+                let l = StepLosses { noise: 1.0 / s as f32, total: 2.0 / s as f32, ..Default::default() };
+                Record::new(s, &l, 0.0)
+            })
+            .collect();
+        let bytes = plot_losses(&records).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (W as u32, H as u32));
+        // The first series' colour appears: the noise curve was drawn.
+        let has = |c: Rgb| buf.chunks_exact(3).any(|p| p == c);
+        assert!(has(COLOURS[0]) && has(COLOURS[7]));
+        assert!(!has(COLOURS[1]), "a term that is off (zero) must not be drawn");
+        // Nothing to plot still gives a valid image.
+        assert!(plot_losses(&[]).unwrap().starts_with(b"\x89PNG"));
+    }
+}

@@ -1,0 +1,214 @@
+//! One training run: load the data, start or resume, step, log, checkpoint.
+//!
+//! Step `k` (0-based) draws everything from (seed, k) ([`crate::draws`]), so resuming from a
+//! checkpoint at step `s` replays exactly the steps `s+1..` an uninterrupted run would take.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use burn::prelude::*;
+use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
+use stylemotion_model::{backend, io, Batch, StepLosses, Trainer};
+
+use crate::atomic::{rename, temp_path, write_atomic};
+use crate::checkpoint;
+use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
+use crate::info::RunInfo;
+use crate::metrics::{terms, Log, Record};
+use crate::options::TrainOptions;
+use crate::plot::plot_losses;
+use crate::progress::{describe, Progress};
+use crate::setup::{build_config, check_fits};
+
+/// The files of a run folder.
+#[derive(Clone, Debug)]
+pub struct RunPaths {
+    pub dir: PathBuf,
+    /// The full training state (see [`checkpoint`]).
+    pub checkpoint: PathBuf,
+    /// The EMA weights with everything needed to decode: what a sampler loads.
+    pub model: PathBuf,
+    pub metrics: PathBuf,
+    pub plot: PathBuf,
+    /// The model config as TOML, for reading and for `--config`.
+    pub config: PathBuf,
+}
+
+impl RunPaths {
+    pub fn new(dir: &Path) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            checkpoint: dir.join("checkpoint.smck"),
+            model: dir.join("model.smm"),
+            metrics: dir.join("metrics.jsonl"),
+            plot: dir.join("loss.png"),
+            config: dir.join("config.toml"),
+        }
+    }
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// Steps completed before this process started (0 for a fresh run).
+    pub started_at: u64,
+    pub finished_at: u64,
+    pub first: Option<StepLosses>,
+    pub last: Option<StepLosses>,
+    /// Seconds spent stepping in this process.
+    pub seconds: f64,
+}
+
+/// Trains as `opts` says and returns what happened; every failure is an error naming its cause.
+pub fn train(opts: &TrainOptions) -> Result<Summary> {
+    if opts.checkpoint_every == 0 {
+        bail!("--checkpoint-every must be at least 1");
+    }
+    let paths = RunPaths::new(&opts.out);
+    std::fs::create_dir_all(&paths.dir).with_context(|| format!("creating the run folder {}", paths.dir.display()))?;
+    let (ds, _) = load_or_prepare(&opts.data, &opts.prepare, &opts.cache_dir).map_err(anyhow::Error::msg)?;
+    let info = RunInfo::of(&ds);
+    let device = backend::training_device(&opts.device)?;
+    let (mut trainer, seed) = start(opts, &paths, &ds, &info, &device)?;
+    write_atomic(&paths.config, trainer.config.to_toml().as_bytes())?;
+    let started_at = trainer.steps;
+    let mut summary = Summary { started_at, finished_at: started_at, first: None, last: None, seconds: 0.0 };
+    if started_at >= opts.steps {
+        eprintln!("{}: already at step {started_at} (--steps {}); nothing to do", paths.dir.display(), opts.steps);
+        return Ok(summary);
+    }
+
+    let mut log = Log::open(&paths.metrics, started_at)?;
+    let windows = ds.train_windows();
+    let mut picker = BatchPicker::new(seed, windows.len(), trainer.config.train.batch_size);
+    let progress = Progress::new(started_at, opts.steps, opts.progress);
+    let mut last_saved = (started_at > 0).then_some(started_at);
+    let clock = Instant::now();
+    for k in started_at..opts.steps {
+        let batch = make_batch(&trainer, &ds, &windows, &mut picker, seed, k, &device);
+        let losses = trainer.step(&batch, &mut dropout_rng(seed, k));
+        let step = k + 1;
+        if let Err(e) = check_finite(step, &losses, last_saved, &paths.checkpoint) {
+            progress.finish();
+            return Err(e);
+        }
+        log.append(&Record::new(step, &losses, clock.elapsed().as_secs_f64()))?;
+        progress.step(step, &losses);
+        summary.first.get_or_insert(losses);
+        summary.last = Some(losses);
+        summary.finished_at = step;
+        if step % opts.checkpoint_every == 0 || step == opts.steps {
+            save_all(&paths, &trainer, seed, &info)?;
+            last_saved = Some(step);
+            let rate = (step - started_at) as f64 / clock.elapsed().as_secs_f64();
+            progress.note(&format!("step {step}: {} ({rate:.2} steps/s), checkpoint saved", describe(&losses)));
+        }
+    }
+    progress.finish();
+    summary.seconds = clock.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// A fresh trainer, or the checkpoint's when resuming, with the run's seed.
+fn start(
+    opts: &TrainOptions,
+    paths: &RunPaths,
+    ds: &PreparedDataset,
+    info: &RunInfo,
+    device: &Device,
+) -> Result<(Trainer, u64)> {
+    let dir = paths.dir.display();
+    if !paths.checkpoint.exists() {
+        if opts.resume {
+            bail!("{dir} has no checkpoint to resume from; run without --resume to start a new run there");
+        }
+        let seed = opts.seed.unwrap_or(0);
+        return Ok((Trainer::new(&build_config(opts, ds)?, device, seed), seed));
+    }
+    if !opts.resume {
+        bail!("{dir} already holds a run (checkpoint.smck); pass --resume to continue it or choose another --out");
+    }
+    let ckpt = checkpoint::read(&paths.checkpoint)?;
+    let h = &ckpt.header;
+    let changed = h.info.differences(info);
+    if !changed.is_empty() {
+        bail!("the dataset differs from the one {dir} was trained on:\n  {}", changed.join("\n  "));
+    }
+    if let Some(seed) = opts.seed.filter(|&s| s != h.seed) {
+        bail!("{dir} was started with --seed {}, not {seed}; resuming keeps the run's seed", h.seed);
+    }
+    let expected = if opts.shapes_config() { build_config(opts, ds)? } else { h.config.clone() };
+    check_fits(&expected, ds)?;
+    let trainer = ckpt.restore(&expected, device).with_context(|| format!("resuming {dir}"))?;
+    Ok((trainer, h.seed))
+}
+
+/// The batch of step `k`: its windows, t and ε, all from (seed, k).
+fn make_batch(
+    trainer: &Trainer,
+    ds: &PreparedDataset,
+    windows: &[Window],
+    picker: &mut BatchPicker,
+    seed: u64,
+    k: u64,
+    device: &Device,
+) -> Batch {
+    let cfg = &trainer.config;
+    let chosen: Vec<Window> = picker.pick(k).into_iter().map(|i| windows[i]).collect();
+    let b = ds.batch(&chosen);
+    let (n, t) = (b.batch, b.frames);
+    let tensor = |v: Vec<f32>, c: usize| Tensor::<3>::from_data(TensorData::new(v, [n, c, t]), device);
+    let c = cfg.diffused_channels();
+    Batch {
+        x0: tensor(b.rotations, cfg.n_rot),
+        root: tensor(b.root, cfg.n_root),
+        contacts: tensor(b.contacts, cfg.n_contact),
+        content: b.content,
+        style: b.style,
+        t: timesteps(seed, k, n, cfg.diffusion.steps),
+        eps: tensor(noise(seed, k, n * c * t), c),
+    }
+}
+
+/// Stops the run at the first NaN or infinite term, naming the step, the term and the last good
+/// checkpoint (which is left as it was).
+pub fn check_finite(step: u64, losses: &StepLosses, last_saved: Option<u64>, checkpoint: &Path) -> Result<()> {
+    let Some((name, value)) = terms(losses).into_iter().find(|(_, v)| !v.is_finite()) else {
+        return Ok(());
+    };
+    let kept = match last_saved {
+        Some(s) => format!("the last good checkpoint, step {s}, is kept in {}", checkpoint.display()),
+        None => "no checkpoint had been written yet".into(),
+    };
+    bail!("step {step}: the `{name}` loss is {value}; training stopped ({kept})")
+}
+
+/// Writes the checkpoint, then the sampler's model file, then the loss curve.
+fn save_all(paths: &RunPaths, trainer: &Trainer, seed: u64, info: &RunInfo) -> Result<()> {
+    checkpoint::save(&paths.checkpoint, trainer, seed, info)?;
+    let extra = serde_json::json!({ "step": trainer.steps, "seed": seed, "info": info });
+    let tmp = temp_path(&paths.model);
+    io::save_model(&tmp, trainer.ema.module(), "ema", &trainer.config, extra)?;
+    rename(&tmp, &paths.model)?;
+    let records = crate::metrics::read(&paths.metrics)?;
+    let png = plot_losses(&records)?;
+    write_atomic(&paths.plot, &png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_losses_name_the_step_and_term() {
+        let ok = StepLosses { noise: 1.0, total: 1.0, ..Default::default() };
+        check_finite(3, &ok, None, Path::new("run/checkpoint.smck")).unwrap();
+        let bad = StepLosses { root: f32::NAN, ..ok };
+        let e = check_finite(7, &bad, Some(5), Path::new("run/checkpoint.smck")).unwrap_err().to_string();
+        assert!(e.contains("step 7") && e.contains("`root` loss is NaN") && e.contains("step 5"), "{e}");
+        let inf = StepLosses { total: f32::INFINITY, ..ok };
+        let e = check_finite(1, &inf, None, Path::new("c")).unwrap_err().to_string();
+        assert!(e.contains("`total` loss is inf") && e.contains("no checkpoint"), "{e}");
+    }
+}

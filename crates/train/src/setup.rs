@@ -1,0 +1,77 @@
+//! The model config of a run, from a preset or a TOML file, the dataset's sizes, the baseline,
+//! the ablations and the batch size, checked against the dataset.
+
+use anyhow::{bail, Context, Result};
+use stylemotion_data::PreparedDataset;
+use stylemotion_model::ModelConfig;
+
+use crate::options::{Ablation, TrainOptions};
+
+/// Builds the config the options ask for on dataset `ds`.
+pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelConfig> {
+    let (n_rot, n_contents, n_styles) = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
+    let mut config = match (&opts.config_file, &opts.preset) {
+        (Some(_), Some(_)) => bail!("give either --config or --preset, not both"),
+        (Some(path), None) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let c = ModelConfig::from_toml(&text).with_context(|| format!("config {}", path.display()))?;
+            let ours = (c.n_rot, c.n_contents, c.n_styles);
+            if ours != (n_rot, n_contents, n_styles) {
+                bail!(
+                    "config {} is for {} rotation channels, {} contents and {} styles; the dataset has {n_rot}, \
+                     {n_contents} and {n_styles}",
+                    path.display(),
+                    ours.0,
+                    ours.1,
+                    ours.2
+                );
+            }
+            c
+        }
+        (None, preset) => ModelConfig::preset(preset.as_deref().unwrap_or("cpu"), n_rot, n_contents, n_styles)?,
+    };
+    if let Some(v) = opts.baseline {
+        config = config.with_variant(v);
+    }
+    for a in &opts.ablate {
+        let terms = &mut config.terms;
+        match a {
+            Ablation::Foot => terms.foot = false,
+            Ablation::Root => terms.root = false,
+            Ablation::Physical => terms.physical = false,
+            Ablation::Disc => terms.disc = false,
+        }
+    }
+    if let Some(b) = opts.batch {
+        if b == 0 {
+            bail!("--batch must be at least 1");
+        }
+        config.train.batch_size = b;
+    }
+    config.validate()?;
+    check_fits(&config, ds)?;
+    Ok(config)
+}
+
+/// Refuses a config whose sizes do not match the dataset, or a dataset with nothing to train on.
+pub fn check_fits(config: &ModelConfig, ds: &PreparedDataset) -> Result<()> {
+    if config.window != ds.settings.window {
+        bail!("the model's window is {} frames, the dataset's windows are {}", config.window, ds.settings.window);
+    }
+    let sizes = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
+    if (config.n_rot, config.n_contents, config.n_styles) != sizes {
+        bail!(
+            "the model has {} rotation channels, {} contents and {} styles; the dataset has {}, {} and {}",
+            config.n_rot,
+            config.n_contents,
+            config.n_styles,
+            sizes.0,
+            sizes.1,
+            sizes.2
+        );
+    }
+    if ds.train_windows().is_empty() {
+        bail!("the dataset at {} has no training windows", ds.source.display());
+    }
+    Ok(())
+}
