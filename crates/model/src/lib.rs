@@ -20,7 +20,7 @@
 //! - [`backend`]: the device by name (`flex`, `wgpu`, `cuda`).
 //! - [`io`]: model files (JSON header with config and format version + burnpack weights).
 //!
-//! ```no_run
+//! ```
 //! use burn::prelude::*;
 //! use stylemotion_model::{Batch, ModelConfig, SplitMix64, Trainer};
 //!
@@ -33,7 +33,7 @@
 //!     &config, zeros(12), zeros(4), zeros(4), vec![0; 8], vec![1; 8], &mut rng,
 //! );
 //! let losses = trainer.step(&batch, &mut rng);
-//! println!("{losses:?}");
+//! assert!(losses.noise > 0.0 && losses.total.is_finite());
 //! ```
 //!
 //! ## Choices made here (where the paper and the design notes are silent)
