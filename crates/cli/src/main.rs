@@ -27,6 +27,9 @@ enum Command {
     Data(DataCommand),
     /// Train a model: checkpoints, metrics log and loss plot in a run folder; resumable.
     Train(Box<commands::train::TrainArgs>),
+    /// Time training steps and inference, next to the same network in PyTorch.
+    #[command(subcommand)]
+    Bench(commands::bench::BenchCommand),
 }
 
 #[derive(Subcommand)]
@@ -101,6 +104,7 @@ fn main() -> ExitCode {
             commands::data::export(&dir, &clip, &out, prep.cache.clone(), &prep.settings())
         }
         Command::Train(args) => commands::train::run(&args),
+        Command::Bench(command) => commands::bench::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,4 +1,6 @@
 //! One module per verb of the command line.
 
+pub mod bench;
 pub mod data;
 pub mod train;
+mod torch_ref;

@@ -1,0 +1,349 @@
+//! `stylemotion bench train` and `bench infer`: the time of one training step (`Trainer::step`:
+//! forward, every loss, backward, both Adam updates, EMA) and of a no-grad forward, per preset,
+//! next to the same network in PyTorch (`bench/torch_reference.py`, run by Debian's
+//! `python3-torch` through `/usr/bin/python3`) measured in the same run.
+//!
+//! Sizes are Bandai-Namco's: 126 rotation channels, 4 root, 4 contact channels, 18 contents,
+//! 19 styles, 32-frame windows. Inputs are synthetic (normal noise, random contacts and labels);
+//! the time does not depend on the values. Each figure is the median of `steps` after `warmup`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use burn::prelude::*;
+use burn::tensor::Distribution;
+use clap::{Args, Subcommand};
+use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
+
+use crate::commands::torch_ref::{TorchReference, TorchRun};
+use crate::table::Table;
+
+const N_ROT: usize = 126;
+const N_CONTENTS: usize = 18;
+const N_STYLES: usize = 19;
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Milliseconds per training step, ours and PyTorch's.
+    Train {
+        /// Presets to time, comma-separated (tiny, cpu, paper).
+        #[arg(long, value_delimiter = ',', default_value = "tiny,cpu")]
+        presets: Vec<String>,
+        /// Windows per batch.
+        #[arg(long, default_value_t = 128)]
+        batch: usize,
+        /// Also time each phase of our step (forward, D step, G losses + backward + Adam, EMA).
+        #[arg(long)]
+        phases: bool,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Milliseconds per no-grad forward pass, ours and PyTorch's.
+    Infer {
+        #[arg(long, value_delimiter = ',', default_value = "cpu")]
+        presets: Vec<String>,
+        /// Batch sizes, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,64")]
+        batches: Vec<usize>,
+        #[command(flatten)]
+        common: Common,
+    },
+}
+
+#[derive(Args)]
+pub struct Common {
+    /// Timed steps per row (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    steps: usize,
+    /// Untimed steps before them.
+    #[arg(long, default_value_t = 2)]
+    warmup: usize,
+    /// Also run the PyTorch reference (needs Debian's python3-torch).
+    #[arg(long)]
+    torch: bool,
+    /// The reference script.
+    #[arg(long, default_value_os_t = default_script())]
+    torch_script: PathBuf,
+    /// Threads for PyTorch (burn's rayon pool uses every core).
+    #[arg(long, default_value_t = cores())]
+    threads: usize,
+}
+
+fn default_script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/torch_reference.py")
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
+}
+
+pub fn run(command: BenchCommand) -> Result<()> {
+    match command {
+        BenchCommand::Train { presets, batch, phases, common } => train(&presets, batch, phases, &common),
+        BenchCommand::Infer { presets, batches, common } => infer(&presets, &batches, &common),
+    }
+}
+
+fn config(preset: &str) -> Result<ModelConfig> {
+    ModelConfig::preset(preset, N_ROT, N_CONTENTS, N_STYLES).map_err(anyhow::Error::msg)
+}
+
+/// The reference, or `None` (and why, on stderr) when it was not asked for or cannot run.
+fn reference(common: &Common) -> Result<Option<TorchReference>> {
+    if !common.torch {
+        return Ok(None);
+    }
+    match TorchReference::find(&common.torch_script, common.threads)? {
+        Ok(reference) => Ok(Some(reference)),
+        Err(why) => {
+            eprintln!("PyTorch reference skipped: {why}; printing ours only");
+            Ok(None)
+        }
+    }
+}
+
+fn header(reference: &Option<TorchReference>, common: &Common) {
+    println!("CPU: {} ({} threads for burn/flex)", cpu_model(), cores());
+    if let Some(r) = reference {
+        println!("PyTorch {} ({}), {} threads", r.version, r.python.display(), common.threads);
+    }
+    println!("median of {} steps after {} warm-up steps\n", common.steps, common.warmup);
+}
+
+fn train(presets: &[String], batch: usize, phases: bool, common: &Common) -> Result<()> {
+    let reference = reference(common)?;
+    header(&reference, common);
+    let mut table =
+        Table::new(["preset", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
+    let mut phase_table = Table::new(["preset", "forward", "D step", "G losses+backward+Adam+EMA", "EMA alone"]);
+    for preset in presets {
+        let config = config(preset)?;
+        let ours = ours_train(&config, batch, common)?;
+        eprintln!("{preset} train b{batch}: ours {}", spread(&ours.times));
+        let torch = match &reference {
+            Some(r) => Some(r.run(&config, "train", batch, common.steps, common.warmup, ours.params)?),
+            None => None,
+        };
+        if let Some(t) = &torch {
+            eprintln!("{preset} train b{batch}: torch {}", spread(&t.times_ms));
+        }
+        table.row(row(preset, &ours, torch.as_ref(), batch));
+        if phases {
+            let p = ours_phases(&config, batch, common)?;
+            phase_table.row([preset.clone(), ms(p[0]), ms(p[1]), ms(p[2]), ms(p[3])]);
+        }
+    }
+    print!("{}", table.render());
+    if phases {
+        println!("\nour step by phase, ms (median of each phase over the timed steps)");
+        print!("{}", phase_table.render());
+    }
+    Ok(())
+}
+
+fn infer(presets: &[String], batches: &[usize], common: &Common) -> Result<()> {
+    let reference = reference(common)?;
+    header(&reference, common);
+    let mut table =
+        Table::new(["preset", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
+    for preset in presets {
+        let config = config(preset)?;
+        for &batch in batches {
+            let ours = ours_infer(&config, batch, common)?;
+            eprintln!("{preset} infer b{batch}: ours {}", spread(&ours.times));
+            let torch = match &reference {
+                // The script builds the discriminator too; inference uses the model alone.
+                Some(r) => Some(r.run(&config, "infer", batch, common.steps, common.warmup, ours.params)?)
+                    .map(|t| TorchRun { params: (t.params.0, 0), ..t }),
+                None => None,
+            };
+            if let Some(t) = &torch {
+                eprintln!("{preset} infer b{batch}: torch {}", spread(&t.times_ms));
+            }
+            table.row(row(preset, &ours, torch.as_ref(), batch));
+        }
+    }
+    print!("{}", table.render());
+    Ok(())
+}
+
+/// Our side of one row: parameter counts (model, discriminator) and step times in ms.
+struct Measured {
+    params: (usize, usize),
+    times: Vec<f64>,
+}
+
+fn row(preset: &str, ours: &Measured, torch: Option<&TorchRun>, batch: usize) -> Vec<String> {
+    let params = |(m, d): (usize, usize)| if d == 0 { m.to_string() } else { format!("{m} + {d}") };
+    let ours_ms = median(&ours.times);
+    let (torch_params, torch_ms, ratio) = match torch {
+        Some(t) => {
+            let t_ms = median(&t.times_ms);
+            (params(t.params), ms(t_ms), format!("{:.2}", ours_ms / t_ms))
+        }
+        None => (String::new(), String::new(), String::new()),
+    };
+    vec![preset.to_string(), params(ours.params), torch_params, batch.to_string(), ms(ours_ms), torch_ms, ratio]
+}
+
+fn steps_of(common: &Common) -> Result<usize> {
+    if common.steps == 0 {
+        bail!("--steps must be at least 1");
+    }
+    Ok(common.warmup + common.steps)
+}
+
+/// A synthetic batch with Bandai-Namco's sizes on `device`.
+fn random_batch(config: &ModelConfig, b: usize, device: &Device, rng: &mut SplitMix64) -> Batch {
+    let frames = config.window;
+    let normal = |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
+    let contacts = Tensor::<3>::random([b, config.n_contact, frames], Distribution::Bernoulli(0.5), device);
+    let content = (0..b).map(|_| rng.below(config.n_contents)).collect();
+    let style = (0..b).map(|_| rng.below(config.n_styles)).collect();
+    Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, rng)
+}
+
+fn ours_train(config: &ModelConfig, batch: usize, common: &Common) -> Result<Measured> {
+    let total = steps_of(common)?;
+    let device = Device::flex().autodiff();
+    let mut trainer = Trainer::new(config, &device, 1);
+    let params = (trainer.model.num_params(), trainer.disc.as_ref().map_or(0, |d| d.num_params()));
+    let mut rng = SplitMix64::new(2);
+    let mut times = Vec::new();
+    for i in 0..total {
+        let batch = random_batch(config, batch, &device, &mut rng);
+        let start = Instant::now();
+        // Every loss is read back inside the step, and flex runs eagerly.
+        let losses = trainer.step(&batch, &mut rng);
+        let elapsed = start.elapsed().as_secs_f64() * 1e3;
+        if !losses.total.is_finite() {
+            bail!("{losses:?}: the loss is not finite");
+        }
+        if i >= common.warmup {
+            times.push(elapsed);
+        }
+    }
+    Ok(Measured { params, times })
+}
+
+/// Medians of forward (`predict`), the D step, the generator step (losses, backward, Adam,
+/// EMA) and a separate EMA update, over the timed steps.
+fn ours_phases(config: &ModelConfig, batch: usize, common: &Common) -> Result<[f64; 4]> {
+    let total = steps_of(common)?;
+    let device = Device::flex().autodiff();
+    let mut trainer = Trainer::new(config, &device, 1);
+    let mut rng = SplitMix64::new(2);
+    let mut phases: [Vec<f64>; 4] = Default::default();
+    for i in 0..total {
+        let batch = random_batch(config, batch, &device, &mut rng);
+        let mut clock = Instant::now();
+        let mut lap = || {
+            let now = Instant::now();
+            let ms = (now - clock).as_secs_f64() * 1e3;
+            clock = now;
+            ms
+        };
+        let (content, style) = stylemotion_model::step::drop_conditions(config, &batch.content, &batch.style, &mut rng);
+        let prediction = trainer.predict(&batch, &content, &style);
+        let _ = prediction.x0_hat.clone().sum().into_scalar::<f32>();
+        let forward = lap();
+        trainer.disc_step(&prediction, &batch);
+        let disc = lap();
+        trainer.generator_step(prediction, &batch);
+        let generator = lap();
+        let model = trainer.model.clone();
+        trainer.ema.update(&model);
+        let ema = lap();
+        if i >= common.warmup {
+            for (v, t) in phases.iter_mut().zip([forward, disc, generator, ema]) {
+                v.push(t);
+            }
+        }
+    }
+    Ok(phases.map(|v| median(&v)))
+}
+
+fn ours_infer(config: &ModelConfig, batch: usize, common: &Common) -> Result<Measured> {
+    let total = steps_of(common)?;
+    let device = Device::flex();
+    device.seed(1);
+    let model = Model::new(config, &device);
+    init_params(&model);
+    let mut rng = SplitMix64::new(2);
+    let ints = |v: Vec<usize>| {
+        let v: Vec<i64> = v.into_iter().map(|x| x as i64).collect();
+        Tensor::<1, Int>::from_ints(v.as_slice(), &device)
+    };
+    let mut times = Vec::new();
+    for i in 0..total {
+        let x_t = Tensor::<3>::random([batch, config.n_rot, config.window], Distribution::Normal(0.0, 1.0), &device);
+        let t = ints((0..batch).map(|_| rng.below(config.diffusion.steps)).collect());
+        let content = ints((0..batch).map(|_| rng.below(config.n_contents)).collect());
+        let style = ints((0..batch).map(|_| rng.below(config.n_styles)).collect());
+        let start = Instant::now();
+        let out = model.forward(x_t, t, content, style);
+        let _ = out.eps.sum().into_scalar::<f32>();
+        let elapsed = start.elapsed().as_secs_f64() * 1e3;
+        if i >= common.warmup {
+            times.push(elapsed);
+        }
+    }
+    Ok(Measured { params: (model.num_params(), 0), times })
+}
+
+pub fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+fn ms(value: f64) -> String {
+    if value < 10.0 {
+        format!("{value:.2}")
+    } else {
+        format!("{value:.1}")
+    }
+}
+
+fn spread(times: &[f64]) -> String {
+    let all: Vec<String> = times.iter().map(|t| format!("{t:.1}")).collect();
+    format!("median {} ms of [{}]", ms(median(times)), all.join(", "))
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn presets_have_bandai_namco_sizes() {
+        let c = config("cpu").unwrap();
+        assert_eq!((c.n_rot, c.n_root, c.n_contact, c.n_contents, c.n_styles, c.window), (126, 4, 4, 18, 19, 32));
+        assert!(config("huge").is_err());
+    }
+}
