@@ -67,6 +67,26 @@ fn parameter_counts_per_preset() {
 }
 
 #[test]
+fn every_preset_and_variant_runs_forward() {
+    let _rng = rng_lock();
+    let device = Device::flex();
+    for name in ["cpu", "paper"] {
+        for variant in [Variant::Full, Variant::Ddpm, Variant::Findlay] {
+            let config = ModelConfig::preset(name, 126, 10, 17).unwrap().with_variant(variant);
+            let model = Model::new(&config, &device);
+            let x = Tensor::<3>::zeros([1, config.diffused_channels(), 32], &device);
+            let out = model.forward(x, ints(&[999], &device), ints(&[10], &device), ints(&[17], &device));
+            assert_eq!(out.eps.dims(), [1, config.diffused_channels(), 32], "{name} {variant:?}");
+            assert_eq!(out.root.is_some(), variant == Variant::Full);
+            if config.terms.disc {
+                let d = Discriminator::new(&config, &device);
+                assert_eq!(d.forward(Tensor::zeros([1, 134, 32], &device)).dims(), [1, 1, 8]);
+            }
+        }
+    }
+}
+
+#[test]
 fn output_shapes_at_training_and_longer_lengths() {
     let _rng = rng_lock();
     let device = autodiff();
