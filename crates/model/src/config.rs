@@ -161,8 +161,9 @@ impl ModelConfig {
         )
     }
 
-    /// Trains to a useful model in about two hours on 2 CPU cores (see the crate docs for the
-    /// measured step time): a 64→128→128-channel U-Net.
+    /// Sized for about two hours of training on 2 CPU cores: a 64→128→128-channel U-Net whose
+    /// full step takes ~0.74 s at batch 128 there, so ~9,700 steps, on the order of the authors'
+    /// early 9,000-step schedule (at batch 64). Not yet trained on real data.
     pub fn cpu(n_rot: usize, n_contents: usize, n_styles: usize) -> Self {
         Self::with_net(
             n_rot,

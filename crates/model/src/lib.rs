@@ -36,6 +36,14 @@
 //! assert!(losses.noise > 0.0 && losses.total.is_finite());
 //! ```
 //!
+//! ## Sizes and speed
+//!
+//! With Bandai-Namco sizes (126 rotation channels, 10 contents, 17 styles), parameters of the
+//! denoiser / discriminator: `tiny` 40,182 / 14,417; `cpu` 1,781,574 / 149,825; `paper`
+//! 21,436,934 / 545,409. One full training step (D step + G step + EMA) at batch 128 on the
+//! project's 2-core machine, release build, measured with `examples/bench_step.rs` while the
+//! machine was otherwise quiet: `tiny` 0.13 s, `cpu` 0.74 s (about 9,700 steps in two hours).
+//!
 //! ## Choices made here (where the paper and the design notes are silent)
 //!
 //! - Losses are element means (see [`losses`]); ᾱ_t weighting of the physical and adversarial
