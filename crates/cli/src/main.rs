@@ -27,6 +27,14 @@ enum Command {
     Data(DataCommand),
     /// Train a model: checkpoints, metrics log and loss plot in a run folder; resumable.
     Train(Box<commands::train::TrainArgs>),
+    /// Preview a BVH file as an animated GIF or a self-contained HTML player.
+    View {
+        /// The BVH file.
+        input: PathBuf,
+        /// Output file(s): `.gif` or `.html`; repeat for both.
+        #[arg(long, required = true)]
+        out: Vec<PathBuf>,
+    },
     /// Time training steps and inference, next to the same network in PyTorch.
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
@@ -94,6 +102,7 @@ impl PrepArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::View { input, out } => commands::view::view(&input, &out),
         Command::Data(DataCommand::Inspect { dir, timings, prep }) => {
             commands::data::inspect(&dir, prep.cache.clone(), &prep.settings(), timings)
         }

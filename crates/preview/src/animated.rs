@@ -59,7 +59,7 @@ pub fn write_gif<W: Write>(scene: &Scene, out: W, options: GifOptions) -> Result
             Some(prev) => prev.lerp(goal, 0.25),
         };
         target = Some(t);
-        let cam = Camera::following(t, 4.0 * upm, w, h);
+        let cam = Camera::following(t, 3.2 * upm, w, h);
         canvas.clear(BACKGROUND);
         draw_grid(&mut canvas, &cam, t, scene.floor, upm);
         draw_figure(&mut canvas, &cam, scene, f);

@@ -33,6 +33,10 @@ impl Scene {
         let positions: Vec<Vec<Vec3>> = (0..frames).map(|f| flat[f * n..(f + 1) * n].to_vec()).collect();
         let keys = sk.key_joints().ok();
         let units_per_metre = keys.map(|k| sk.estimate_units_per_metre(&k)).unwrap_or(100.0);
+        // Only the body's bones: joints above the pelvis (a ground marker such as Bandai-Namco's
+        // `joint_Root`) are not part of the figure.
+        let pelvis = keys.map(|k| k.pelvis).unwrap_or(0);
+        let in_body = |j: usize| sk.ancestors(j).contains(&pelvis);
         let bones = sk
             .joints
             .iter()
@@ -40,7 +44,7 @@ impl Scene {
             .filter_map(|(j, joint)| joint.parent.map(|p| (p, j, stylemotion_motion::skeleton::side_of(&joint.name))))
             .filter(|(p, j, _)| {
                 // Zero-length bones (stacked joints) draw nothing.
-                positions.first().is_some_and(|f0| (f0[*p] - f0[*j]).norm() > 1e-9)
+                in_body(*p) && positions.first().is_some_and(|f0| (f0[*p] - f0[*j]).norm() > 1e-9)
             })
             .collect();
         let (feet, contacts) = match keys {
@@ -62,7 +66,7 @@ impl Scene {
             bones,
             feet,
             contacts,
-            pelvis: keys.map(|k| k.pelvis).unwrap_or(0),
+            pelvis,
             units_per_metre,
             floor: if floor.is_finite() { floor } else { 0.0 },
         }

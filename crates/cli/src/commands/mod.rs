@@ -2,5 +2,6 @@
 
 pub mod bench;
 pub mod data;
+pub mod view;
 pub mod train;
 mod torch_ref;
