@@ -14,8 +14,8 @@ then differ).
 What one `train` step is (crates/model/src/step.rs, `Trainer::step`): condition dropout; noise
 the clip (q_sample); one generator forward; x0_hat; the discriminator's LSGAN step on real vs the
 detached fake (backward, Adam); the generator's terms (noise, foot, root, vel, acc, adv scored by
-the updated D), each read back as a float; one backward of the weighted sum (D's parameters get
-gradients too, which are not applied); Adam on the model; the EMA update of the model's weights.
+the updated D through a copy that tracks no weight gradients), read back together; one backward
+of the weighted sum; Adam on the model; the EMA update of the model's weights.
 An `infer` step is one no-grad forward at the given batch.
 """
 
@@ -240,18 +240,17 @@ class Trainer:
             "root": (F.mse_loss(root_hat, root), w["root"]),
             "vel": (physical(x0_hat, x0, 1, cfg["physical_form"]), w["vel"]),
             "acc": (physical(x0_hat, x0, 2, cfg["physical_form"]), w["acc"]),
-            "adv": (((self.disc(fake) - 1.0) ** 2).mean(), w["adv"]),
         }
-        total = 0.0
-        for name, (value, weight) in terms.items():
-            losses[name] = value.item()
-            total = total + value * weight
-        losses["total"] = total.item()
+        # L_adv reaches the generator through D's input only: D's step is already taken.
+        self.disc.requires_grad_(False)
+        terms["adv"] = (((self.disc(fake) - 1.0) ** 2).mean(), w["adv"])
+        self.disc.requires_grad_(True)
+        total = sum(value * weight for value, weight in terms.values())
         self.opt_model.zero_grad(set_to_none=True)
-        # Like burn, D's parameters receive gradients from L_adv; they are not applied.
-        self.disc.zero_grad(set_to_none=True)
         total.backward()
         self.opt_model.step()
+        values = torch.stack([v.detach() for v, _ in terms.values()] + [total.detach()]).tolist()
+        losses.update(zip(list(terms) + ["total"], values))
 
         n = self.ema_updates
         decay = min(cfg["train"]["ema_decay"], (1.0 + n) / (10.0 + n))

@@ -65,7 +65,7 @@ pub struct Common {
     /// The reference script.
     #[arg(long, default_value_os_t = default_script())]
     torch_script: PathBuf,
-    /// Threads for PyTorch (burn's rayon pool uses every core).
+    /// Threads, for both sides: burn/flex's rayon pool and PyTorch's intra-op pool.
     #[arg(long, default_value_t = cores())]
     threads: usize,
 }
@@ -79,6 +79,9 @@ fn cores() -> usize {
 }
 
 pub fn run(command: BenchCommand) -> Result<()> {
+    let (BenchCommand::Train { common, .. } | BenchCommand::Infer { common, .. }) = &command;
+    // flex runs on rayon's global pool, which reads this when it is first used (below).
+    std::env::set_var("RAYON_NUM_THREADS", common.threads.to_string());
     match command {
         BenchCommand::Train { presets, batch, phases, common } => train(&presets, batch, phases, &common),
         BenchCommand::Infer { presets, batches, common } => infer(&presets, &batches, &common),
@@ -104,9 +107,10 @@ fn reference(common: &Common) -> Result<Option<TorchReference>> {
 }
 
 fn header(reference: &Option<TorchReference>, common: &Common) {
-    println!("CPU: {} ({} threads for burn/flex)", cpu_model(), cores());
+    println!("CPU: {}, {} cores; load average {}", cpu_model(), cores(), load_average());
+    println!("threads: {} for burn/flex and for PyTorch", common.threads);
     if let Some(r) = reference {
-        println!("PyTorch {} ({}), {} threads", r.version, r.python.display(), common.threads);
+        println!("PyTorch {} ({})", r.version, r.python.display());
     }
     println!("median of {} steps after {} warm-up steps\n", common.steps, common.warmup);
 }
@@ -316,6 +320,14 @@ fn ms(value: f64) -> String {
 fn spread(times: &[f64]) -> String {
     let all: Vec<String> = times.iter().map(|t| format!("{t:.1}")).collect();
     format!("median {} ms of [{}]", ms(median(times)), all.join(", "))
+}
+
+/// The 1-minute load average: other work on the machine skews every figure.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".into())
 }
 
 fn cpu_model() -> String {
