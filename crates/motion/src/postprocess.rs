@@ -121,14 +121,14 @@ pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blen
     let targets: Vec<Vec<Option<Vec3>>> =
         (0..4).map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend)).collect();
     let mut out = motion.clone();
-    for f in 0..frames {
-        for (ankle_k, toe_k) in [(0usize, 1usize), (2, 3)] {
-            let (ankle, toe) = (keys.feet[ankle_k], keys.feet[toe_k]);
-            if let Some(goal) = targets[ankle_k][f] {
-                solve_leg(&mut out, f, ankle, goal);
+    for (ankle_k, toe_k) in [(0usize, 1usize), (2, 3)] {
+        let (ankle, toe) = (keys.feet[ankle_k], keys.feet[toe_k]);
+        for (f, (ankle_goal, toe_goal)) in targets[ankle_k].iter().zip(&targets[toe_k]).enumerate() {
+            if let Some(goal) = ankle_goal {
+                solve_leg(&mut out, f, ankle, *goal);
             }
-            if let Some(goal) = targets[toe_k][f] {
-                aim_joint(&mut out, f, ankle, toe, goal);
+            if let Some(goal) = toe_goal {
+                aim_joint(&mut out, f, ankle, toe, *goal);
             }
         }
     }

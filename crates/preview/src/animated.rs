@@ -63,13 +63,15 @@ pub fn write_gif<W: Write>(scene: &Scene, out: W, options: GifOptions) -> Result
         canvas.clear(BACKGROUND);
         draw_grid(&mut canvas, &cam, t, scene.floor, upm);
         draw_figure(&mut canvas, &cam, scene, f);
-        let mut frame = gif::Frame::default();
-        frame.width = w as u16;
-        frame.height = h as u16;
-        frame.buffer = Cow::Borrowed(&canvas.pixels);
         // Delays are in 1/100 s: accumulate so that the average matches the clip's frame rate.
         let at = |k: usize| (k as f64 * 100.0 / scene.fps).round() as u16;
-        frame.delay = (at(f + 1) - at(f)).max(2);
+        let frame = gif::Frame {
+            width: w as u16,
+            height: h as u16,
+            buffer: Cow::Borrowed(&canvas.pixels),
+            delay: (at(f + 1) - at(f)).max(2),
+            ..gif::Frame::default()
+        };
         encoder.write_frame(&frame).map_err(|e| e.to_string())?;
     }
     Ok(())

@@ -1,0 +1,95 @@
+//! `stylemotion view` end to end: the GIF decodes with one frame per clip frame, and the HTML page
+//! renders the figure in headless Chromium (opt-in: runs where `chromium` is installed).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use stylemotion_motion::bvh::to_bvh_string;
+use stylemotion_motion::geom::Axis;
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stylemotion-view-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn clip(dir: &std::path::Path) -> PathBuf {
+    let path = dir.join("walk.bvh");
+    std::fs::write(&path, to_bvh_string(&wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 45, 30.0, 3).to_bvh()))
+        .unwrap();
+    path
+}
+
+#[test]
+fn view_writes_a_gif_and_an_html_page() {
+    let d = temp_dir("both");
+    let bvh = clip(&d);
+    let (gif, html) = (d.join("walk.gif"), d.join("walk.html"));
+    let o = Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(["view", bvh.to_str().unwrap(), "--out", gif.to_str().unwrap(), "--out", html.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    // One image descriptor (0x2C after a graphic control block) per frame.
+    let frames = bytes.windows(2).filter(|w| w[0] == 0x00 && w[1] == 0x2C).count();
+    assert!(frames >= 45, "{frames} frames");
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.contains("\"frames\":45"));
+    // Bad input: a missing file and an unknown extension fail cleanly.
+    let o = Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(["view", "/no/such.bvh", "--out", "x.gif"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such.bvh"));
+    let o = Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(["view", bvh.to_str().unwrap(), "--out", d.join("x.png").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Opt-in: renders the page in headless Chromium and checks that the figure's colours are drawn.
+#[test]
+fn html_preview_renders_in_headless_chromium_when_installed() {
+    if Command::new("chromium").arg("--version").output().is_err() {
+        eprintln!("skipped: chromium is not installed (apt install chromium)");
+        return;
+    }
+    let d = temp_dir("chromium");
+    let bvh = clip(&d);
+    let html = d.join("walk.html");
+    let o = Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(["view", bvh.to_str().unwrap(), "--out", html.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let shot = d.join("shot.png");
+    let o = Command::new("chromium")
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run"])
+        .args(["--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        .arg(format!("--user-data-dir={}", d.join("profile").display()))
+        .args(["--window-size=480,360", "--virtual-time-budget=1500"])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", html.display()))
+        .output()
+        .unwrap();
+    assert!(shot.exists(), "no screenshot: {}", String::from_utf8_lossy(&o.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let px = info.color_type.samples();
+    let count = |rgb: [u8; 3]| {
+        buf.chunks(px).filter(|p| p[..3].iter().zip(rgb).all(|(a, b)| (*a as i32 - b as i32).abs() < 25)).count()
+    };
+    // Left limbs (#1e6ec8) and right limbs (#e1731e) appear on the canvas.
+    assert!(count([0x1e, 0x6e, 0xc8]) > 50, "no left-limb pixels");
+    assert!(count([0xe1, 0x73, 0x1e]) > 50, "no right-limb pixels");
+    std::fs::remove_dir_all(&d).unwrap();
+}
