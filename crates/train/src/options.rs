@@ -73,6 +73,12 @@ pub struct TrainOptions {
 }
 
 impl TrainOptions {
+    /// The same run, continued from its checkpoint.
+    pub fn with_resume(mut self) -> Self {
+        self.resume = true;
+        self
+    }
+
     /// Whether any flag that shapes the model config was given.
     pub fn shapes_config(&self) -> bool {
         self.preset.is_some()

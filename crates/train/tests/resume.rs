@@ -1,0 +1,108 @@
+//! Resuming is exact: a run stopped at a checkpoint and resumed logs bit for bit the losses of
+//! an uninterrupted run with the same seed; mismatched resumes are refused with the reason.
+
+mod common;
+
+use common::{dataset, losses, options, temp_dir};
+use stylemotion_model::{io, ModelConfig};
+use stylemotion_train::{checkpoint, train, RunPaths};
+
+#[test]
+fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
+    let root = temp_dir("resume");
+    dataset(&root);
+    let full = train(&options(&root, "full", 8, 3)).unwrap();
+    assert_eq!((full.started_at, full.finished_at), (0, 8));
+
+    // Stopped after 5 steps (its last checkpoint is the end of that process), then resumed.
+    let first = train(&options(&root, "split", 5, 3)).unwrap();
+    assert_eq!(first.finished_at, 5);
+    let resumed = train(&options(&root, "split", 8, 3).with_resume()).unwrap();
+    assert_eq!((resumed.started_at, resumed.finished_at), (5, 8));
+
+    let (a, b) = (losses(&root.join("full")), losses(&root.join("split")));
+    assert_eq!(a.len(), 8);
+    assert_eq!(a, b, "resumed losses differ from the uninterrupted run's");
+    // The terms are live: every full-model term is non-zero and the steps differ.
+    assert!(a.iter().all(|(_, t)| t.iter().all(|v| *v != 0.0 && v.is_finite())), "{a:?}");
+    assert_ne!(a[0].1, a[1].1);
+
+    // Both runs end in the same state.
+    let (ca, cb) = (
+        checkpoint::read(&RunPaths::new(&root.join("full")).checkpoint).unwrap(),
+        checkpoint::read(&RunPaths::new(&root.join("split")).checkpoint).unwrap(),
+    );
+    assert_eq!(ca.header.step, 8);
+    assert_eq!(ca.header, cb.header);
+    assert_eq!(
+        std::fs::read(RunPaths::new(&root.join("full")).model).unwrap(),
+        std::fs::read(RunPaths::new(&root.join("split")).model).unwrap()
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn run_folder_holds_a_loadable_model_file_and_the_plot() {
+    let root = temp_dir("folder");
+    dataset(&root);
+    let run = root.join("run");
+    train(&options(&root, "run", 2, 1)).unwrap();
+    let paths = RunPaths::new(&run);
+    for p in [&paths.checkpoint, &paths.model, &paths.metrics, &paths.plot, &paths.config] {
+        assert!(p.is_file(), "{} missing", p.display());
+    }
+    assert!(std::fs::read(&paths.plot).unwrap().starts_with(b"\x89PNG"));
+    let leftovers: Vec<_> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+
+    // The sampler's file: EMA weights, its config, and the data description to decode with.
+    let (_, header) = io::load_model(&paths.model, "ema", &burn::prelude::Device::flex()).unwrap();
+    let info = &header.extra["info"];
+    assert_eq!(info["contents"], serde_json::json!(["run", "walk"]));
+    assert_eq!(info["styles"], serde_json::json!(["old", "proud"]));
+    assert!(info["rig_bvh"].as_str().unwrap().starts_with("HIERARCHY"));
+    assert!(info["stats"]["mean"].as_array().unwrap().len() > 100);
+    assert_eq!(header.extra["step"], 2);
+    // config.toml is the run's config and can be passed back with --config.
+    let text = std::fs::read_to_string(&paths.config).unwrap();
+    assert_eq!(ModelConfig::from_toml(&text).unwrap(), header.config);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn mismatched_resumes_are_refused_with_the_reason() {
+    let root = temp_dir("refuse");
+    dataset(&root);
+    train(&options(&root, "run", 2, 2)).unwrap();
+
+    let e = format!("{:#}", train(&options(&root, "run", 4, 2)).unwrap_err());
+    assert!(e.contains("already holds a run") && e.contains("--resume"), "{e}");
+
+    let mut other = options(&root, "run", 4, 2).with_resume();
+    other.batch = Some(2);
+    let e = format!("{:#}", train(&other).unwrap_err());
+    assert!(e.contains("config differs") && e.contains("train.batch_size: 2 != 4"), "{e}");
+
+    let mut other = options(&root, "run", 4, 2).with_resume();
+    other.seed = Some(12);
+    let e = format!("{:#}", train(&other).unwrap_err());
+    assert!(e.contains("--seed 11, not 12"), "{e}");
+
+    let e = format!("{:#}", train(&options(&root, "fresh", 4, 2).with_resume()).unwrap_err());
+    assert!(e.contains("no checkpoint to resume"), "{e}");
+
+    // A checkpoint from another format version is refused, saying which.
+    let ck = RunPaths::new(&root.join("run")).checkpoint;
+    let bytes = std::fs::read(&ck).unwrap();
+    let text = String::from_utf8_lossy(&bytes[..200]).replace("\"version\":1", "\"version\":7");
+    let mut patched = text.into_bytes();
+    patched.extend_from_slice(&bytes[200..]);
+    std::fs::write(&ck, patched).unwrap();
+    let e = format!("{:#}", train(&options(&root, "run", 4, 2).with_resume()).unwrap_err());
+    assert!(e.contains("version is 7, this build reads 1"), "{e}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
