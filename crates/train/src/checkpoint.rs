@@ -120,7 +120,8 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
 }
 
 impl Checkpoint {
-    fn section(&self, name: &str) -> Result<&[u8]> {
+    /// The raw bytes of section `name`.
+    pub fn section(&self, name: &str) -> Result<&[u8]> {
         self.sections
             .iter()
             .find(|(n, _)| n == name)

@@ -94,20 +94,18 @@ impl Canvas {
 /// The loss curve of `records` as PNG bytes (a blank frame when there is nothing to plot).
 pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
     let mut canvas = Canvas::new();
-    let series: Vec<(&str, Vec<(u64, f64)>)> = [
-        "noise", "foot", "root", "vel", "acc", "adv", "disc", "total",
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, name)| {
-        let points = records
-            .iter()
-            .map(|r| (r.step, crate::metrics::terms(&r.losses())[i].1 as f64))
-            .filter(|(_, v)| v.is_finite() && *v > 0.0)
-            .collect();
-        (*name, points)
-    })
-    .collect();
+    let series: Vec<(&str, Vec<(u64, f64)>)> = ["noise", "foot", "root", "vel", "acc", "adv", "disc", "total"]
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let points = records
+                .iter()
+                .map(|r| (r.step, crate::metrics::terms(&r.losses())[i].1 as f64))
+                .filter(|(_, v)| v.is_finite() && *v > 0.0)
+                .collect();
+            (*name, points)
+        })
+        .collect();
     let values = series.iter().flat_map(|(_, p)| p.iter().map(|(_, v)| v.log10()));
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     let (plot_w, plot_h) = ((W - LEFT - RIGHT) as f64, (H - TOP - BOTTOM) as f64);

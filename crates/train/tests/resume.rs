@@ -3,9 +3,25 @@
 
 mod common;
 
+use burn::module::{ModuleVisitor, Param};
+use burn::prelude::*;
 use common::{dataset, losses, options, temp_dir};
 use stylemotion_model::{io, ModelConfig};
 use stylemotion_train::{checkpoint, train, RunPaths};
+
+/// Every float parameter of a model file, in module order.
+fn weights(path: &std::path::Path) -> Vec<Vec<f32>> {
+    struct Collect(Vec<Vec<f32>>);
+    impl ModuleVisitor for Collect {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            self.0.push(param.val().into_data().to_vec::<f32>().unwrap());
+        }
+    }
+    let (model, _) = io::load_model(path, "ema", &Device::flex()).unwrap();
+    let mut c = Collect(Vec::new());
+    model.visit(&mut c);
+    c.0
+}
 
 #[test]
 fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
@@ -33,11 +49,11 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
         checkpoint::read(&RunPaths::new(&root.join("split")).checkpoint).unwrap(),
     );
     assert_eq!(ca.header.step, 8);
-    assert_eq!(ca.header, cb.header);
-    assert_eq!(
-        std::fs::read(RunPaths::new(&root.join("full")).model).unwrap(),
-        std::fs::read(RunPaths::new(&root.join("split")).model).unwrap()
-    );
+    // Parameter ids are random per process, so the files differ in ids; the values must not.
+    let weights = |run: &str| weights(&RunPaths::new(&root.join(run)).model);
+    assert_eq!(weights("full"), weights("split"));
+    let strip = |h: &checkpoint::Header| checkpoint::Header { sections: vec![], ..h.clone() };
+    assert_eq!(strip(&ca.header), strip(&cb.header));
     std::fs::remove_dir_all(&root).unwrap();
 }
 
