@@ -14,7 +14,7 @@ fn weights(path: &std::path::Path) -> Vec<Vec<f32>> {
     struct Collect(Vec<Vec<f32>>);
     impl ModuleVisitor for Collect {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-            self.0.push(param.val().into_data().to_vec::<f32>().unwrap());
+            self.0.push(param.val().into_data().try_to_vec::<f32>().unwrap());
         }
     }
     let (model, _) = io::load_model(path, "ema", &Device::flex()).unwrap();
