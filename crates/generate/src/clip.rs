@@ -1,0 +1,141 @@
+//! Between the network's normalised tensors and clips: feature rows (denormalised with the
+//! model's statistics), predicted contacts, and decoding onto the training skeleton; and the
+//! other way for an input clip.
+//!
+//! The diffused tensor holds the rotations for the full model; for the baselines it also holds
+//! the normalised root and the contacts mapped to ±1 (see `ModelConfig::diffused_channels`).
+
+use anyhow::{bail, Result};
+use burn::prelude::*;
+use stylemotion_data::representation::{decode, encode, FrameLayout, Start, CONTACT_CHANNELS, ROOT_CHANNELS};
+use stylemotion_motion::resample::resample;
+use stylemotion_motion::Motion;
+
+use crate::model_file::Loaded;
+
+/// One generated or edited clip in the representation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clip {
+    pub frames: usize,
+    /// `frames × width` raw feature rows (contacts as probabilities).
+    pub rows: Vec<f32>,
+    pub start: Start,
+}
+
+impl Clip {
+    /// Per-frame contact probabilities for the post-processing (left ankle, left toe, right ankle, right toe).
+    pub fn contacts(&self, layout: &FrameLayout) -> Vec<[f64; 4]> {
+        let w = layout.width();
+        (0..self.frames)
+            .map(|f| std::array::from_fn(|k| self.rows[f * w + layout.contact_start() + k] as f64))
+            .collect()
+    }
+
+    /// The clip as motion on the model's skeleton at the model's frame rate.
+    pub fn decode(&self, loaded: &Loaded) -> Motion {
+        let values: Vec<f64> = self.rows.iter().map(|&v| v as f64).collect();
+        decode(&values, &loaded.rig, self.start, loaded.info.prepare.fps)
+    }
+}
+
+fn names(s: &stylemotion_motion::Skeleton) -> Vec<&str> {
+    s.joints.iter().map(|j| j.name.as_str()).collect()
+}
+
+fn host(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
+    let dims = t.dims();
+    (t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 tensor"), dims)
+}
+
+/// Splits a batch of sampler outputs into clips: x0 `[B, diffused, T]`, and the heads' root
+/// `[B, 4, T]` and contacts `[B, 4, T]` for the full model.
+pub fn to_clips(loaded: &Loaded, x0: Tensor<3>, root: Option<Tensor<3>>, contacts: Option<Tensor<3>>) -> Vec<Clip> {
+    let n_rot = loaded.config.n_rot;
+    let (x, [b, c, t]) = host(x0);
+    let root = root.map(host);
+    let contacts = contacts.map(host);
+    let layout = FrameLayout { rotations: n_rot };
+    let w = layout.width();
+    (0..b)
+        .map(|i| {
+            let mut rows = vec![0.0f32; t * w];
+            let at = |v: &[f32], ch: usize, chs: usize, f: usize| v[(i * chs + ch) * t + f];
+            for f in 0..t {
+                let row = &mut rows[f * w..(f + 1) * w];
+                for ch in 0..n_rot {
+                    row[ch] = at(&x, ch, c, f);
+                }
+                for ch in 0..ROOT_CHANNELS {
+                    row[n_rot + ch] = match &root {
+                        Some((r, _)) => at(r, ch, ROOT_CHANNELS, f),
+                        None => at(&x, n_rot + ch, c, f),
+                    };
+                }
+                loaded.info.stats.denormalise(&mut row[..n_rot + ROOT_CHANNELS]);
+                for ch in 0..CONTACT_CHANNELS {
+                    row[layout.contact_start() + ch] = match &contacts {
+                        Some((p, _)) => at(p, ch, CONTACT_CHANNELS, f),
+                        None => ((at(&x, n_rot + ROOT_CHANNELS + ch, c, f) + 1.0) / 2.0).clamp(0.0, 1.0),
+                    };
+                }
+            }
+            Clip { frames: t, rows, start: Start::default() }
+        })
+        .collect()
+}
+
+/// An input clip encoded for editing.
+#[derive(Clone, Debug)]
+pub struct Input {
+    /// The clip resampled to the model's frame rate (what the result is compared against).
+    pub motion: Motion,
+    /// Raw feature rows, `frames × width`.
+    pub rows: Vec<f32>,
+    pub frames: usize,
+    pub start: Start,
+}
+
+impl Input {
+    /// Encodes `motion`, refusing a skeleton other than the model's.
+    pub fn encode(loaded: &Loaded, motion: &Motion) -> Result<Self> {
+        let (ours, theirs) = (&loaded.rig.skeleton, &motion.skeleton);
+        if !theirs.same_topology(ours) {
+            let first = names(ours).into_iter().zip(names(theirs)).find(|(a, b)| a != b);
+            let detail = match first {
+                Some((a, b)) => format!("the first difference is `{b}` where the model has `{a}`"),
+                None => "the parents of some joints differ".into(),
+            };
+            bail!(
+                "the input's skeleton is not the model's: it has {} joints, the model's {} ({detail}); \
+                 style transfer needs a clip on the skeleton the model was trained on",
+                theirs.len(),
+                ours.len()
+            );
+        }
+        let fps = loaded.info.prepare.fps;
+        let motion = if (motion.fps() - fps).abs() > 1e-6 { resample(motion, fps) } else { motion.clone() };
+        let enc = encode(&motion, &loaded.rig, &loaded.info.prepare.encode).map_err(anyhow::Error::msg)?;
+        let rows = enc.values.iter().map(|&v| v as f32).collect();
+        Ok(Self { motion, rows, frames: enc.frames, start: enc.start })
+    }
+
+    /// The diffused channels, normalised, as `[1, diffused, frames]` (frames padded to at least
+    /// `min_frames` by repeating the last frame).
+    pub fn diffused(&self, loaded: &Loaded, min_frames: usize) -> Tensor<3> {
+        let cfg = &loaded.config;
+        let (n_rot, c) = (cfg.n_rot, cfg.diffused_channels());
+        let w = n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
+        let t = self.frames.max(min_frames);
+        let mut out = vec![0.0f32; c * t];
+        for f in 0..t {
+            let src = f.min(self.frames - 1);
+            let mut row = self.rows[src * w..(src + 1) * w].to_vec();
+            loaded.info.stats.normalise(&mut row);
+            for ch in 0..c {
+                // Baselines diffuse contacts as 2f − 1; the statistics leave contacts unnormalised.
+                out[ch * t + f] = if ch >= n_rot + ROOT_CHANNELS { 2.0 * row[ch] - 1.0 } else { row[ch] };
+            }
+        }
+        Tensor::from_data(TensorData::new(out, [1, c, t]), &loaded.device)
+    }
+}

@@ -1,0 +1,67 @@
+//! What a sampler needs from a network: one prediction per step under given conditions. The
+//! trait lets the sampler tests run on a toy ε-model with a closed form.
+
+use burn::prelude::*;
+use stylemotion_model::{Model, ModelOutput};
+
+/// Per-sample conditions: a content index (`n_contents` = "none") and a row of style weights over
+/// the `n_styles + 1` style rows (one-hot for a single style; a blend for style mixing).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Conditions {
+    pub content: Vec<usize>,
+    pub style_weights: Vec<Vec<f32>>,
+}
+
+impl Conditions {
+    pub fn batch(&self) -> usize {
+        self.content.len()
+    }
+
+    /// The same conditions for every one of `n` samples.
+    pub fn repeat(content: usize, style_weights: Vec<f32>, n: usize) -> Self {
+        Self { content: vec![content; n], style_weights: vec![style_weights; n] }
+    }
+
+    /// Content and style both "none": the unconditional model of classifier-free guidance.
+    pub fn unconditional(&self, none_content: usize) -> Self {
+        let rows = self.style_weights.first().map_or(0, Vec::len);
+        let mut none_style = vec![0.0; rows];
+        if let Some(last) = none_style.last_mut() {
+            *last = 1.0;
+        }
+        Self::repeat(none_content, none_style, self.batch())
+    }
+
+    /// `self` then `other`, as one batch.
+    pub fn concat(&self, other: &Self) -> Self {
+        let mut out = self.clone();
+        out.content.extend_from_slice(&other.content);
+        out.style_weights.extend(other.style_weights.iter().cloned());
+        out
+    }
+}
+
+/// A network that predicts from `x_t [B, C, T]` at one timestep `t` for every sample.
+pub trait Denoiser {
+    fn predict(&self, x_t: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput;
+    /// The content index that means "none".
+    fn none_content(&self) -> usize;
+}
+
+impl Denoiser for Model {
+    fn predict(&self, x_t: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput {
+        let device = x_t.device();
+        let b = cond.batch();
+        let rows = cond.style_weights.first().map_or(0, Vec::len);
+        let flat: Vec<f32> = cond.style_weights.iter().flatten().copied().collect();
+        let style = Tensor::<2>::from_data(TensorData::new(flat, [b, rows]), &device);
+        let content: Vec<i64> = cond.content.iter().map(|&c| c as i64).collect();
+        let content = Tensor::<1, Int>::from_data(TensorData::new(content, [b]), &device);
+        let t = Tensor::<1, Int>::from_data(TensorData::new(vec![t as i64; b], [b]), &device);
+        self.forward_with_style_weights(x_t, t, content, style)
+    }
+
+    fn none_content(&self) -> usize {
+        self.label_rows().0 - 1
+    }
+}

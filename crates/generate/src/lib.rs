@@ -1,0 +1,31 @@
+//! # stylemotion-generate
+//!
+//! Sampling and editing with a trained stylemotion model (design.md §6).
+//!
+//! - [`model_file`]: [`load`] a run folder's `model.smm` (EMA weights, labels, statistics, skeleton).
+//! - [`sampler`]: DDPM ancestral sampling (paper eq. 3), DDIM (η = 0) with any number of steps,
+//!   classifier-free guidance, inpainting, DDIM inversion; [`denoiser`]: what a sampler needs
+//!   from a network; [`noise`]: seeded host-side noise.
+//! - [`windows`]: clips of any length from overlapping, inpainted windows; [`jump`]: how visible
+//!   their borders are.
+//! - [`generate`]: [`sample`] clips; [`transfer`]: restyle an input clip; [`clip`]: tensors ↔
+//!   feature rows ↔ motion; [`labels`]: label names and style blends to indices and weights.
+
+pub mod clip;
+pub mod denoiser;
+pub mod generate;
+pub mod jump;
+pub mod labels;
+pub mod model_file;
+pub mod noise;
+pub mod sampler;
+pub mod transfer;
+pub mod windows;
+
+pub use clip::{Clip, Input};
+pub use denoiser::{Conditions, Denoiser};
+pub use generate::{sample, Request, Samples};
+pub use model_file::{load, Loaded};
+pub use noise::Noise;
+pub use sampler::{denoise, Method, Settings};
+pub use transfer::{transfer, TransferMethod, TransferRequest};

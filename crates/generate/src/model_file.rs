@@ -1,0 +1,78 @@
+//! Loading what `stylemotion train` writes for sampling: the run folder's `model.smm` (EMA
+//! weights, config, and in the header's `extra.info` the label vocabulary, normalisation
+//! statistics and reference skeleton; see `stylemotion_train::RunInfo`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use burn::prelude::*;
+use stylemotion_data::rig::Rig;
+use stylemotion_model::{io, Model, ModelConfig, Schedule};
+use stylemotion_train::{RunInfo, RunPaths};
+
+/// A trained model ready to sample from.
+pub struct Loaded {
+    pub path: PathBuf,
+    pub model: Model,
+    pub config: ModelConfig,
+    pub schedule: Schedule,
+    pub info: RunInfo,
+    pub rig: Rig,
+    /// Training steps behind the weights (from the header; 0 when absent).
+    pub step: u64,
+    pub device: Device,
+}
+
+/// The model file of `run`: the folder's `model.smm`, or `run` itself when it is a file.
+pub fn model_path(run: &Path) -> Result<PathBuf> {
+    if run.is_dir() {
+        let p = RunPaths::new(run).model;
+        if !p.exists() {
+            bail!("{} has no model.smm; train first (`stylemotion train --out {}`)", run.display(), run.display());
+        }
+        return Ok(p);
+    }
+    if !run.exists() {
+        bail!("{} does not exist (give a run folder or its model.smm)", run.display());
+    }
+    Ok(run.to_path_buf())
+}
+
+/// Loads the EMA weights and everything needed to decode from a run folder or model file.
+pub fn load(run: &Path, device: &Device) -> Result<Loaded> {
+    let path = model_path(run)?;
+    let (model, header) =
+        io::load_model(&path, "ema", device).with_context(|| format!("loading {}", path.display()))?;
+    let info: RunInfo = header
+        .extra
+        .get("info")
+        .cloned()
+        .ok_or_else(|| anyhow::anyhow!("{}: the header has no `info` (labels, statistics, skeleton)", path.display()))
+        .and_then(|v| {
+            serde_json::from_value(v).with_context(|| format!("{}: bad `info` in the header", path.display()))
+        })?;
+    let config = header.config;
+    let sizes = (config.n_contents, config.n_styles);
+    if sizes != (info.contents.len(), info.styles.len()) {
+        bail!(
+            "{}: the config has {} contents and {} styles but the vocabulary {} and {}",
+            path.display(),
+            sizes.0,
+            sizes.1,
+            info.contents.len(),
+            info.styles.len()
+        );
+    }
+    let rig = Rig::from_bvh_text(&info.rig_bvh, info.units_per_metre)
+        .map_err(|e| anyhow::anyhow!("{}: the stored skeleton does not load: {e}", path.display()))?;
+    if rig.rotation_channels() != config.n_rot || info.stats.mean.len() != config.n_rot + 8 {
+        bail!(
+            "{}: the skeleton or statistics do not match the config's {} rotation channels",
+            path.display(),
+            config.n_rot
+        );
+    }
+    let step = header.extra.get("step").and_then(|s| s.as_u64()).unwrap_or(0);
+    let schedule = Schedule::new(&config.diffusion);
+    Ok(Loaded { path, model, config, schedule, info, rig, step, device: device.clone() })
+}

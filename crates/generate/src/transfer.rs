@@ -1,0 +1,119 @@
+//! Style transfer of an input clip: SDEdit (noise the clip to t0 = strength·T, denoise with the
+//! target style) or DDIM inversion (run DDIM forwards to t0 under the unconditional style, then
+//! back under the target style). The input's root channels replace the result's, so the result
+//! follows the input's path. Long inputs go through the same overlapping windows as sampling.
+
+use anyhow::{bail, Result};
+use stylemotion_data::representation::ROOT_CHANNELS;
+use stylemotion_motion::kinematics::world_positions;
+use stylemotion_motion::Motion;
+
+use crate::clip::{to_clips, Clip, Input};
+use crate::denoiser::Conditions;
+use crate::model_file::Loaded;
+use crate::noise::Noise;
+use crate::sampler::{invert, Method, Settings};
+use crate::windows::{run, Plan};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransferMethod {
+    Sdedit,
+    Inversion,
+}
+
+impl TransferMethod {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "sdedit" => Ok(Self::Sdedit),
+            "inversion" => Ok(Self::Inversion),
+            other => bail!("unknown transfer method `{other}` (known: sdedit, inversion)"),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct TransferRequest {
+    /// Content index; "none" (`n_contents`) lets the input's own motion carry the content.
+    pub content: usize,
+    pub style_weights: Vec<f32>,
+    /// In [0, 1]: t0 = round(strength · T) noising steps; 0 returns the input.
+    pub strength: f64,
+    pub method: TransferMethod,
+    /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
+    pub settings: Settings,
+    pub overlap: usize,
+    pub seed: u64,
+}
+
+/// The number of noising steps for `strength`, refusing values outside [0, 1].
+pub fn noising_steps(strength: f64, steps: usize) -> Result<usize> {
+    if !(0.0..=1.0).contains(&strength) {
+        bail!("--strength must be between 0 and 1 (got {strength})");
+    }
+    Ok((strength * steps as f64).round() as usize)
+}
+
+/// Restyles `input` (already encoded for this model).
+pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result<Clip> {
+    let steps = noising_steps(req.strength, loaded.schedule.steps())?;
+    let mut clip = Clip { frames: input.frames, rows: input.rows.clone(), start: input.start };
+    if steps == 0 {
+        return Ok(clip);
+    }
+    let t0 = steps - 1;
+    let window = loaded.config.window;
+    let plan = Plan::new(input.frames, window, req.overlap)?;
+    let x_in = input.diffused(loaded, window);
+    let cond = Conditions::repeat(req.content, req.style_weights.clone(), 1);
+    let mut noise = Noise::new(req.seed, 1);
+    let c = loaded.config.diffused_channels();
+    let (model, schedule) = (&loaded.model, &loaded.schedule);
+    let mut settings = req.settings;
+    let ddim_steps = match settings.method {
+        Method::Ddim { steps } => steps,
+        Method::Ddpm => 50,
+    };
+    if req.method == TransferMethod::Inversion {
+        settings.method = Method::Ddim { steps: ddim_steps };
+    }
+    let source = cond.unconditional(model_none(loaded));
+    let out = run(model, schedule, &plan, &cond, &settings, &mut noise, |s, noise| {
+        let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
+        let x = match req.method {
+            TransferMethod::Sdedit => schedule.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
+            TransferMethod::Inversion => invert(model, schedule, part, t0, ddim_steps, &source),
+        };
+        (x, t0)
+    });
+    let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
+    // Keep the input's root channels (raw rows), so the result walks the input's path.
+    let w = made.rows.len() / made.frames;
+    let n_rot = loaded.config.n_rot;
+    for f in 0..clip.frames {
+        let (dst, src) = (&mut clip.rows[f * w..(f + 1) * w], &made.rows[f * w..(f + 1) * w]);
+        dst[..n_rot].copy_from_slice(&src[..n_rot]);
+        dst[n_rot + ROOT_CHANNELS..].copy_from_slice(&src[n_rot + ROOT_CHANNELS..]);
+    }
+    Ok(clip)
+}
+
+fn model_none(loaded: &Loaded) -> usize {
+    loaded.config.n_contents
+}
+
+/// Mean planar distance between the pelvis paths of two clips on one skeleton, in its units.
+pub fn root_path_distance(a: &Motion, b: &Motion, pelvis: usize) -> f64 {
+    let n = a.skeleton.len();
+    let (pa, pb) = (world_positions(a), world_positions(b));
+    let frames = a.frames().min(b.frames());
+    if frames == 0 {
+        return 0.0;
+    }
+    (0..frames)
+        .map(|f| {
+            let d = pa[f * n + pelvis] - pb[f * n + pelvis];
+            (d.x() * d.x() + d.z() * d.z()).sqrt()
+        })
+        .sum::<f64>()
+        / frames as f64
+}

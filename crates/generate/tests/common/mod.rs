@@ -1,0 +1,76 @@
+//! Fixtures: a toy ε-model with a closed form, and an untrained tiny model saved as a model file
+//! with the labels, statistics and skeleton of a synthetic dataset.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use burn::prelude::*;
+use stylemotion_data::{load_or_prepare, PrepareSettings};
+use stylemotion_generate::{load, Conditions, Denoiser, Loaded};
+use stylemotion_model::{init_params, io, Model, ModelConfig, ModelOutput};
+use stylemotion_motion::bvh::to_bvh_string;
+use stylemotion_motion::geom::Axis;
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_train::RunInfo;
+
+pub fn floats(t: Tensor<3>) -> Vec<f32> {
+    t.into_data().try_to_vec::<f32>().unwrap()
+}
+
+/// ε(x, t, c) = k_t · x + 0.1 · (content + 1): smooth in x and t, and condition dependent.
+pub struct Toy;
+
+pub fn toy_k(t: usize) -> f64 {
+    0.3 + 0.2 * (t as f64 * 0.01).sin()
+}
+
+impl Denoiser for Toy {
+    fn predict(&self, x: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput {
+        let [b, c, f] = x.dims();
+        let shift: Vec<f32> =
+            cond.content.iter().flat_map(|&k| std::iter::repeat_n(0.1 * (k as f32 + 1.0), c * f)).collect();
+        let shift = Tensor::<3>::from_data(TensorData::new(shift, [b, c, f]), &x.device());
+        ModelOutput { eps: x * toy_k(t) as f32 + shift, root: None, contacts: None }
+    }
+    fn none_content(&self) -> usize {
+        2
+    }
+}
+
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stylemotion-generate-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Four synthetic clips, two contents × two styles, in a labels.csv folder.
+pub fn dataset(root: &Path) -> PathBuf {
+    let d = root.join("data");
+    std::fs::create_dir_all(&d).unwrap();
+    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let mut labels = String::from("file,content,style\n");
+    for (i, (c, s)) in [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")].iter().enumerate() {
+        let name = format!("c{i}.bvh");
+        std::fs::write(d.join(&name), to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh())).unwrap();
+        labels.push_str(&format!("{name},{c},{s}\n"));
+    }
+    std::fs::write(d.join("labels.csv"), labels).unwrap();
+    d
+}
+
+/// An untrained tiny model (seeded init) saved as `root/model.smm` with the dataset's info, loaded back.
+pub fn tiny_loaded(root: &Path) -> Loaded {
+    let data = dataset(root);
+    let (ds, _) = load_or_prepare(&data, &PrepareSettings::default(), &root.join("cache")).unwrap();
+    let info = RunInfo::of(&ds);
+    let config = ModelConfig::tiny(ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
+    let device = Device::flex();
+    device.seed(3);
+    let model = Model::new(&config, &device);
+    init_params(&model);
+    let path = root.join("model.smm");
+    io::save_model(&path, &model, "ema", &config, serde_json::json!({ "step": 0, "info": info })).unwrap();
+    load(root, &device).unwrap()
+}

@@ -1,0 +1,102 @@
+//! Inpainting, long clips, style transfer and the model-file loader on an untrained tiny model.
+
+mod common;
+
+use burn::prelude::*;
+use common::{floats, temp_dir, tiny_loaded};
+use stylemotion_generate::jump::border_jump;
+use stylemotion_generate::labels::style_weights;
+use stylemotion_generate::sampler::Known;
+use stylemotion_generate::{denoise, sample, transfer, Conditions, Input, Method, Noise, Request, Settings};
+use stylemotion_generate::{TransferMethod, TransferRequest};
+use stylemotion_motion::geom::Axis;
+use stylemotion_motion::kinematics::world_positions;
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+
+#[test]
+fn inpainting_keeps_the_known_frames() {
+    let dir = temp_dir("inpaint");
+    let loaded = tiny_loaded(&dir);
+    let (c, d) = (loaded.config.n_rot, &loaded.device);
+    let values = Noise::new(1, 1).next(c, 32, d) * 0.5;
+    let mask = Tensor::cat(vec![Tensor::<3>::ones([1, 1, 8], d), Tensor::zeros([1, 1, 24], d)], 2);
+    let known = Known { values: values.clone(), mask };
+    let cond = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
+    let settings = Settings { method: Method::Ddim { steps: 20 }, ..Settings::default() };
+    let x = Noise::new(2, 1).next(c, 32, d);
+    let out = denoise(&loaded.model, &loaded.schedule, x, 999, &cond, &settings, &mut Noise::new(3, 1), Some(&known));
+    let (got, want) = (floats(out.x0), floats(values));
+    for ch in 0..c {
+        for f in 0..8 {
+            assert!((got[ch * 32 + f] - want[ch * 32 + f]).abs() < 1e-6);
+        }
+    }
+    assert!((0..c).any(|ch| (got[ch * 32 + 20] - want[ch * 32 + 20]).abs() > 1e-3), "free frames are generated");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn long_clips_are_stitched_and_their_borders_measured() {
+    let dir = temp_dir("long");
+    let loaded = tiny_loaded(&dir);
+    let req = Request {
+        content: 0,
+        style_weights: style_weights(&loaded.info.styles, "old=0.5,proud=0.5").unwrap(),
+        n: 2,
+        frames: 90,
+        overlap: 8,
+        settings: Settings { method: Method::Ddim { steps: 10 }, guidance: 1.5, clamp_x0: None },
+        seed: 7,
+    };
+    let out = sample(&loaded, &req).unwrap();
+    assert_eq!(out.borders, vec![32, 56, 80]);
+    assert_eq!(out.clips.len(), 2);
+    let again = sample(&loaded, &req).unwrap();
+    for (a, b) in out.clips.iter().zip(&again.clips) {
+        assert_eq!(a, b);
+    }
+    let motion = out.clips[0].decode(&loaded);
+    assert_eq!(motion.frames(), 90);
+    let jump = border_jump(&world_positions(&motion), motion.skeleton.len(), &out.borders).unwrap();
+    assert!(jump.ratio.is_finite() && jump.median > 0.0, "{jump:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
+    let dir = temp_dir("transfer");
+    let loaded = tiny_loaded(&dir);
+    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let input = Input::encode(&loaded, &wavy_motion(&sk, 45, 30.0, 9)).unwrap();
+    let mut req = TransferRequest {
+        content: loaded.config.n_contents,
+        style_weights: style_weights(&loaded.info.styles, "old").unwrap(),
+        strength: 0.0,
+        method: TransferMethod::Sdedit,
+        settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
+        overlap: 8,
+        seed: 1,
+    };
+    let same = transfer(&loaded, &input, &req).unwrap();
+    assert_eq!(same.rows, input.rows);
+    let w = loaded.config.n_rot + 8;
+    for method in [TransferMethod::Sdedit, TransferMethod::Inversion] {
+        req.strength = 0.6;
+        req.method = method;
+        let out = transfer(&loaded, &input, &req).unwrap();
+        assert_eq!(out.frames, 45);
+        assert_ne!(out.rows, input.rows);
+        for f in 0..45 {
+            let r = f * w + loaded.config.n_rot;
+            assert_eq!(out.rows[r..r + 4], input.rows[r..r + 4], "{method:?}: root of frame {f}");
+        }
+    }
+    req.strength = 1.5;
+    let e = transfer(&loaded, &input, &req).unwrap_err().to_string();
+    assert!(e.contains("between 0 and 1"), "{e}");
+    let mut other = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    other.joints[3].name = "Elsewhere".into();
+    let e = Input::encode(&loaded, &wavy_motion(&other, 40, 30.0, 1)).unwrap_err().to_string();
+    assert!(e.contains("not the model's") && e.contains("Elsewhere"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,103 @@
+//! The samplers against hand-written references of their formulas, and their determinism.
+
+mod common;
+
+use burn::prelude::*;
+use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
+use stylemotion_generate::sampler::{ddim_timesteps, guided};
+use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, Settings};
+use stylemotion_model::config::DiffusionConfig;
+use stylemotion_model::Schedule;
+
+fn paper() -> Schedule {
+    Schedule::new(&DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 })
+}
+
+fn toy_cond(b: usize) -> Conditions {
+    Conditions::repeat(1, vec![0.0, 1.0, 0.0], b)
+}
+
+fn max_diff(a: &[f32], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (*x as f64 - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn ddim_with_every_timestep_matches_the_formula() {
+    let s = paper();
+    let d = Device::flex();
+    let x_t = Noise::new(1, 2).next(3, 8, &d);
+    let mut reference: Vec<f64> = floats(x_t.clone()).iter().map(|&v| v as f64).collect();
+    let settings = Settings { method: Method::Ddim { steps: 1000 }, ..Settings::default() };
+    let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &settings, &mut Noise::new(9, 2), None);
+    let ab = s.alpha_bars();
+    assert_eq!(ddim_timesteps(999, 1000), (0..1000).rev().collect::<Vec<_>>());
+    for t in (0..1000).rev() {
+        for v in reference.iter_mut() {
+            let eps = toy_k(t) * *v + 0.2;
+            let x0 = (*v - (1.0 - ab[t]).sqrt() * eps) / ab[t].sqrt();
+            *v = if t == 0 { x0 } else { ab[t - 1].sqrt() * x0 + (1.0 - ab[t - 1]).sqrt() * eps };
+        }
+    }
+    let got = floats(out.x0);
+    assert!(max_diff(&got, &reference) < 1e-3, "max diff {}", max_diff(&got, &reference));
+}
+
+#[test]
+fn ddpm_matches_paper_eq_3_with_the_same_noise() {
+    let s = paper();
+    let d = Device::flex();
+    let x_t = Noise::new(1, 2).next(3, 8, &d);
+    let mut reference: Vec<f64> = floats(x_t.clone()).iter().map(|&v| v as f64).collect();
+    let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &Settings::default(), &mut Noise::new(9, 2), None);
+    let (ab, betas) = (s.alpha_bars(), s.betas());
+    let mut z = Noise::new(9, 2);
+    for t in (0..1000).rev() {
+        let noise = if t > 0 { floats(z.next(3, 8, &d)) } else { vec![0.0; 48] };
+        for (v, n) in reference.iter_mut().zip(noise) {
+            let eps = toy_k(t) * *v + 0.2;
+            *v = (*v - betas[t] / (1.0 - ab[t]).sqrt() * eps) / (1.0 - betas[t]).sqrt() + betas[t].sqrt() * n as f64;
+        }
+    }
+    let got = floats(out.x0);
+    assert!(max_diff(&got, &reference) < 1e-3, "max diff {}", max_diff(&got, &reference));
+}
+
+#[test]
+fn guidance_scale_one_is_the_conditional_model_and_zero_the_unconditional() {
+    let dir = temp_dir("cfg");
+    let loaded = tiny_loaded(&dir);
+    let m = &loaded.model;
+    let x = Noise::new(4, 2).next(loaded.config.n_rot, 32, &loaded.device);
+    let cond = Conditions { content: vec![0, 1], style_weights: vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.5, 0.5]] };
+    let c = floats(m.predict(x.clone(), 500, &cond).eps);
+    let u = floats(m.predict(x.clone(), 500, &cond.unconditional(m.none_content())).eps);
+    let close = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert_eq!(floats(guided(m, x.clone(), 500, &cond, 1.0).eps), c);
+    assert!(close(&floats(guided(m, x.clone(), 500, &cond, 0.0).eps), &u) < 1e-5);
+    let w3: Vec<f32> = c.iter().zip(&u).map(|(c, u)| u + 3.0 * (c - u)).collect();
+    assert!(close(&floats(guided(m, x, 500, &cond, 3.0).eps), &w3) < 1e-4);
+    assert!(close(&c, &u) > 1e-4, "the conditions change the prediction");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn same_seed_same_samples_other_seed_other_samples() {
+    let dir = temp_dir("seed");
+    let loaded = tiny_loaded(&dir);
+    let run = |method: Method, seed: u64| {
+        let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
+        let settings = Settings { method, guidance: 2.0, clamp_x0: None };
+        let x = Noise::new(seed, 2).next(loaded.config.n_rot, 32, &loaded.device);
+        let out =
+            denoise(&loaded.model, &loaded.schedule, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);
+        (floats(out.x0), floats(out.root.unwrap()), floats(out.contacts.unwrap()))
+    };
+    for method in [Method::Ddpm, Method::Ddim { steps: 10 }] {
+        let a = run(method, 5);
+        assert_eq!(a, run(method, 5), "{method:?}");
+        assert_ne!(a.0, run(method, 6).0, "{method:?}");
+        assert!(a.0.iter().all(|v| v.is_finite()));
+        assert!(a.2.iter().all(|p| (0.0..=1.0).contains(p)));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
