@@ -35,9 +35,19 @@ enum Command {
         #[arg(long, required = true)]
         out: Vec<PathBuf>,
     },
-    /// Time training steps and inference, next to the same network in PyTorch.
+    /// Generate clips of a content in a style (or a blend of styles) with a trained model.
+    Sample(Box<commands::sample::SampleArgs>),
+    /// Restyle a BVH clip with a trained model (SDEdit or DDIM inversion), keeping its path.
+    Transfer(Box<commands::transfer::TransferArgs>),
+    /// List a trained model's content and style labels.
+    Labels {
+        /// A run folder (or its model.smm).
+        #[arg(long)]
+        model: PathBuf,
+    },
+    /// Time training steps, inference and sampling, next to the same network in PyTorch.
     #[command(subcommand)]
-    Bench(commands::bench::BenchCommand),
+    Bench(commands::bench_sample::BenchVerbs),
 }
 
 #[derive(Subcommand)]
@@ -113,7 +123,10 @@ fn main() -> ExitCode {
             commands::data::export(&dir, &clip, &out, prep.cache.clone(), &prep.settings())
         }
         Command::Train(args) => commands::train::run(&args),
-        Command::Bench(command) => commands::bench::run(command),
+        Command::Sample(args) => commands::sample::run(&args),
+        Command::Transfer(args) => commands::transfer::run(&args),
+        Command::Labels { model } => commands::sample::labels(&model),
+        Command::Bench(command) => commands::bench_sample::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

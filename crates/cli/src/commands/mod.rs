@@ -1,7 +1,11 @@
 //! One module per verb of the command line.
 
 pub mod bench;
+pub mod bench_sample;
+mod clip_out;
 pub mod data;
-pub mod view;
-pub mod train;
+pub mod sample;
 mod torch_ref;
+pub mod train;
+pub mod transfer;
+pub mod view;

@@ -1,0 +1,117 @@
+//! `stylemotion bench sample`: milliseconds per generated clip for DDPM-1000 and DDIM with 50, 20
+//! and 10 steps, at several batch sizes, on untrained weights (the time does not depend on the
+//! values). The other bench verbs live in `bench.rs`; this file adds `sample` beside them.
+
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use burn::prelude::*;
+use clap::{Args, Subcommand};
+use stylemotion_generate::{denoise, Conditions, Method, Noise, Settings};
+use stylemotion_model::{backend, init_params, Model, ModelConfig, Schedule};
+
+use crate::commands::bench::BenchCommand;
+use crate::table::Table;
+
+/// `bench`'s verbs: `sample` here, the rest from `bench.rs`.
+#[derive(Subcommand)]
+pub enum BenchVerbs {
+    /// Milliseconds per generated clip for each sampler and batch size.
+    Sample(SampleBench),
+    #[command(flatten)]
+    Other(BenchCommand),
+}
+
+#[derive(Args)]
+pub struct SampleBench {
+    /// Model preset (tiny, cpu, paper), with Bandai-Namco's sizes.
+    #[arg(long, default_value = "cpu")]
+    preset: String,
+    /// Batch sizes, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,64")]
+    batches: Vec<usize>,
+    /// Samplers, comma-separated: ddpm (1000 steps) or ddimK.
+    #[arg(long, value_delimiter = ',', default_value = "ddpm,ddim50,ddim20,ddim10")]
+    samplers: Vec<String>,
+    /// Classifier-free guidance scale (anything but 1 doubles the batch of every forward).
+    #[arg(long, default_value_t = 1.0)]
+    guidance: f32,
+    #[arg(long, default_value = "flex")]
+    device: String,
+}
+
+pub fn run(verbs: BenchVerbs) -> Result<()> {
+    match verbs {
+        BenchVerbs::Sample(args) => sample(&args),
+        BenchVerbs::Other(command) => crate::commands::bench::run(command),
+    }
+}
+
+fn parse(name: &str) -> Result<Method> {
+    match name.strip_prefix("ddim") {
+        _ if name == "ddpm" => Ok(Method::Ddpm),
+        Some(k) => match k.parse::<usize>() {
+            Ok(k) if k > 0 => Ok(Method::Ddim { steps: k }),
+            _ => bail!("sampler `{name}`: expected ddimK with K ≥ 1, e.g. ddim50"),
+        },
+        None => bail!("unknown sampler `{name}` (expected ddpm or ddimK)"),
+    }
+}
+
+fn sample(args: &SampleBench) -> Result<()> {
+    let methods = args.samplers.iter().map(|s| parse(s)).collect::<Result<Vec<_>>>()?;
+    if args.batches.contains(&0) {
+        bail!("batch sizes must be at least 1");
+    }
+    let device = backend::device(&args.device)?;
+    let config = ModelConfig::preset(&args.preset, 126, 18, 19)?;
+    device.seed(0);
+    let model = Model::new(&config, &device);
+    init_params(&model);
+    let schedule = Schedule::new(&config.diffusion);
+    let (c, t) = (config.diffused_channels(), config.window);
+    println!(
+        "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
+        args.preset, args.guidance, args.device
+    );
+    let mut table = Table::new(["sampler", "batch", "forwards", "total s", "ms per clip"]);
+    for &b in &args.batches {
+        let cond = Conditions::repeat(0, one_hot(19, 0), b);
+        // One untimed DDIM-2 run allocates the buffers for this batch size.
+        warm(&model, &schedule, &cond, c, t, &device);
+        for &method in &methods {
+            let settings = Settings { method, guidance: args.guidance, clamp_x0: None };
+            let mut noise = Noise::new(1, b);
+            let x = noise.next(c, t, &device);
+            let clock = Instant::now();
+            let out = denoise(&model, &schedule, x, schedule.steps() - 1, &cond, &settings, &mut noise, None);
+            let _ = out.x0.into_data();
+            let s = clock.elapsed().as_secs_f64();
+            let name = match method {
+                Method::Ddpm => "DDPM-1000".to_string(),
+                Method::Ddim { steps } => format!("DDIM-{steps}"),
+            };
+            let forwards = method.timesteps(schedule.steps() - 1).len();
+            table.row([
+                name,
+                b.to_string(),
+                forwards.to_string(),
+                format!("{s:.2}"),
+                format!("{:.1}", 1000.0 * s / b as f64),
+            ]);
+        }
+    }
+    print!("{}", table.render());
+    Ok(())
+}
+
+fn warm(model: &Model, schedule: &Schedule, cond: &Conditions, c: usize, t: usize, device: &Device) {
+    let mut noise = Noise::new(0, cond.batch());
+    let x = noise.next(c, t, device);
+    let settings = Settings { method: Method::Ddim { steps: 2 }, ..Settings::default() };
+    let _ = denoise(model, schedule, x, schedule.steps() - 1, cond, &settings, &mut noise, None).x0.into_data();
+}
+
+fn one_hot(styles: usize, i: usize) -> Vec<f32> {
+    (0..=styles).map(|k| if k == i { 1.0 } else { 0.0 }).collect()
+}

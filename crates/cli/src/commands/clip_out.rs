@@ -1,0 +1,67 @@
+//! Writing a generated or restyled clip: decode on the model's skeleton, post-process (printing
+//! the foot-skating ratio before and after), write the BVH and, optionally, a GIF preview.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use stylemotion_data::representation::FrameLayout;
+use stylemotion_generate::{Clip, Loaded};
+use stylemotion_motion::contacts::foot_skating_ratio;
+use stylemotion_motion::kinematics::world_positions;
+use stylemotion_motion::postprocess::{postprocess, PostProcess};
+use stylemotion_motion::{write_bvh, Motion};
+use stylemotion_preview::{write_preview, Scene};
+
+/// Foot-skating ratio of a clip on the model's skeleton, with the training thresholds.
+pub fn skating(loaded: &Loaded, motion: &Motion) -> f64 {
+    let rig = &loaded.rig;
+    let th = loaded.info.prepare.encode.contacts;
+    foot_skating_ratio(
+        &world_positions(motion),
+        rig.skeleton.len(),
+        &rig.keys.feet,
+        motion.fps(),
+        rig.units_per_metre,
+        th,
+    )
+}
+
+/// Writes `stem.bvh` (and `stem.gif` unless `preview` is false); returns the written motion.
+pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview: bool) -> Result<Motion> {
+    let raw = clip.decode(loaded);
+    let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
+    let before = skating(loaded, &raw);
+    let motion = if post { postprocess(&raw, &loaded.rig.keys, &contacts, &PostProcess::default()) } else { raw };
+    let bvh = stem.with_extension("bvh");
+    write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
+    let skate = if post {
+        format!(
+            "foot skating {:.1} % → {:.1} % after post-processing",
+            100.0 * before,
+            100.0 * skating(loaded, &motion)
+        )
+    } else {
+        format!("foot skating {:.1} % (no post-processing)", 100.0 * before)
+    };
+    println!("wrote {} ({} frames at {} fps; {skate})", bvh.display(), motion.frames(), motion.fps());
+    if preview {
+        let gif = stem.with_extension("gif");
+        let flags = contacts.iter().map(|c| c.iter().map(|&p| p > 0.5).collect()).collect();
+        let title = stem.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        write_preview(&Scene::new(&motion, Some(flags)), &gif, &title).map_err(anyhow::Error::msg)?;
+        println!("wrote {}", gif.display());
+    }
+    Ok(motion)
+}
+
+/// A file-name-safe form of a label spec (`angry=0.5,old=0.5` → `angry-0.5_old-0.5`).
+pub fn file_safe(spec: &str) -> String {
+    spec.chars()
+        .map(|c| match c {
+            '=' => '-',
+            ',' => '_',
+            c if c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '_' => c,
+            _ => '_',
+        })
+        .collect()
+}

@@ -1,0 +1,114 @@
+//! `stylemotion sample` and `stylemotion labels`: new clips of a content in a style from a
+//! trained model, one BVH (and GIF) per sample; the model's label vocabulary.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use stylemotion_generate::labels::{content_index, style_weights};
+use stylemotion_generate::{load, sample, Method, Request, Settings};
+use stylemotion_model::backend;
+
+use crate::commands::clip_out::{file_safe, write_clip};
+
+#[derive(Args)]
+pub struct SampleArgs {
+    /// A run folder (or its model.smm).
+    #[arg(long)]
+    model: PathBuf,
+    /// Content label (`stylemotion labels` lists them; `none` for unconditional).
+    #[arg(long)]
+    content: String,
+    /// Style label, or a blend such as `angry=0.5,old=0.5`.
+    #[arg(long)]
+    style: String,
+    /// Number of samples (one batch).
+    #[arg(short = 'n', long, default_value_t = 1)]
+    n: usize,
+    /// Frames per clip (default: the model's window); longer clips are stitched from windows.
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Frames each later window inpaints from the previous one (default: a quarter window).
+    #[arg(long)]
+    overlap: Option<usize>,
+    /// ddpm (1000 ancestral steps, paper eq. 3) or ddim.
+    #[arg(long, default_value = "ddpm")]
+    sampler: String,
+    /// DDIM steps (default 50).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Classifier-free guidance scale; 1 is the plain conditional model.
+    #[arg(long, default_value_t = 1.0)]
+    guidance: f32,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[arg(long, default_value = "samples")]
+    out: PathBuf,
+    /// Write the network's output as decoded, without smoothing and foot clean-up.
+    #[arg(long)]
+    no_postprocess: bool,
+    /// Skip the GIF previews.
+    #[arg(long)]
+    no_preview: bool,
+    /// Backend: flex (CPU), or wgpu / cuda when built with them.
+    #[arg(long, default_value = "flex")]
+    device: String,
+}
+
+pub fn run(args: &SampleArgs) -> Result<()> {
+    if args.n == 0 {
+        anyhow::bail!("-n must be at least 1");
+    }
+    if !args.guidance.is_finite() {
+        anyhow::bail!("--guidance must be a finite number");
+    }
+    let method = Method::parse(&args.sampler, args.steps)?;
+    let device = backend::device(&args.device)?;
+    let loaded = load(&args.model, &device)?;
+    let content = content_index(&loaded.info.contents, &args.content)?;
+    let style_weights = style_weights(&loaded.info.styles, &args.style)?;
+    let window = loaded.config.window;
+    let req = Request {
+        content,
+        style_weights,
+        n: args.n,
+        frames: args.frames.unwrap_or(window),
+        overlap: args.overlap.unwrap_or(window / 4),
+        settings: Settings { method, guidance: args.guidance, clamp_x0: None },
+        seed: args.seed,
+    };
+    let clock = std::time::Instant::now();
+    let samples = sample(&loaded, &req)?;
+    println!(
+        "sampled {} clip(s) of {} frames with {:?} (guidance {}) in {:.1} s",
+        args.n,
+        req.frames,
+        method,
+        args.guidance,
+        clock.elapsed().as_secs_f64()
+    );
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.seed);
+    for (i, clip) in samples.clips.iter().enumerate() {
+        let stem = args.out.join(format!("{tag}_{i:03}"));
+        write_clip(&loaded, clip, &stem, !args.no_postprocess, !args.no_preview)?;
+    }
+    Ok(())
+}
+
+/// `stylemotion labels`: what a model can be asked for.
+pub fn labels(model: &std::path::Path) -> Result<()> {
+    let loaded = load(model, &burn::prelude::Device::flex())?;
+    let c = &loaded.config;
+    println!(
+        "{} ({:?} model, {} training steps, {}-frame windows at {} fps)",
+        loaded.path.display(),
+        c.variant,
+        loaded.step,
+        c.window,
+        loaded.info.prepare.fps
+    );
+    println!("contents: {}", loaded.info.contents.join(", "));
+    println!("styles: {}", loaded.info.styles.join(", "));
+    Ok(())
+}

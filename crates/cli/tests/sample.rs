@@ -1,0 +1,98 @@
+//! `stylemotion sample`, `labels` and `transfer` end to end on a tiny model trained for two steps
+//! on synthetic clips: outputs, determinism and the error cases.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use stylemotion_motion::bvh::to_bvh_string;
+use stylemotion_motion::geom::Axis;
+use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+
+fn folder() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stylemotion-cli-sample-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(d.join("data")).unwrap();
+    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let mut labels = String::from("file,content,style\n");
+    for (i, (c, s)) in [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")].iter().enumerate() {
+        std::fs::write(d.join(format!("data/c{i}.bvh")), to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh()))
+            .unwrap();
+        labels.push_str(&format!("c{i}.bvh,{c},{s}\n"));
+    }
+    std::fs::write(d.join("data/labels.csv"), labels).unwrap();
+    d
+}
+
+fn run(d: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(args)
+        .env("STYLEMOTION_CACHE", d.join("cache"))
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
+    out.into_owned()
+}
+
+fn failed(o: &Output) -> String {
+    assert!(!o.status.success(), "expected a failure: {}", String::from_utf8_lossy(&o.stdout));
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn sample_labels_and_transfer() {
+    let d = folder();
+    let s = |p: &str| d.join(p).to_str().unwrap().to_string();
+    let (data, model) = (s("data"), s("run"));
+    ok(&run(&d, &["train", "--data", &data, "--out", &model, "--preset", "tiny", "--batch", "4", "--steps", "2"]));
+
+    let labels = ok(&run(&d, &["labels", "--model", &model]));
+    assert!(labels.contains("contents: run, walk") && labels.contains("styles: old, proud"), "{labels}");
+
+    let sample = |out: &str, seed: &str| {
+        let o = s(out);
+        let args = ["sample", "--model", &model, "--content", "walk", "--style", "old=0.5,proud=0.5", "-n", "2"];
+        run(
+            &d,
+            &[&args[..], &["--frames", "40", "--sampler", "ddim", "--steps", "5", "--seed", seed, "--out", &o]]
+                .concat(),
+        )
+    };
+    let first = ok(&sample("a", "3"));
+    assert!(first.contains("foot skating") && first.contains("after post-processing"), "{first}");
+    ok(&sample("b", "3"));
+    ok(&sample("c", "4"));
+    let name = "walk_old-0.5_proud-0.5_seed3_001.bvh";
+    let a = std::fs::read(d.join("a").join(name)).unwrap();
+    assert_eq!(a, std::fs::read(d.join("b").join(name)).unwrap(), "same seed, same bytes");
+    assert_ne!(a, std::fs::read(d.join("c/walk_old-0.5_proud-0.5_seed4_001.bvh")).unwrap());
+    assert!(d.join("a/walk_old-0.5_proud-0.5_seed3_000.gif").exists());
+    assert!(String::from_utf8_lossy(&a).contains("Frames: 40"));
+
+    let e = failed(&run(&d, &["sample", "--model", &model, "--content", "walk", "--style", "happy"]));
+    assert!(e.contains("unknown style `happy`") && e.contains("old, proud"), "{e}");
+    let e = failed(&run(&d, &["sample", "--model", &model, "--content", "swim", "--style", "old"]));
+    assert!(e.contains("unknown content `swim`") && e.contains("run, walk"), "{e}");
+    let e = failed(&run(&d, &["sample", "--model", &s("nowhere"), "--content", "walk", "--style", "old"]));
+    assert!(e.contains("does not exist"), "{e}");
+
+    let input = s("data/c1.bvh");
+    let t = ["transfer", &input, "--model", &model, "--style", "proud", "--sampler", "ddim", "--steps", "5"];
+    let e = failed(&run(&d, &[&t[..], &["--strength", "1.5"]].concat()));
+    assert!(e.contains("--strength must be between 0 and 1"), "{e}");
+    let done = ok(&run(&d, &[&t[..], &["--strength", "0.4", "--out", &s("t"), "--no-preview"]].concat()));
+    assert!(done.contains("root path distance to the input"), "{done}");
+    assert!(d.join("t/c1_to_proud.bvh").exists());
+    let done = ok(&run(&d, &[&t[..], &["--method", "inversion", "--out", &s("t"), "--no-preview"]].concat()));
+    assert!(done.contains("Inversion"), "{done}");
+
+    let mut other = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    other.joints[2].name = "Tail".into();
+    std::fs::write(d.join("other.bvh"), to_bvh_string(&wavy_motion(&other, 40, 30.0, 1).to_bvh())).unwrap();
+    let e = failed(&run(&d, &["transfer", &s("other.bvh"), "--model", &model, "--style", "old"]));
+    assert!(e.contains("skeleton is not the model's"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
