@@ -18,10 +18,16 @@ impl Default for ContactThresholds {
     }
 }
 
+/// A joint's floor level: the 5th percentile of its height over the clip. Feet differ in how high
+/// their joint sits above the sole (ankle vs toe), and datasets differ in where the floor is.
+pub fn floor_level(positions: &[Vec3], joints: usize, j: usize) -> f64 {
+    let mut heights: Vec<f64> = positions.iter().skip(j).step_by(joints.max(1)).map(|p| p.y()).collect();
+    heights.sort_by(f64::total_cmp);
+    heights.get(heights.len() / 20).copied().unwrap_or(0.0)
+}
+
 /// Contacts of the given joints (frame-major `[frame][k]`), from world positions (`[frame * joints + joint]`).
-///
-/// A joint's floor level is the 5th percentile of its height over the clip: feet differ in how
-/// high their joint sits above the sole (ankle vs toe), and datasets differ in where the floor is.
+/// Heights are measured from each joint's [`floor_level`].
 pub fn foot_contacts(
     positions: &[Vec3],
     joints: usize,
@@ -36,9 +42,7 @@ pub fn foot_contacts(
     let mut out = vec![vec![false; feet.len()]; frames];
     for (k, &j) in feet.iter().enumerate() {
         let p = |f: usize| positions[f * joints + j];
-        let mut heights: Vec<f64> = (0..frames).map(|f| p(f).y()).collect();
-        heights.sort_by(f64::total_cmp);
-        let floor = heights.get(frames / 20).copied().unwrap_or(0.0);
+        let floor = floor_level(positions, joints, j);
         for (f, row) in out.iter_mut().enumerate() {
             let (a, b) = (f.saturating_sub(1), (f + 1).min(frames - 1));
             let step = if b > a { (p(b) - p(a)).norm() / (b - a) as f64 } else { 0.0 };
@@ -69,9 +73,7 @@ pub fn foot_skating_ratio(
     let mut skating = vec![false; frames - 1];
     for &j in feet {
         let p = |f: usize| positions[f * joints + j];
-        let mut heights: Vec<f64> = (0..frames).map(|f| p(f).y()).collect();
-        heights.sort_by(f64::total_cmp);
-        let floor = heights[frames / 20];
+        let floor = floor_level(positions, joints, j);
         let speed: Vec<f64> = (0..frames - 1)
             .map(|f| {
                 let d = p(f + 1) - p(f);

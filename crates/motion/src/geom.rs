@@ -95,6 +95,16 @@ impl Axis {
     }
 }
 
+/// The six rotation orders with three distinct axes, the ones BVH files use.
+pub const TAIT_BRYAN_ORDERS: [[Axis; 3]; 6] = [
+    [Axis::X, Axis::Y, Axis::Z],
+    [Axis::X, Axis::Z, Axis::Y],
+    [Axis::Y, Axis::X, Axis::Z],
+    [Axis::Y, Axis::Z, Axis::X],
+    [Axis::Z, Axis::X, Axis::Y],
+    [Axis::Z, Axis::Y, Axis::X],
+];
+
 /// A 3×3 matrix, row-major: `m[row][col]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mat3(pub [[f64; 3]; 3]);
@@ -328,14 +338,7 @@ mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
 
-    const ORDERS: [[Axis; 3]; 6] = [
-        [Axis::X, Axis::Y, Axis::Z],
-        [Axis::X, Axis::Z, Axis::Y],
-        [Axis::Y, Axis::X, Axis::Z],
-        [Axis::Y, Axis::Z, Axis::X],
-        [Axis::Z, Axis::X, Axis::Y],
-        [Axis::Z, Axis::Y, Axis::X],
-    ];
+    const ORDERS: [[Axis; 3]; 6] = TAIT_BRYAN_ORDERS;
 
     #[test]
     fn known_rotations_move_known_vectors() {

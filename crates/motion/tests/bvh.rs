@@ -4,19 +4,12 @@ use std::path::Path;
 
 use proptest::prelude::*;
 use stylemotion_motion::bvh::{parse_bvh, to_bvh_string};
-use stylemotion_motion::geom::Axis;
+use stylemotion_motion::geom::{Axis, TAIT_BRYAN_ORDERS};
 use stylemotion_motion::kinematics::{max_position_error, world_positions};
 use stylemotion_motion::synthetic::{humanoid, wavy_motion};
 use stylemotion_motion::{Bvh, Motion};
 
-const ORDERS: [[Axis; 3]; 6] = [
-    [Axis::X, Axis::Y, Axis::Z],
-    [Axis::X, Axis::Z, Axis::Y],
-    [Axis::Y, Axis::X, Axis::Z],
-    [Axis::Y, Axis::Z, Axis::X],
-    [Axis::Z, Axis::X, Axis::Y],
-    [Axis::Z, Axis::Y, Axis::X],
-];
+const ORDERS: [[Axis; 3]; 6] = TAIT_BRYAN_ORDERS;
 
 fn parse(text: &str) -> Result<Bvh, stylemotion_motion::BvhError> {
     parse_bvh(text, Path::new("test.bvh"))
