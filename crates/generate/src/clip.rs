@@ -62,8 +62,8 @@ pub fn to_clips(loaded: &Loaded, x0: Tensor<3>, root: Option<Tensor<3>>, contact
             let at = |v: &[f32], ch: usize, chs: usize, f: usize| v[(i * chs + ch) * t + f];
             for f in 0..t {
                 let row = &mut rows[f * w..(f + 1) * w];
-                for ch in 0..n_rot {
-                    row[ch] = at(&x, ch, c, f);
+                for (ch, v) in row[..n_rot].iter_mut().enumerate() {
+                    *v = at(&x, ch, c, f);
                 }
                 for ch in 0..ROOT_CHANNELS {
                     row[n_rot + ch] = match &root {

@@ -129,6 +129,9 @@ pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions,
 }
 
 /// Denoises `x` (at timestep `start`) to x0 along `settings.method`'s timesteps.
+// Each argument is a different piece of the sampling problem (model, schedule, state, start,
+// labels, settings, noise stream, inpainting constraint); bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn denoise<D: Denoiser>(
     model: &D,
     schedule: &Schedule,
