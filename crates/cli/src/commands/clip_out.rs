@@ -32,7 +32,7 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
     let before = skating(loaded, &raw);
     let motion = if post { postprocess(&raw, &loaded.rig.keys, &contacts, &PostProcess::default()) } else { raw };
-    let bvh = stem.with_extension("bvh");
+    let bvh = with_suffix(stem, "bvh");
     write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
     let skate = if post {
         format!(
@@ -45,7 +45,7 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
     };
     println!("wrote {} ({} frames at {} fps; {skate})", bvh.display(), motion.frames(), motion.fps());
     if preview {
-        let gif = stem.with_extension("gif");
+        let gif = with_suffix(stem, "gif");
         let flags = contacts.iter().map(|c| c.iter().map(|&p| p > 0.5).collect()).collect();
         let title = stem.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         write_preview(&Scene::new(&motion, Some(flags)), &gif, &title).map_err(anyhow::Error::msg)?;
@@ -55,6 +55,14 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
 }
 
 /// A file-name-safe form of a label spec (`angry=0.5,old=0.5` → `angry-0.5_old-0.5`).
+/// `stem` + `.ext`, keeping any dots already in the stem (`old-0.5` is not an extension).
+fn with_suffix(stem: &std::path::Path, ext: &str) -> std::path::PathBuf {
+    let mut name = stem.as_os_str().to_os_string();
+    name.push(".");
+    name.push(ext);
+    name.into()
+}
+
 pub fn file_safe(spec: &str) -> String {
     spec.chars()
         .map(|c| match c {
