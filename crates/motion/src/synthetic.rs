@@ -1,6 +1,9 @@
 //! Synthetic skeletons and motions with known structure, for tests across the workspace (no
 //! real data needed): a small humanoid and a smooth, turning walk-like motion.
 
+use std::path::Path;
+
+use crate::bvh::to_bvh_string;
 use crate::geom::{Axis, Quat, Vec3};
 use crate::motion::Motion;
 use crate::skeleton::{Channel, Joint, Skeleton};
@@ -88,4 +91,18 @@ pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> M
         m.translations[f * n] = Vec3::new(50.0 * (0.3 * t).sin(), 90.0 + 2.0 * (6.0 * t).sin(), 100.0 * t);
     }
     m
+}
+
+/// Writes a labelled dataset folder into `dir`: one wavy clip of `frames` frames at 30 fps per
+/// (content, style) pair, named `clip{i}.bvh`, and the `labels.csv` that lists them.
+pub fn write_labelled_folder(dir: &Path, labels: &[(&str, &str)], frames: usize) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let mut csv = String::from("file,content,style\n");
+    for (i, (content, style)) in labels.iter().enumerate() {
+        let name = format!("clip{i}.bvh");
+        std::fs::write(dir.join(&name), to_bvh_string(&wavy_motion(&sk, frames, 30.0, i as u64).to_bvh()))?;
+        csv.push_str(&format!("{name},{content},{style}\n"));
+    }
+    std::fs::write(dir.join("labels.csv"), csv)
 }

@@ -9,9 +9,7 @@ use burn::prelude::*;
 use stylemotion_data::{load_or_prepare, PrepareSettings};
 use stylemotion_generate::{load, Conditions, Denoiser, Loaded};
 use stylemotion_model::{init_params, io, Model, ModelConfig, ModelOutput};
-use stylemotion_motion::bvh::to_bvh_string;
-use stylemotion_motion::geom::Axis;
-use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::synthetic::write_labelled_folder;
 use stylemotion_train::RunInfo;
 
 pub fn floats(t: Tensor<3>) -> Vec<f32> {
@@ -48,15 +46,7 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 /// Four synthetic clips, two contents × two styles, in a labels.csv folder.
 pub fn dataset(root: &Path) -> PathBuf {
     let d = root.join("data");
-    std::fs::create_dir_all(&d).unwrap();
-    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
-    let mut labels = String::from("file,content,style\n");
-    for (i, (c, s)) in [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")].iter().enumerate() {
-        let name = format!("c{i}.bvh");
-        std::fs::write(d.join(&name), to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh())).unwrap();
-        labels.push_str(&format!("{name},{c},{s}\n"));
-    }
-    std::fs::write(d.join("labels.csv"), labels).unwrap();
+    write_labelled_folder(&d, &[("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")], 80).unwrap();
     d
 }
 

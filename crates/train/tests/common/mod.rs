@@ -3,9 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use stylemotion_data::PrepareSettings;
-use stylemotion_motion::bvh::to_bvh_string;
-use stylemotion_motion::geom::Axis;
-use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::synthetic::write_labelled_folder;
 use stylemotion_train::TrainOptions;
 
 pub fn temp_dir(tag: &str) -> PathBuf {
@@ -18,19 +16,9 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 /// Six synthetic clips of 80 frames, two contents × two styles, in a labels.csv folder.
 pub fn dataset(root: &Path) -> PathBuf {
     let d = root.join("data");
-    std::fs::create_dir_all(&d).unwrap();
-    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
-    let mut labels = String::from("file,content,style\n");
-    for (i, (content, style)) in
-        [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud"), ("walk", "proud"), ("run", "old")]
-            .iter()
-            .enumerate()
-    {
-        let name = format!("clip{i}.bvh");
-        std::fs::write(d.join(&name), to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh())).unwrap();
-        labels.push_str(&format!("{name},{content},{style}\n"));
-    }
-    std::fs::write(d.join("labels.csv"), labels).unwrap();
+    let labels =
+        [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud"), ("walk", "proud"), ("run", "old")];
+    write_labelled_folder(&d, &labels, 80).unwrap();
     d
 }
 
