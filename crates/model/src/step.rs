@@ -83,7 +83,7 @@ impl Batch {
 }
 
 /// Every term of one step as f32 for logging; a term that is switched off is 0.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepLosses {
     pub noise: f32,
     pub foot: f32,

@@ -16,14 +16,9 @@ use stylemotion_model::StepLosses;
 pub struct Record {
     /// Steps completed, counting from 1.
     pub step: u64,
-    pub noise: f32,
-    pub foot: f32,
-    pub root: f32,
-    pub vel: f32,
-    pub acc: f32,
-    pub adv: f32,
-    pub disc: f32,
-    pub total: f32,
+    /// Every loss term, as top-level fields of the JSON line.
+    #[serde(flatten)]
+    pub losses: StepLosses,
     /// Wall-clock seconds since this process started training.
     pub seconds: f64,
 }
@@ -44,13 +39,11 @@ pub fn terms(l: &StepLosses) -> [(&'static str, f32); 8] {
 
 impl Record {
     pub fn new(step: u64, l: &StepLosses, seconds: f64) -> Self {
-        let StepLosses { noise, foot, root, vel, acc, adv, disc, total } = *l;
-        Self { step, noise, foot, root, vel, acc, adv, disc, total, seconds }
+        Self { step, losses: *l, seconds }
     }
 
     pub fn losses(&self) -> StepLosses {
-        let Record { noise, foot, root, vel, acc, adv, disc, total, .. } = *self;
-        StepLosses { noise, foot, root, vel, acc, adv, disc, total }
+        self.losses
     }
 }
 
