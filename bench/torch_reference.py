@@ -149,6 +149,12 @@ class Model(nn.Module):
         self.out_conv = conv3(ch[0], n_in)
         self.root_head = Head(ch[0], net["head_channels"], cfg["n_root"], groups)
         self.contact_head = Head(ch[0], net["head_channels"], cfg["n_contact"], groups)
+        # NetConfig::noise_skip: sqrt(1 - alpha_bar_t) * x_t added to the predicted noise.
+        self.noise_skip = None
+        if net.get("noise_skip", False):
+            d = cfg["diffusion"]
+            betas = torch.linspace(d["beta_start"], d["beta_end"], d["steps"], dtype=torch.float64)
+            self.noise_skip = torch.sqrt(1.0 - torch.cumprod(1.0 - betas, dim=0)).float()
 
     def forward(self, x_t, t, content, style):
         cond = self.cond(t, content, style)
@@ -163,6 +169,8 @@ class Model(nn.Module):
             h = torch.cat([up(h), skips.pop()], dim=1)
             h = lev(h, cond)
         eps = self.out_conv(F.silu(self.out_norm(h)))
+        if self.noise_skip is not None:
+            eps = eps + x_t * self.noise_skip[t][:, None, None]
         return eps, self.root_head(h), torch.sigmoid(self.contact_head(h))
 
 

@@ -52,6 +52,12 @@ pub struct NetConfig {
     pub groups: usize,
     /// Hidden channels of the small root and contact heads; 0 = no heads.
     pub head_channels: usize,
+    /// Add √(1 − ᾱ_t)·x_t to the predicted noise, so the network learns only the residual.
+    /// That sum is the best linear denoiser of unit-variance data, and without it a first level
+    /// narrower than the diffused channels (tiny, cpu) cannot pass the noise through: on i.i.d.
+    /// N(0, 1) clips such a net stalls at L_noise ≈ 0.94 against an optimum of 0.28.
+    #[serde(default)]
+    pub noise_skip: bool,
 }
 
 /// Discriminator sizes (see `discriminator.rs`).
@@ -156,22 +162,24 @@ impl ModelConfig {
                 cond_dim: 32,
                 groups: 4,
                 head_channels: 16,
+                noise_skip: true,
             },
             DiscConfig { channels: 16, down: 2 },
         )
     }
 
-    /// Sized for about two hours of training on 2 CPU cores: a 64→128→128-channel U-Net whose
-    /// full step takes ~0.74 s at batch 128 there, so ~9,700 steps, on the order of the authors'
-    /// early 9,000-step schedule (at batch 64). Not yet trained on real data.
+    /// Sized for about two hours of training on 2 CPU cores: a 128→128→256-channel U-Net (the
+    /// first level as wide as the 126 rotation channels it must carry; see `noise_skip`) whose
+    /// full step takes ~0.9 s at batch 64 there, so ~8,000 steps, on the order of the authors'
+    /// early 9,000-step schedule (at batch 64).
     pub fn cpu(n_rot: usize, n_contents: usize, n_styles: usize) -> Self {
         Self::with_net(
             n_rot,
             n_contents,
             n_styles,
             NetConfig {
-                base_channels: 64,
-                channel_mult: vec![1, 2, 2],
+                base_channels: 128,
+                channel_mult: vec![1, 1, 2],
                 res_blocks: 2,
                 attention_levels: vec![2],
                 heads: 4,
@@ -179,6 +187,7 @@ impl ModelConfig {
                 cond_dim: 256,
                 groups: 16,
                 head_channels: 64,
+                noise_skip: true,
             },
             DiscConfig { channels: 64, down: 2 },
         )
@@ -200,6 +209,7 @@ impl ModelConfig {
                 cond_dim: 512,
                 groups: 32,
                 head_channels: 128,
+                noise_skip: true,
             },
             DiscConfig { channels: 128, down: 2 },
         )

@@ -58,11 +58,11 @@ fn parameter_counts_per_preset() {
     let (cpu, cpu_d) = count("cpu");
     let (paper, paper_d) = count("paper");
     assert!(tiny + tiny_d < 100_000, "tiny: {tiny} + {tiny_d}");
-    assert!((1_500_000..2_500_000).contains(&cpu), "cpu: {cpu}");
+    assert!((3_000_000..4_500_000).contains(&cpu), "cpu: {cpu}");
     assert!((18_000_000..24_000_000).contains(&paper), "paper: {paper}");
     // Exact counts, so that an accidental change of the architecture shows.
     assert_eq!((tiny, tiny_d), (40_182, 14_417));
-    assert_eq!((cpu, cpu_d), (1_781_574, 149_825));
+    assert_eq!((cpu, cpu_d), (3_646_982, 149_825));
     assert_eq!((paper, paper_d), (21_436_934, 545_409));
 }
 
@@ -151,6 +151,29 @@ fn one_hot_style_weights_equal_the_index_and_blends_differ() {
     let mixed = model.forward_with_style_weights(x, t, content, blend);
     let diff: f32 = floats(mixed.eps).iter().zip(floats(by_index.eps)).map(|(a, b)| (a - b).abs()).sum();
     assert!(diff > 1e-3);
+}
+
+#[test]
+fn the_noise_skip_adds_the_linear_denoiser_to_the_same_network() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let mut with = tiny();
+    with.net.noise_skip = true;
+    let mut without = tiny();
+    without.net.noise_skip = false;
+    // The skip has no parameters, so the same seed gives the same weights.
+    let (a, b) = (seeded_model(&with, 9, &device), seeded_model(&without, 9, &device));
+    let x = Tensor::<3>::random([2, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
+    let labels = |v: &[i64]| ints(v, &device);
+    let t = [3usize, 900];
+    let out = |m: &Model| floats(m.forward(x.clone(), labels(&[3, 900]), labels(&[0, 1]), labels(&[2, 3])).eps);
+    let (ea, eb, xs) = (out(&a), out(&b), floats(x.clone()));
+    let schedule = crate::diffusion::Schedule::new(&with.diffusion);
+    let per_sample = N_ROT * 32;
+    for (i, ((ya, yb), xv)) in ea.iter().zip(&eb).zip(&xs).enumerate() {
+        let coef = (1.0 - schedule.alpha_bars()[t[i / per_sample]]).sqrt() as f32;
+        assert!((ya - yb - coef * xv).abs() < 1e-4, "element {i}: {ya} - {yb} vs {coef} * {xv}");
+    }
 }
 
 #[test]

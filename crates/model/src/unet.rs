@@ -15,6 +15,7 @@ use burn::tensor::activation::{sigmoid, silu};
 use crate::attention::AttentionBlock;
 use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
 use crate::config::ModelConfig;
+use crate::diffusion::Schedule;
 use crate::embedding::Conditioning;
 
 /// What one forward pass predicts, all `[B, C, T]`.
@@ -61,6 +62,9 @@ pub struct Model {
     out_conv: Conv1d,
     root_head: Option<Head>,
     contact_head: Option<Head>,
+    /// √(1 − ᾱ_t) per step when the config's `noise_skip` is on (see `NetConfig::noise_skip`).
+    #[module(skip)]
+    noise_skip: Option<Vec<f32>>,
     n_contents: usize,
     n_styles: usize,
     frame_multiple: usize,
@@ -114,6 +118,10 @@ impl Model {
             out_conv: conv3(ch[0], n_in, device),
             root_head: head(config.n_root),
             contact_head: head(config.n_contact),
+            noise_skip: net.noise_skip.then(|| {
+                let schedule = Schedule::new(&config.diffusion);
+                schedule.alpha_bars().iter().map(|ab| (1.0 - ab).sqrt() as f32).collect()
+            }),
             n_contents: config.n_contents,
             n_styles: config.n_styles,
             frame_multiple: 1 << (levels - 1),
@@ -129,8 +137,8 @@ impl Model {
         content: Tensor<1, Int>,
         style: Tensor<1, Int>,
     ) -> ModelOutput {
-        let cond = self.cond.forward(t, content, style);
-        self.forward_cond(x_t, cond)
+        let cond = self.cond.forward(t.clone(), content, style);
+        self.forward_cond(x_t, t, cond)
     }
 
     /// Predicts from blended style-table rows (style mixing): `style_weights [B, n_styles + 1]`,
@@ -143,8 +151,8 @@ impl Model {
         style_weights: Tensor<2>,
     ) -> ModelOutput {
         let content_weights = one_hot(content, self.n_contents + 1);
-        let cond = self.cond.forward_weighted(t, content_weights, style_weights);
-        self.forward_cond(x_t, cond)
+        let cond = self.cond.forward_weighted(t.clone(), content_weights, style_weights);
+        self.forward_cond(x_t, t, cond)
     }
 
     /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
@@ -152,13 +160,18 @@ impl Model {
         (self.n_contents + 1, self.n_styles + 1)
     }
 
-    fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>) -> ModelOutput {
+    fn forward_cond(&self, x_t: Tensor<3>, t: Tensor<1, Int>, cond: Tensor<2>) -> ModelOutput {
         let frames = x_t.dims()[2];
         assert!(
             frames.is_multiple_of(self.frame_multiple),
             "clip length {frames} is not a multiple of {}",
             self.frame_multiple
         );
+        let skip = self.noise_skip.as_ref().map(|coef| {
+            let b = x_t.dims()[0];
+            let coef = Tensor::<1>::from_floats(coef.as_slice(), &x_t.device()).select(0, t);
+            x_t.clone() * coef.reshape([b, 1, 1])
+        });
         let mut h = self.input.forward(x_t);
         let mut skips = Vec::with_capacity(self.encoder.len());
         for (l, level) in self.encoder.iter().enumerate() {
@@ -173,7 +186,10 @@ impl Model {
             h = Tensor::cat(vec![up.forward(h), skip], 1);
             h = level.forward(h, &cond);
         }
-        let eps = self.out_conv.forward(silu(self.out_norm.forward(h.clone())));
+        let mut eps = self.out_conv.forward(silu(self.out_norm.forward(h.clone())));
+        if let Some(skip) = skip {
+            eps = eps + skip;
+        }
         let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
         let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
         ModelOutput { eps, root, contacts }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use stylemotion_data::PrepareSettings;
-use stylemotion_model::Variant;
+use stylemotion_model::{PhysicalForm, Variant};
 
 /// A loss term (or group) that `--ablate` switches off (paper Table 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,6 +32,15 @@ impl Ablation {
     }
 }
 
+/// Parses `--physical-form`: `literal` (the paper's eqs. 9–10 as written) or `matched`.
+pub fn parse_physical_form(text: &str) -> Result<PhysicalForm> {
+    match text.trim() {
+        "literal" => Ok(PhysicalForm::Literal),
+        "matched" => Ok(PhysicalForm::Matched),
+        other => bail!("unknown physical-loss form `{other}` (expected literal or matched)"),
+    }
+}
+
 /// Parses `--baseline`: `ddpm` or `findlay` (paper Table 2).
 pub fn parse_baseline(text: &str) -> Result<Variant> {
     match text {
@@ -56,6 +65,10 @@ pub struct TrainOptions {
     pub config_file: Option<PathBuf>,
     pub ablate: Vec<Ablation>,
     pub baseline: Option<Variant>,
+    /// Overrides the config's form of the velocity and acceleration terms.
+    pub physical_form: Option<PhysicalForm>,
+    /// Overrides the config's ᾱ_t weighting of the adversarial and physical terms.
+    pub alpha_bar_weighting: Option<bool>,
     /// Overrides the config's batch size.
     pub batch: Option<usize>,
     /// Total steps of the run (a resumed run continues up to it).
@@ -85,6 +98,8 @@ impl TrainOptions {
             || self.config_file.is_some()
             || !self.ablate.is_empty()
             || self.baseline.is_some()
+            || self.physical_form.is_some()
+            || self.alpha_bar_weighting.is_some()
             || self.batch.is_some()
     }
 }
@@ -100,6 +115,8 @@ mod tests {
         let e = Ablation::parse_list("foot,feet").unwrap_err().to_string();
         assert!(e.contains("`feet`") && e.contains("physical"), "{e}");
         assert_eq!(parse_baseline("findlay").unwrap(), Variant::Findlay);
+        assert_eq!(parse_physical_form("matched").unwrap(), PhysicalForm::Matched);
+        assert!(parse_physical_form("both").unwrap_err().to_string().contains("literal or matched"));
         assert!(parse_baseline("gan").unwrap_err().to_string().contains("ddpm or findlay"));
     }
 }

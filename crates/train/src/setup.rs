@@ -42,6 +42,12 @@ pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelCo
             Ablation::Disc => terms.disc = false,
         }
     }
+    if let Some(form) = opts.physical_form {
+        config.physical_form = form;
+    }
+    if let Some(on) = opts.alpha_bar_weighting {
+        config.train.alpha_bar_weighting = on;
+    }
     if let Some(b) = opts.batch {
         if b == 0 {
             bail!("--batch must be at least 1");

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
-use stylemotion_train::options::parse_baseline;
+use stylemotion_train::options::{parse_baseline, parse_physical_form};
 use stylemotion_train::{train, Ablation, RunPaths, TrainOptions};
 
 #[derive(Args)]
@@ -38,6 +38,13 @@ pub struct TrainArgs {
     /// Train a baseline of paper Table 2 instead: ddpm or findlay.
     #[arg(long)]
     baseline: Option<String>,
+    /// Form of the velocity and acceleration losses: literal (the paper's eqs. 9–10) or matched
+    /// (x̂0's differences against x0's). Default: the config's.
+    #[arg(long)]
+    physical_form: Option<String>,
+    /// Weight each sample's adversarial and physical terms by ᾱ_t.
+    #[arg(long)]
+    alpha_bar_weighting: bool,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
     #[arg(long, default_value = "flex")]
     device: String,
@@ -60,6 +67,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         config_file: args.config.clone(),
         ablate: args.ablate.as_deref().map(Ablation::parse_list).transpose()?.unwrap_or_default(),
         baseline: args.baseline.as_deref().map(parse_baseline).transpose()?,
+        physical_form: args.physical_form.as_deref().map(parse_physical_form).transpose()?,
+        alpha_bar_weighting: args.alpha_bar_weighting.then_some(true),
         batch: args.batch,
         steps: args.steps,
         out: args.out.clone(),

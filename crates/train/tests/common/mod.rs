@@ -32,6 +32,8 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
         config_file: None,
         ablate: vec![],
         baseline: None,
+        physical_form: None,
+        alpha_bar_weighting: None,
         batch: Some(4),
         steps,
         out: root.join(run),
