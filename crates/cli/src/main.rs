@@ -41,9 +41,9 @@ enum Command {
     Transfer(Box<commands::transfer::TransferArgs>),
     /// List a trained model's content and style labels.
     Labels {
-        /// A run folder (or its model.smm).
+        /// A run folder (or its model.smm); default: the model built into stylemotion.
         #[arg(long)]
-        model: PathBuf,
+        model: Option<PathBuf>,
     },
     /// Time training steps, inference and sampling, next to the same network in PyTorch.
     #[command(subcommand)]
@@ -125,7 +125,7 @@ fn main() -> ExitCode {
         Command::Train(args) => commands::train::run(&args),
         Command::Sample(args) => commands::sample::run(&args),
         Command::Transfer(args) => commands::transfer::run(&args),
-        Command::Labels { model } => commands::sample::labels(&model),
+        Command::Labels { model } => commands::sample::labels(model.as_deref()),
         Command::Bench(command) => commands::bench_sample::run(command),
     };
     match result {

@@ -96,3 +96,30 @@ fn sample_labels_and_transfer() {
     assert!(e.contains("skeleton is not the model's"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// With no `--model`, the commands use the model built into the binary (Bandai-Namco labels),
+/// from any folder and with no dataset.
+#[test]
+fn the_built_in_model_samples_from_anywhere() {
+    let d = std::env::temp_dir().join(format!("stylemotion-cli-builtin-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let labels = ok(&run(&d, &["labels"]));
+    assert!(labels.contains("built-in model") && labels.contains("walk") && labels.contains("angry"), "{labels}");
+    let out = d.join("out");
+    let args = ["sample", "--content", "walk", "--style", "angry", "--sampler", "ddim", "--steps", "5"];
+    let printed = ok(&Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .current_dir(&d)
+        .output()
+        .unwrap());
+    assert!(printed.contains("foot skating"), "{printed}");
+    let bvh = out.join("walk_angry_seed0_000.bvh");
+    let motion = stylemotion_motion::read_bvh(&bvh).unwrap();
+    assert_eq!(motion.frames, 32);
+    assert!(out.join("walk_angry_seed0_000.gif").exists());
+    let err = failed(&run(&d, &["sample", "--content", "walk", "--style", "sleepy"]));
+    assert!(err.contains("sleepy") && err.contains("angry"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -25,7 +25,7 @@ pub mod windows;
 pub use clip::{Clip, Input};
 pub use denoiser::{Conditions, Denoiser};
 pub use generate::{sample, Request, Samples};
-pub use model_file::{load, Loaded};
+pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
 pub use sampler::{denoise, Method, Settings};
 pub use transfer::{transfer, TransferMethod, TransferRequest};

@@ -43,6 +43,19 @@ pub fn load(run: &Path, device: &Device) -> Result<Loaded> {
     let path = model_path(run)?;
     let (model, header) =
         io::load_model(&path, "ema", device).with_context(|| format!("loading {}", path.display()))?;
+    finish(path, model, header, device)
+}
+
+/// [`load`] from the bytes of a model file, e.g. one built into the binary; `name` stands for
+/// the file in messages.
+pub fn load_bytes(name: &Path, bytes: &[u8], device: &Device) -> Result<Loaded> {
+    let (model, header) =
+        io::load_model_bytes(name, bytes, "ema", device).with_context(|| format!("loading {}", name.display()))?;
+    finish(name.to_path_buf(), model, header, device)
+}
+
+/// Checks the header's vocabulary, statistics and skeleton against the config.
+fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> Result<Loaded> {
     let info: RunInfo = header
         .extra
         .get("info")

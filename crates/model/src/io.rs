@@ -58,6 +58,11 @@ pub fn read_header(path: &Path) -> Result<Header, ModelError> {
 
 fn read_parts(path: &Path) -> Result<(Header, Vec<u8>), ModelError> {
     let bytes = std::fs::read(path).map_err(|source| ModelError::Io { path: path.display().to_string(), source })?;
+    split_parts(path, &bytes)
+}
+
+/// Header and weights of a model file's bytes; `path` names the file in errors.
+fn split_parts(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<u8>), ModelError> {
     let split = bytes
         .iter()
         .position(|&b| b == b'\n')
@@ -91,6 +96,17 @@ pub fn load_module<M: Module>(
     expected: &ModelConfig,
 ) -> Result<(M, Header), ModelError> {
     let (header, weights) = read_parts(path)?;
+    load_parts(path, module, kind, expected, header, weights)
+}
+
+fn load_parts<M: Module>(
+    path: &Path,
+    module: M,
+    kind: &str,
+    expected: &ModelConfig,
+    header: Header,
+    weights: Vec<u8>,
+) -> Result<(M, Header), ModelError> {
     if header.kind != kind {
         return Err(file_err(path, format!("holds `{}` weights, expected `{kind}`", header.kind)));
     }
@@ -119,4 +135,13 @@ pub fn load_model(path: &Path, kind: &str, device: &Device) -> Result<(Model, He
     let header = read_header(path)?;
     header.config.validate()?;
     load_module(path, Model::new(&header.config, device), kind, &header.config)
+}
+
+/// [`load_model`] from a model file's bytes (e.g. one built into the binary); `name` stands for
+/// the file in errors.
+pub fn load_model_bytes(name: &Path, bytes: &[u8], kind: &str, device: &Device) -> Result<(Model, Header), ModelError> {
+    let (header, weights) = split_parts(name, bytes)?;
+    header.config.validate()?;
+    let config = header.config.clone();
+    load_parts(name, Model::new(&config, device), kind, &config, header, weights)
 }

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod bench_sample;
 mod clip_out;
 pub mod data;
+mod model_source;
 pub mod sample;
 mod torch_ref;
 pub mod train;

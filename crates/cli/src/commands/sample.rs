@@ -6,16 +6,17 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{load, sample, Method, Request, Settings};
+use stylemotion_generate::{sample, Method, Request, Settings};
 use stylemotion_model::backend;
 
 use crate::commands::clip_out::{file_safe, write_clip};
+use crate::commands::model_source::load_model;
 
 #[derive(Args)]
 pub struct SampleArgs {
-    /// A run folder (or its model.smm).
+    /// A run folder (or its model.smm); default: the model built into stylemotion.
     #[arg(long)]
-    model: PathBuf,
+    model: Option<PathBuf>,
     /// Content label (`stylemotion labels` lists them; `none` for unconditional).
     #[arg(long)]
     content: String,
@@ -64,7 +65,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     }
     let method = Method::parse(&args.sampler, args.steps)?;
     let device = backend::device(&args.device)?;
-    let loaded = load(&args.model, &device)?;
+    let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
     let window = loaded.config.window;
@@ -97,8 +98,8 @@ pub fn run(args: &SampleArgs) -> Result<()> {
 }
 
 /// `stylemotion labels`: what a model can be asked for.
-pub fn labels(model: &std::path::Path) -> Result<()> {
-    let loaded = load(model, &burn::prelude::Device::flex())?;
+pub fn labels(model: Option<&std::path::Path>) -> Result<()> {
+    let loaded = load_model(model, &burn::prelude::Device::flex())?;
     let c = &loaded.config;
     println!(
         "{} ({:?} model, {} training steps, {}-frame windows at {} fps)",

@@ -7,19 +7,20 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
-use stylemotion_generate::{load, transfer, Input, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Input, Method, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip};
+use crate::commands::model_source::load_model;
 
 #[derive(Args)]
 pub struct TransferArgs {
     /// The clip to restyle, on the model's skeleton.
     input: PathBuf,
-    /// A run folder (or its model.smm).
+    /// A run folder (or its model.smm); default: the model built into stylemotion.
     #[arg(long)]
-    model: PathBuf,
+    model: Option<PathBuf>,
     /// Target style, or a blend such as `angry=0.5,old=0.5`.
     #[arg(long)]
     style: String,
@@ -60,7 +61,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let method = TransferMethod::parse(&args.method)?;
     let sampler = Method::parse(&args.sampler, args.steps)?;
     let device = backend::device(&args.device)?;
-    let loaded = load(&args.model, &device)?;
+    let loaded = load_model(args.model.as_deref(), &device)?;
     let content = match &args.content {
         Some(c) => content_index(&loaded.info.contents, c)?,
         None => loaded.config.n_contents,
