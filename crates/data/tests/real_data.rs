@@ -161,3 +161,39 @@ fn prepared_bandai_namco_dataset_holds_its_invariants() {
     assert!(err * 1000.0 / ds.units_per_metre < 1.0, "{err}");
     let _ = std::fs::remove_dir_all(&cache);
 }
+
+/// Post-processing real clips with their own contact labels (what the encoder computes) must
+/// leave the foot-skating ratio near the data's (measured: 43.8 % → 45.3 %; the Gaussian filter
+/// alone raises it, the foot clean-up alone lowers it, see docs/sampling.md).
+#[test]
+fn foot_cleanup_leaves_real_skating_near_the_data() {
+    use stylemotion_motion::contacts::{foot_contacts, foot_skating_ratio, ContactThresholds};
+    use stylemotion_motion::postprocess::{postprocess, PostProcess};
+    let Some(dir) = data_dir("bandai-namco") else { return };
+    let (layout, list) = list_clips(&dir).unwrap();
+    let upm = known_units_per_metre(layout).unwrap();
+    let th = ContactThresholds::default();
+    // Every 20th clip: about 50 clips of every content and style.
+    let sample: Vec<_> = list.clips.iter().step_by(20).cloned().collect();
+    let pairs = parallel_map(&sample, |src| {
+        let motion = load_clip(src, 30.0).unwrap().motion;
+        let keys = motion.skeleton.key_joints().unwrap();
+        let (n, fps) = (motion.skeleton.len(), motion.fps());
+        let pos = world_positions(&motion);
+        let labels = foot_contacts(&pos, n, &keys.feet, fps, upm, th);
+        let probs: Vec<[f64; 4]> = labels.iter().map(|c| [0, 1, 2, 3].map(|k| if c[k] { 1.0 } else { 0.0 })).collect();
+        let cleaned = postprocess(&motion, &keys, &probs, &PostProcess::default());
+        let before = foot_skating_ratio(&pos, n, &keys.feet, fps, upm, th);
+        let after = foot_skating_ratio(&world_positions(&cleaned), n, &keys.feet, fps, upm, th);
+        (before, after)
+    });
+    let mean = |f: fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / pairs.len() as f64;
+    let (before, after) = (mean(|p| p.0), mean(|p| p.1));
+    eprintln!(
+        "{} real clips: foot skating {:.2} % as recorded, {:.2} % after post-processing",
+        pairs.len(),
+        100.0 * before,
+        100.0 * after
+    );
+    assert!(after <= before + 0.02, "post-processing raised skating from {before:.4} to {after:.4}");
+}
