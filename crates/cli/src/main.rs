@@ -45,6 +45,10 @@ enum Command {
         #[arg(long)]
         model: Option<PathBuf>,
     },
+    /// Train the frozen content and style classifiers that `eval` scores models with.
+    TrainClassifiers(Box<commands::train_classifiers::TrainClassifiersArgs>),
+    /// Score a model against real data: FID, recognition accuracy, diversity, multimodality, skating, jitter.
+    Eval(Box<commands::eval::EvalArgs>),
     /// Time training steps, inference and sampling, next to the same network in PyTorch.
     #[command(subcommand)]
     Bench(commands::bench_sample::BenchVerbs),
@@ -127,6 +131,8 @@ fn main() -> ExitCode {
         Command::Transfer(args) => commands::transfer::run(&args),
         Command::Labels { model } => commands::sample::labels(model.as_deref()),
         Command::Bench(command) => commands::bench_sample::run(command),
+        Command::TrainClassifiers(args) => commands::train_classifiers::run(&args),
+        Command::Eval(args) => commands::eval::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,7 +3,24 @@
 //! The evaluation protocol of design.md §7 (definitions in research/peers.md §3):
 //!
 //! - [`fid`]: feature statistics and the Fréchet distance (symmetric eigen-decomposition).
+//! - [`classifier`]: the 1-D conv content and style classifiers; [`input`]: what they see;
+//!   [`training`]: how they are trained; [`store`]: the frozen classifiers on disk or in memory.
 //! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI.
+//! - [`eval`]: the protocol ([`evaluate`]); [`sampling`]: label-per-sample generation;
+//!   [`report`]: `report.json` / `report.md`; [`figure`]: `per_style_accuracy.png`.
 
+pub mod classifier;
+pub mod eval;
 pub mod fid;
+pub mod figure;
+pub mod input;
 pub mod metrics;
+pub mod report;
+pub mod sampling;
+pub mod store;
+pub mod training;
+
+pub use eval::{evaluate, EvalSettings};
+pub use report::Report;
+pub use store::{Classifiers, TrainSettings};
+pub use training::train_classifiers;

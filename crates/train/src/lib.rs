@@ -7,11 +7,12 @@
 //! - [`run`]: [`train`], the loop; [`RunPaths`], the run folder.
 //! - [`checkpoint`]: the full training state in one atomically written file.
 //! - [`info`]: [`RunInfo`], what a sampler needs besides the weights.
-//! - [`metrics`]: the JSON-lines log; [`plot`] (with [`font`]): the loss-curve PNG.
+//! - [`metrics`]: the JSON-lines log; [`plot`] (with [`canvas`] and [`font`]): the loss-curve PNG.
 //! - [`options`], [`setup`]: the flags and the model config they build.
 //! - [`atomic`]: temp file + rename; [`progress`]: the progress bar.
 
 pub mod atomic;
+pub mod canvas;
 pub mod checkpoint;
 pub mod draws;
 pub mod font;

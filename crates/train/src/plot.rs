@@ -1,9 +1,10 @@
 //! The loss curve of a run as a PNG: every switched-on term against the step, log-scaled, with
-//! decade grid lines and a legend. Drawn pixel by pixel (see [`crate::font`]).
+//! decade grid lines and a legend. Drawn pixel by pixel (see [`crate::canvas`]).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use crate::font::{glyph, ADVANCE};
+use crate::canvas::{Canvas, Rgb};
+use crate::font::ADVANCE;
 use crate::metrics::Record;
 
 const W: usize = 900;
@@ -13,7 +14,6 @@ const RIGHT: usize = 130;
 const TOP: usize = 20;
 const BOTTOM: usize = 40;
 
-type Rgb = [u8; 3];
 const COLOURS: [Rgb; 8] = [
     [31, 119, 180],
     [255, 127, 14],
@@ -25,75 +25,9 @@ const COLOURS: [Rgb; 8] = [
     [0, 0, 0],
 ];
 
-struct Canvas {
-    pixels: Vec<u8>,
-}
-
-impl Canvas {
-    fn new() -> Self {
-        Self { pixels: vec![255; W * H * 3] }
-    }
-
-    fn set(&mut self, x: i64, y: i64, c: Rgb) {
-        if (0..W as i64).contains(&x) && (0..H as i64).contains(&y) {
-            let i = (y as usize * W + x as usize) * 3;
-            self.pixels[i..i + 3].copy_from_slice(&c);
-        }
-    }
-
-    /// Bresenham's line.
-    fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), c: Rgb) {
-        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
-        loop {
-            self.set(x, y, c);
-            if x == x1 && y == y1 {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
-            }
-        }
-    }
-
-    /// Text with its top-left corner at (x, y), at `scale`.
-    fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
-        for (i, ch) in s.chars().enumerate() {
-            let ox = x + (i * ADVANCE) as i64 * scale;
-            for (row, bits) in glyph(ch).iter().enumerate() {
-                for col in 0..5 {
-                    if bits & (0x10 >> col) != 0 {
-                        for d in 0..scale * scale {
-                            self.set(ox + col * scale + d % scale, y + row as i64 * scale + d / scale, c);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    fn png(self) -> Result<Vec<u8>> {
-        let mut out = Vec::new();
-        let mut enc = png::Encoder::new(&mut out, W as u32, H as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().context("encoding the loss plot")?;
-        writer.write_image_data(&self.pixels).context("encoding the loss plot")?;
-        writer.finish().context("encoding the loss plot")?;
-        Ok(out)
-    }
-}
-
 /// The loss curve of `records` as PNG bytes (a blank frame when there is nothing to plot).
 pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
-    let mut canvas = Canvas::new();
+    let mut canvas = Canvas::new(W, H);
     let series: Vec<(&str, Vec<(u64, f64)>)> = ["noise", "foot", "root", "vel", "acc", "adv", "disc", "total"]
         .iter()
         .enumerate()
@@ -114,7 +48,7 @@ pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
     canvas.line((LEFT as i64, TOP as i64), (LEFT as i64, (H - BOTTOM) as i64), dark);
     canvas.line((LEFT as i64, (H - BOTTOM) as i64), ((W - RIGHT) as i64, (H - BOTTOM) as i64), dark);
     if !lo.is_finite() {
-        return canvas.png();
+        return canvas.png("the loss plot");
     }
     let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
     let first = records.first().map_or(0, |r| r.step) as f64;
@@ -146,7 +80,7 @@ pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
         canvas.text(x + 28, legend_y, name, 2, dark);
         legend_y += 22;
     }
-    canvas.png()
+    canvas.png("the loss plot")
 }
 
 #[cfg(test)]

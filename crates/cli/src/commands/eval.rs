@@ -1,0 +1,107 @@
+//! `stylemotion eval`: scores a trained model against real data with the frozen classifiers of
+//! `train-classifiers` (docs/evaluation.md) and writes report.json, report.md and
+//! per_style_accuracy.png.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use stylemotion_data::{default_cache_dir, load_or_prepare};
+use stylemotion_eval::{evaluate, Classifiers, EvalSettings};
+use stylemotion_generate::{load, Method, Settings};
+use stylemotion_model::backend;
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// A run folder (or its model.smm).
+    #[arg(long)]
+    model: PathBuf,
+    /// The dataset folder the model and the classifiers were trained on.
+    #[arg(long)]
+    data: PathBuf,
+    /// Folder written by `stylemotion train-classifiers`.
+    #[arg(long, default_value = "runs/classifiers")]
+    classifiers: PathBuf,
+    /// Generated (and real) samples per repeat.
+    #[arg(short = 'n', long, default_value_t = EvalSettings::default().n)]
+    n: usize,
+    /// Repeats with different seeds; figures are mean ± 1.96·σ/√R.
+    #[arg(long, default_value_t = EvalSettings::default().repeats)]
+    repeats: usize,
+    /// ddim or ddpm (1000 ancestral steps).
+    #[arg(long, default_value = "ddim")]
+    sampler: String,
+    /// DDIM steps (default 50).
+    #[arg(long)]
+    steps: Option<usize>,
+    #[arg(long, default_value_t = 1.0)]
+    guidance: f32,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Real test windows restyled per repeat (0 skips style transfer).
+    #[arg(long, default_value_t = EvalSettings::default().transfer_pairs)]
+    transfer: usize,
+    /// SDEdit strength of the style transfer.
+    #[arg(long, default_value_t = EvalSettings::default().strength)]
+    strength: f64,
+    /// Output folder (default: `eval` inside the run folder).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Folder for prepared-dataset caches (default: $STYLEMOTION_CACHE or ~/.cache/stylemotion).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    #[arg(long, default_value = "flex")]
+    device: String,
+}
+
+pub fn run(args: &EvalArgs) -> Result<()> {
+    if !args.guidance.is_finite() {
+        anyhow::bail!("--guidance must be a finite number");
+    }
+    if !(0.0..=1.0).contains(&args.strength) {
+        anyhow::bail!("--strength must be between 0 and 1 (got {})", args.strength);
+    }
+    let method = Method::parse(&args.sampler, args.steps)?;
+    let device = backend::device(&args.device)?;
+    let classifiers = Classifiers::load(&args.classifiers, &burn::prelude::Device::flex())?;
+    let loaded = load(&args.model, &device)?;
+    let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
+    let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("preparing {}", args.data.display()))?;
+    let settings = EvalSettings {
+        n: args.n,
+        repeats: args.repeats,
+        sampler: Settings { method, guidance: args.guidance, clamp_x0: None },
+        seed: args.seed,
+        transfer_pairs: args.transfer,
+        strength: args.strength,
+        ..EvalSettings::default()
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        if args.model.is_dir() {
+            args.model.join("eval")
+        } else {
+            PathBuf::from("eval")
+        }
+    });
+    let report = evaluate(&loaded, &classifiers, &ds, &settings, &mut |line| println!("{line}"))?;
+    report.write(&out)?;
+    let (g, r) = (&report.generated, &report.real);
+    println!(
+        "FID test {} (floor {}), FID train {}, content acc {} (real {}), style acc {} (real {})",
+        g.fid_test.show(3),
+        r.fid_test.show(3),
+        g.fid_train.show(3),
+        g.content_accuracy.show(3),
+        r.content_accuracy.show(3),
+        g.style_accuracy.show(3),
+        r.style_accuracy.show(3)
+    );
+    println!(
+        "wrote {}/report.json, report.md and per_style_accuracy.png in {:.0} s",
+        out.display(),
+        report.timings.total_s
+    );
+    Ok(())
+}

@@ -1,0 +1,330 @@
+//! The evaluation protocol (design.md §7, docs/evaluation.md): R repeats, each drawing N real test
+//! windows whose labels condition N generated clips, and scoring both sets with the same frozen
+//! classifiers and motion metrics; then style transfer of real test windows to other styles.
+
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use stylemotion_data::representation::{decode, Start};
+use stylemotion_data::{PreparedDataset, Window};
+use stylemotion_generate::transfer::root_path_distance;
+use stylemotion_generate::{transfer, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_model::SplitMix64;
+use stylemotion_motion::Motion;
+
+use crate::fid::{frechet_distance, Gaussian};
+use crate::metrics::{
+    accuracy, diversity, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS,
+};
+use crate::report::{PerStyle, Report, SetMetrics, TransferMetrics};
+use crate::sampling::{one_hot_style, sample_labelled};
+use crate::store::{Classifiers, Outputs};
+
+/// What to evaluate and how much.
+#[derive(Clone, Debug)]
+pub struct EvalSettings {
+    /// Generated (and real) samples per repeat.
+    pub n: usize,
+    pub repeats: usize,
+    pub sampler: Settings,
+    pub seed: u64,
+    /// Restyled real test windows per repeat (0 skips style transfer).
+    pub transfer_pairs: usize,
+    /// SDEdit strength of the transfer.
+    pub strength: f64,
+    /// Samples per sampler batch.
+    pub batch: usize,
+}
+
+impl Default for EvalSettings {
+    fn default() -> Self {
+        Self {
+            n: 1000,
+            repeats: 5,
+            sampler: Settings { method: Method::Ddim { steps: 50 }, guidance: 1.0, clamp_x0: None },
+            seed: 0,
+            transfer_pairs: 100,
+            strength: 0.5,
+            batch: 250,
+        }
+    }
+}
+
+/// Refuses classifiers, model and dataset that do not share labels and representation.
+pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &PreparedDataset) -> Result<()> {
+    let m = &classifiers.meta;
+    let (model, cls) = (loaded.path.display(), "the classifiers");
+    if loaded.info.contents != m.contents || loaded.info.styles != m.styles {
+        bail!(
+            "{model} and {cls} have different labels (model contents {:?}, styles {:?}; classifiers {:?}, {:?})",
+            loaded.info.contents,
+            loaded.info.styles,
+            m.contents,
+            m.styles
+        );
+    }
+    if ds.contents != m.contents || ds.styles != m.styles || ds.frame_layout != m.frame_layout {
+        bail!("{}: the dataset's labels or skeleton differ from those {cls} were trained on", ds.source.display());
+    }
+    if loaded.config.n_rot != m.frame_layout.rotations {
+        bail!("{model}: {} rotation channels, {cls} expect {}", loaded.config.n_rot, m.frame_layout.rotations);
+    }
+    if loaded.config.window != ds.settings.window {
+        bail!("{model}: {}-frame windows, the dataset has {}", loaded.config.window, ds.settings.window);
+    }
+    Ok(())
+}
+
+/// `n` distinct indices below `len` when `n ≤ len`, else `n` drawn with replacement.
+fn draw(len: usize, n: usize, rng: &mut SplitMix64) -> Vec<usize> {
+    if n <= len {
+        let mut all: Vec<usize> = (0..len).collect();
+        for i in 0..n {
+            all.swap(i, i + rng.below(len - i));
+        }
+        all.truncate(n);
+        all
+    } else {
+        (0..n).map(|_| rng.below(len)).collect()
+    }
+}
+
+fn rows_f64(rows: &[f32]) -> Vec<f64> {
+    rows.iter().map(|&v| v as f64).collect()
+}
+
+/// Mean foot-skating ratio and jitter over clips.
+fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
+    let th = loaded.info.prepare.encode.contacts;
+    let (mut s, mut j) = (0.0, 0.0);
+    for m in motions {
+        let (a, b) = motion_metrics(m, &loaded.rig, th);
+        s += a;
+        j += b;
+    }
+    let n = motions.len().max(1) as f64;
+    (s / n, j / n)
+}
+
+/// The per-repeat figures of one set.
+#[derive(Default)]
+struct Collect {
+    fid_test: Vec<f64>,
+    fid_train: Vec<f64>,
+    content_accuracy: Vec<f64>,
+    style_accuracy: Vec<f64>,
+    diversity: Vec<f64>,
+    multimodality: Vec<f64>,
+    foot_skating: Vec<f64>,
+    jitter: Vec<f64>,
+}
+
+impl Collect {
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        out: &Outputs,
+        labels: &[(usize, usize)],
+        n_styles: usize,
+        fids: (f64, f64),
+        motions: (f64, f64),
+        rng: &mut SplitMix64,
+    ) {
+        let contents: Vec<usize> = labels.iter().map(|l| l.0).collect();
+        let styles: Vec<usize> = labels.iter().map(|l| l.1).collect();
+        let pairs: Vec<usize> = labels.iter().map(|l| l.0 * n_styles + l.1).collect();
+        self.fid_test.push(fids.0);
+        self.fid_train.push(fids.1);
+        self.content_accuracy.push(accuracy(&out.content, &contents));
+        self.style_accuracy.push(accuracy(&out.style, &styles));
+        self.diversity.push(diversity(&out.content_features, out.d, DIVERSITY_PAIRS, rng));
+        self.multimodality.push(multimodality(&out.content_features, out.d, &pairs, MULTIMODALITY_PAIRS, rng));
+        self.foot_skating.push(motions.0);
+        self.jitter.push(motions.1);
+    }
+
+    fn finish(self) -> SetMetrics {
+        SetMetrics {
+            fid_test: MeanCi::of(self.fid_test),
+            fid_train: MeanCi::of(self.fid_train),
+            content_accuracy: MeanCi::of(self.content_accuracy),
+            style_accuracy: MeanCi::of(self.style_accuracy),
+            diversity: MeanCi::of(self.diversity),
+            multimodality: MeanCi::of(self.multimodality),
+            foot_skating: MeanCi::of(self.foot_skating),
+            jitter: MeanCi::of(self.jitter),
+        }
+    }
+}
+
+/// Per-style hit counts of the style classifier, summed over repeats.
+struct StyleHits {
+    hits: Vec<usize>,
+    total: Vec<usize>,
+}
+
+impl StyleHits {
+    fn new(n: usize) -> Self {
+        Self { hits: vec![0; n], total: vec![0; n] }
+    }
+    fn add(&mut self, predicted: &[usize], labels: &[(usize, usize)]) {
+        for (&p, &(_, s)) in predicted.iter().zip(labels) {
+            self.total[s] += 1;
+            self.hits[s] += usize::from(p == s);
+        }
+    }
+    fn rate(&self, s: usize) -> Option<f64> {
+        (self.total[s] > 0).then(|| self.hits[s] as f64 / self.total[s] as f64)
+    }
+}
+
+/// Runs the whole protocol; `log` receives progress lines.
+pub fn evaluate(
+    loaded: &Loaded,
+    classifiers: &Classifiers,
+    ds: &PreparedDataset,
+    settings: &EvalSettings,
+    log: &mut dyn FnMut(&str),
+) -> Result<Report> {
+    check_compatible(loaded, classifiers, ds)?;
+    if settings.n < 2 || settings.repeats == 0 {
+        bail!("--n must be at least 2 and --repeats at least 1");
+    }
+    let clock = Instant::now();
+    let (train, test) = (ds.train_windows(), ds.test_windows());
+    if train.len() < 2 || test.len() < 2 {
+        bail!("{}: FID needs at least two training and two test windows", ds.source.display());
+    }
+    let classify = |ws: &[Window]| {
+        let rows: Vec<&[f32]> = ws.iter().map(|w| ds.window_frames(*w)).collect();
+        classifiers.classify(&rows)
+    };
+    let (train_out, test_out) = (classify(&train), classify(&test));
+    let d = train_out.d;
+    let (train_g, test_g) = (Gaussian::of(&train_out.content_features, d), Gaussian::of(&test_out.content_features, d));
+    let rig = &loaded.rig;
+    let fps = ds.settings.fps;
+    let window_motion = |w: Window| decode(&rows_f64(ds.window_frames(w)), rig, Start::default(), fps);
+    let label_of = |w: Window| {
+        let c = &ds.clips[w.clip as usize];
+        (c.content, c.style)
+    };
+    let n_styles = ds.styles.len();
+    let (mut gen, mut real) = (Collect::default(), Collect::default());
+    let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
+    let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
+    let mut input_sets = (Vec::new(), Vec::new());
+    let (mut sampling_s, mut transfer_s) = (0.0, 0.0);
+    for r in 0..settings.repeats {
+        let mut rng = SplitMix64::new(settings.seed.wrapping_mul(1_000_003).wrapping_add(r as u64));
+        let picked: Vec<Window> = draw(test.len(), settings.n, &mut rng).into_iter().map(|i| test[i]).collect();
+        let labels: Vec<(usize, usize)> = picked.iter().map(|w| label_of(*w)).collect();
+
+        // Real: the drawn test windows, against all training windows; the floor of FID_test is
+        // N drawn training windows against all test windows.
+        let real_out = classify(&picked);
+        let floor_windows: Vec<Window> =
+            draw(train.len(), settings.n, &mut rng).into_iter().map(|i| train[i]).collect();
+        let floor = classify(&floor_windows);
+        let real_fids = (
+            frechet_distance(&Gaussian::of(&floor.content_features, d), &test_g),
+            frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),
+        );
+        let real_motions: Vec<Motion> = picked.iter().map(|w| window_motion(*w)).collect();
+        real.push(&real_out, &labels, n_styles, real_fids, motion_means(&real_motions, loaded), &mut rng);
+        real_hits.add(&real_out.style, &labels);
+
+        // Generated with the same labels.
+        let t = Instant::now();
+        let seed = settings.seed.wrapping_mul(7919).wrapping_add(1000 * r as u64);
+        let clips = sample_labelled(loaded, &labels, &settings.sampler, seed, settings.batch)?;
+        sampling_s += t.elapsed().as_secs_f64();
+        let gen_out = classifiers.classify(&clips.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
+        let g = Gaussian::of(&gen_out.content_features, d);
+        let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
+        let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
+        gen.push(&gen_out, &labels, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
+        gen_hits.add(&gen_out.style, &labels);
+        log(&format!(
+            "repeat {}/{}: FID test {:.3} (real floor {:.3}), content acc {:.3}, style acc {:.3}",
+            r + 1,
+            settings.repeats,
+            gen_fids.0,
+            real_fids.0,
+            gen.content_accuracy[r],
+            gen.style_accuracy[r]
+        ));
+
+        // Style transfer: random test windows to a random other style.
+        if settings.transfer_pairs > 0 && n_styles > 1 {
+            let t = Instant::now();
+            let mut pairs = Vec::new();
+            let mut outs = Vec::new();
+            let mut distances = Vec::new();
+            for k in 0..settings.transfer_pairs {
+                let w = test[rng.below(test.len())];
+                let (content, style) = label_of(w);
+                let target = (style + 1 + rng.below(n_styles - 1)) % n_styles;
+                let motion = window_motion(w);
+                let input = Input {
+                    motion: motion.clone(),
+                    rows: ds.window_frames(w).to_vec(),
+                    frames: ds.settings.window,
+                    start: Start::default(),
+                };
+                let req = TransferRequest {
+                    content: loaded.config.n_contents,
+                    style_weights: one_hot_style(target, n_styles),
+                    strength: settings.strength,
+                    method: TransferMethod::Sdedit,
+                    settings: settings.sampler,
+                    overlap: ds.settings.window / 4,
+                    seed: seed.wrapping_add(k as u64),
+                };
+                let clip = transfer(loaded, &input, &req)?;
+                distances
+                    .push(root_path_distance(&clip.decode(loaded), &motion, rig.keys.pelvis) / rig.units_per_metre);
+                outs.push(clip);
+                pairs.push((w, content, style, target));
+            }
+            let out = classifiers.classify(&outs.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
+            let targets: Vec<usize> = pairs.iter().map(|p| p.3).collect();
+            let contents: Vec<usize> = pairs.iter().map(|p| p.1).collect();
+            transfer_sets.0.push(accuracy(&out.style, &targets));
+            transfer_sets.1.push(accuracy(&out.content, &contents));
+            transfer_sets.2.push(distances.iter().sum::<f64>() / distances.len() as f64);
+            let inputs = classify(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
+            input_sets.0.push(accuracy(&inputs.style, &pairs.iter().map(|p| p.2).collect::<Vec<_>>()));
+            input_sets.1.push(accuracy(&inputs.content, &contents));
+            transfer_s += t.elapsed().as_secs_f64();
+        }
+    }
+    let per_style = (0..n_styles)
+        .map(|s| PerStyle {
+            style: ds.styles[s].clone(),
+            samples: gen_hits.total[s],
+            generated: gen_hits.rate(s),
+            real: real_hits.rate(s),
+        })
+        .collect();
+    let transfer = (settings.transfer_pairs > 0 && n_styles > 1).then(|| TransferMetrics {
+        pairs_per_repeat: settings.transfer_pairs,
+        strength: settings.strength,
+        style_accuracy: MeanCi::of(transfer_sets.0),
+        content_accuracy: MeanCi::of(transfer_sets.1),
+        root_distance_m: MeanCi::of(transfer_sets.2),
+        input_style_accuracy: MeanCi::of(input_sets.0),
+        input_content_accuracy: MeanCi::of(input_sets.1),
+    });
+    Ok(Report::new(
+        loaded,
+        classifiers,
+        ds,
+        settings,
+        gen.finish(),
+        real.finish(),
+        transfer,
+        per_style,
+        (sampling_s, transfer_s, clock.elapsed().as_secs_f64()),
+    ))
+}

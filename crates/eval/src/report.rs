@@ -1,0 +1,233 @@
+//! The evaluation's result: `report.json` (every figure with its per-repeat values), `report.md`
+//! (the same as tables, each generated figure next to the real one) and `per_style_accuracy.png`.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use stylemotion_data::PreparedDataset;
+use stylemotion_generate::{Loaded, Method};
+
+use crate::eval::EvalSettings;
+use crate::metrics::MeanCi;
+use crate::store::Classifiers;
+
+pub const FORMAT: &str = "stylemotion-eval-report";
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Every metric of one set of N clips, as mean ± 95 % CI over the repeats.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SetMetrics {
+    pub fid_test: MeanCi,
+    pub fid_train: MeanCi,
+    pub content_accuracy: MeanCi,
+    pub style_accuracy: MeanCi,
+    pub diversity: MeanCi,
+    pub multimodality: MeanCi,
+    pub foot_skating: MeanCi,
+    /// Mean jerk of the world joint positions, m/s³.
+    pub jitter: MeanCi,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TransferMetrics {
+    pub pairs_per_repeat: usize,
+    pub strength: f64,
+    /// The style classifier's agreement with the target style.
+    pub style_accuracy: MeanCi,
+    /// The content classifier's agreement with the input's content.
+    pub content_accuracy: MeanCi,
+    /// Mean planar pelvis distance between result and input, metres.
+    pub root_distance_m: MeanCi,
+    /// The same classifiers on the unchanged inputs (their own style and content).
+    pub input_style_accuracy: MeanCi,
+    pub input_content_accuracy: MeanCi,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerStyle {
+    pub style: String,
+    /// Generated samples of this style over all repeats.
+    pub samples: usize,
+    pub generated: Option<f64>,
+    pub real: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub n: usize,
+    pub repeats: usize,
+    pub sampler: String,
+    pub ddim_steps: Option<usize>,
+    pub guidance: f32,
+    pub seed: u64,
+    pub diversity_pairs: usize,
+    pub multimodality_pairs_per_class: usize,
+    pub feature_dim: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    pub sampling_s: f64,
+    pub transfer_s: f64,
+    pub total_s: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub format: String,
+    pub version: u32,
+    pub model: String,
+    pub model_variant: String,
+    pub model_steps: u64,
+    pub data: String,
+    pub classifiers: String,
+    /// The classifiers' own accuracy on all real test windows (from `classifiers.json`).
+    pub classifier_test_accuracy: ClassifierAccuracy,
+    pub settings: Settings,
+    pub generated: SetMetrics,
+    /// The same metrics on N real test windows per repeat; its `fid_test` is the floor: N real
+    /// *training* windows against all test windows.
+    pub real: SetMetrics,
+    pub transfer: Option<TransferMetrics>,
+    pub per_style_accuracy: Vec<PerStyle>,
+    pub timings: Timings,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClassifierAccuracy {
+    pub content: f64,
+    pub style: f64,
+}
+
+impl Report {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        loaded: &Loaded,
+        classifiers: &Classifiers,
+        ds: &PreparedDataset,
+        settings: &EvalSettings,
+        generated: SetMetrics,
+        real: SetMetrics,
+        transfer: Option<TransferMetrics>,
+        per_style_accuracy: Vec<PerStyle>,
+        (sampling_s, transfer_s, total_s): (f64, f64, f64),
+    ) -> Self {
+        let (sampler, ddim_steps) = match settings.sampler.method {
+            Method::Ddpm => ("ddpm", None),
+            Method::Ddim { steps } => ("ddim", Some(steps)),
+        };
+        let m = &classifiers.meta;
+        Self {
+            format: FORMAT.into(),
+            version: FORMAT_VERSION,
+            model: loaded.path.display().to_string(),
+            model_variant: format!("{:?}", loaded.config.variant),
+            model_steps: loaded.step,
+            data: ds.source.display().to_string(),
+            classifiers: m.source.clone(),
+            classifier_test_accuracy: ClassifierAccuracy {
+                content: m.content.test_accuracy,
+                style: m.style.test_accuracy,
+            },
+            settings: Settings {
+                n: settings.n,
+                repeats: settings.repeats,
+                sampler: sampler.into(),
+                ddim_steps,
+                guidance: settings.sampler.guidance,
+                seed: settings.seed,
+                diversity_pairs: crate::metrics::DIVERSITY_PAIRS,
+                multimodality_pairs_per_class: crate::metrics::MULTIMODALITY_PAIRS,
+                feature_dim: m.content.config.features,
+            },
+            generated,
+            real,
+            transfer,
+            per_style_accuracy,
+            timings: Timings { sampling_s, transfer_s, total_s },
+        }
+    }
+
+    /// The report as Markdown.
+    pub fn markdown(&self) -> String {
+        let s = &self.settings;
+        let steps = s.ddim_steps.map(|k| format!(" {k} steps")).unwrap_or_default();
+        let mut md = format!(
+            "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers trained on {} \
+             (test accuracy: content {:.1} %, style {:.1} %).\n\n\
+             N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, guidance {}, seed {}. \
+             Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
+             multimodality over {} pairs per (content, style) class.\n\n",
+            self.model,
+            self.model_variant,
+            self.model_steps,
+            self.data,
+            self.classifiers,
+            100.0 * self.classifier_test_accuracy.content,
+            100.0 * self.classifier_test_accuracy.style,
+            s.n,
+            s.repeats,
+            s.sampler,
+            s.guidance,
+            s.seed,
+            s.feature_dim,
+            s.diversity_pairs,
+            s.multimodality_pairs_per_class,
+        );
+        md.push_str("| metric | generated | real |\n|---|---|---|\n");
+        let (g, r) = (&self.generated, &self.real);
+        let rows: [(&str, &MeanCi, &MeanCi, usize); 8] = [
+            ("FID vs test ↓ (real: train windows vs test = floor)", &g.fid_test, &r.fid_test, 3),
+            ("FID vs train ↓ (real: test windows vs train)", &g.fid_train, &r.fid_train, 3),
+            ("content accuracy ↑", &g.content_accuracy, &r.content_accuracy, 3),
+            ("style accuracy ↑", &g.style_accuracy, &r.style_accuracy, 3),
+            ("diversity →", &g.diversity, &r.diversity, 3),
+            ("multimodality →", &g.multimodality, &r.multimodality, 3),
+            ("foot skating ratio ↓", &g.foot_skating, &r.foot_skating, 4),
+            ("jitter (m/s³) →", &g.jitter, &r.jitter, 2),
+        ];
+        for (name, a, b, digits) in rows {
+            md.push_str(&format!("| {name} | {} | {} |\n", a.show(digits), b.show(digits)));
+        }
+        if let Some(t) = &self.transfer {
+            md.push_str(&format!(
+                "\n## Style transfer\n\nSDEdit at strength {}, {} real test windows per repeat, each to a random other style.\n\n\
+                 | metric | restyled | input (unchanged) |\n|---|---|---|\n\
+                 | style accuracy (vs target; input: vs own style) | {} | {} |\n\
+                 | content accuracy (vs input content) | {} | {} |\n\
+                 | root path distance to input (m) | {} | 0 |\n",
+                t.strength,
+                t.pairs_per_repeat,
+                t.style_accuracy.show(3),
+                t.input_style_accuracy.show(3),
+                t.content_accuracy.show(3),
+                t.input_content_accuracy.show(3),
+                t.root_distance_m.show(4),
+            ));
+        }
+        md.push_str("\n## Style accuracy per style (all repeats)\n\n| style | samples | generated | real |\n|---|---|---|---|\n");
+        let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1} %", 100.0 * v));
+        for p in &self.per_style_accuracy {
+            md.push_str(&format!("| {} | {} | {} | {} |\n", p.style, p.samples, pct(p.generated), pct(p.real)));
+        }
+        md.push_str(&format!(
+            "\nTime: {:.0} s in all ({:.0} s sampling, {:.0} s style transfer).\n",
+            self.timings.total_s, self.timings.sampling_s, self.timings.transfer_s
+        ));
+        md
+    }
+
+    /// Writes `report.json`, `report.md` and `per_style_accuracy.png` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.join(name);
+            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
+        };
+        write("report.md", self.markdown().as_bytes())?;
+        write("per_style_accuracy.png", &crate::figure::per_style_png(&self.per_style_accuracy)?)?;
+        // Last, so that its presence means the evaluation finished.
+        write("report.json", &serde_json::to_vec_pretty(self)?)
+    }
+}
