@@ -1,0 +1,131 @@
+//! `stylemotion train-classifiers` and `stylemotion eval` end to end on synthetic clips with a
+//! tiny model trained for a few steps: the files they write, what the reports hold, loading the
+//! classifiers from bytes, and the error cases.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use stylemotion_eval::Classifiers;
+use stylemotion_motion::synthetic::write_labelled_folder;
+
+fn folder() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stylemotion-cli-eval-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    let pairs = [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")];
+    let labels: Vec<(&str, &str)> = pairs.iter().cycle().take(20).copied().collect();
+    write_labelled_folder(&d.join("data"), &labels, 64).unwrap();
+    d
+}
+
+fn run(d: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(args)
+        .env("STYLEMOTION_CACHE", d.join("cache"))
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
+    out.into_owned()
+}
+
+fn failed(o: &Output) -> String {
+    assert!(!o.status.success(), "expected a failure: {}", String::from_utf8_lossy(&o.stdout));
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn classifiers_and_eval_end_to_end() {
+    let d = folder();
+    let s = |p: &str| d.join(p).to_str().unwrap().to_string();
+    let (data, model, cls) = (s("data"), s("run"), s("cls"));
+    ok(&run(&d, &["train", "--data", &data, "--out", &model, "--preset", "tiny", "--batch", "4", "--steps", "2"]));
+
+    let trained = ok(&run(&d, &["train-classifiers", "--data", &data, "--out", &cls, "--epochs", "2", "--batch", "8"]));
+    assert!(trained.contains("content classifier: test accuracy"), "{trained}");
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("cls/classifiers.json")).unwrap()).unwrap();
+    assert_eq!(meta["contents"], serde_json::json!(["run", "walk"]));
+    let content = &meta["content"];
+    let tested = content["test_windows"].as_u64().unwrap();
+    assert!(tested > 0);
+    let confusion: u64 = content["confusion"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap())
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(confusion, tested, "the confusion matrix counts every test window");
+    assert_eq!(content["epoch_losses"].as_array().unwrap().len(), 2);
+
+    // The same files from memory give the same classifiers.
+    let read = |f: &str| std::fs::read(d.join("cls").join(f)).unwrap();
+    let device = burn::prelude::Device::flex();
+    let from_bytes = Classifiers::load_from_bytes(
+        &read("classifiers.json"),
+        &read("content.bpk"),
+        &read("style.bpk"),
+        "test",
+        &device,
+    )
+    .unwrap();
+    let from_dir = Classifiers::load(&d.join("cls"), &device).unwrap();
+    let window = vec![0.1f32; 32 * from_dir.meta.frame_layout.width()];
+    let (a, b) = (from_bytes.classify(&[&window]), from_dir.classify(&[&window]));
+    assert_eq!(a.content_features, b.content_features);
+    assert_eq!(a.content_features.len(), 128);
+
+    let eval = |out: &str, extra: &[&str]| {
+        let o = s(out);
+        let base = ["eval", "--model", &model, "--data", &data, "--classifiers", &cls, "-n", "12", "--repeats", "2"];
+        run(&d, &[&base[..], &["--steps", "3", "--transfer", "4", "--out", &o], extra].concat())
+    };
+    let done = ok(&eval("e1", &[]));
+    assert!(done.contains("FID test") && done.contains("report.json"), "{done}");
+    for f in ["report.json", "report.md", "per_style_accuracy.png"] {
+        assert!(d.join("e1").join(f).exists(), "{f} missing");
+    }
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e1/report.json")).unwrap()).unwrap();
+    let keys: Vec<&str> = report.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    for k in ["generated", "real", "transfer", "per_style_accuracy", "settings", "timings"] {
+        assert!(keys.contains(&k), "{k} missing from {keys:?}");
+    }
+    let gen = &report["generated"];
+    for m in ["fid_test", "fid_train", "content_accuracy", "style_accuracy", "diversity", "multimodality"] {
+        let values = gen[m]["values"].as_array().unwrap();
+        assert_eq!(values.len(), 2, "{m}: one value per repeat");
+        assert!(values.iter().all(|v| v.as_f64().unwrap().is_finite()), "{m}: {values:?}");
+    }
+    let acc = gen["style_accuracy"]["mean"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&acc));
+    assert!(report["real"]["fid_test"]["mean"].as_f64().unwrap() >= 0.0);
+    let md = std::fs::read_to_string(d.join("e1/report.md")).unwrap();
+    assert!(md.contains("| FID vs test") && md.contains("## Style transfer"), "{md}");
+
+    // Same seed, same report figures; strength 0 returns the inputs, so the restyled clips are
+    // classified exactly as the inputs are.
+    ok(&eval("e2", &[]));
+    let again: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e2/report.json")).unwrap()).unwrap();
+    assert_eq!(again["generated"], report["generated"]);
+    ok(&eval("e3", &["--strength", "0"]));
+    let zero: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e3/report.json")).unwrap()).unwrap();
+    let t = &zero["transfer"];
+    assert_eq!(t["content_accuracy"], t["input_content_accuracy"]);
+    assert_eq!(t["root_distance_m"]["mean"].as_f64().unwrap(), 0.0);
+
+    let e = failed(&run(&d, &["eval", "--model", &model, "--data", &data, "--classifiers", &s("nowhere")]));
+    assert!(e.contains("nowhere/classifiers.json"), "{e}");
+    let e = failed(&run(&d, &["eval", "--model", &s("nowhere"), "--data", &data, "--classifiers", &cls]));
+    assert!(e.contains("nowhere") && e.contains("does not exist"), "{e}");
+    std::fs::write(d.join("cls/classifiers.json"), "{not json").unwrap();
+    let e = failed(&run(&d, &["eval", "--model", &model, "--data", &data, "--classifiers", &cls]));
+    assert!(e.contains("classifiers.json is not JSON"), "{e}");
+    let e = failed(&eval("e4", &["--sampler", "euler"]));
+    assert!(e.contains("unknown sampler `euler`"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
