@@ -64,6 +64,23 @@ pub fn foot_skating_ratio(
     units_per_metre: f64,
     th: ContactThresholds,
 ) -> f64 {
+    let floors: Vec<f64> = feet.iter().map(|&j| floor_level(positions, joints, j)).collect();
+    foot_skating_ratio_on_floors(positions, joints, feet, &floors, fps, units_per_metre, th)
+}
+
+/// [`foot_skating_ratio`] with given floor levels (one per foot joint) instead of the clip's own.
+/// Comparing a clip before and after an edit on the *same* floors keeps the edit from moving the
+/// yardstick: smoothing lifts a jittery foot's lowest frames, which would raise its floor level and
+/// count more frames as low.
+pub fn foot_skating_ratio_on_floors(
+    positions: &[Vec3],
+    joints: usize,
+    feet: &[usize],
+    floors: &[f64],
+    fps: f64,
+    units_per_metre: f64,
+    th: ContactThresholds,
+) -> f64 {
     let frames = positions.len() / joints.max(1);
     if frames < 2 {
         return 0.0;
@@ -71,9 +88,8 @@ pub fn foot_skating_ratio(
     let max_h = th.height_m * units_per_metre;
     let max_speed = th.speed_m_s * units_per_metre;
     let mut skating = vec![false; frames - 1];
-    for &j in feet {
+    for (&j, &floor) in feet.iter().zip(floors) {
         let p = |f: usize| positions[f * joints + j];
-        let floor = floor_level(positions, joints, j);
         let speed: Vec<f64> = (0..frames - 1)
             .map(|f| {
                 let d = p(f + 1) - p(f);
@@ -99,6 +115,17 @@ pub fn contact_ratio(contacts: &[Vec<bool>]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn skating_on_given_floors_counts_only_feet_near_those_floors() {
+        // One joint sliding at 1 m/s (units = cm, 30 fps), 10 cm above y = 0.
+        let pos: Vec<Vec3> = (0..30).map(|f| Vec3::new(f as f64 * 100.0 / 30.0, 10.0, 0.0)).collect();
+        let th = ContactThresholds::default();
+        assert_eq!(foot_skating_ratio_on_floors(&pos, 1, &[0], &[0.0], 30.0, 100.0, th), 0.0);
+        assert_eq!(foot_skating_ratio_on_floors(&pos, 1, &[0], &[8.0], 30.0, 100.0, th), 1.0);
+        // The clip's own floor is its 5th-percentile height, 10 cm here: the slide counts.
+        assert_eq!(foot_skating_ratio(&pos, 1, &[0], 30.0, 100.0, th), 1.0);
+    }
 
     #[test]
     fn a_planted_foot_is_in_contact_and_a_swinging_one_is_not() {

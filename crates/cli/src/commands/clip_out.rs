@@ -6,39 +6,38 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_generate::{Clip, Loaded};
-use stylemotion_motion::contacts::foot_skating_ratio;
+use stylemotion_motion::contacts::{floor_level, foot_skating_ratio_on_floors};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::postprocess::{postprocess, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
 use stylemotion_preview::{write_preview, Scene};
 
-/// Foot-skating ratio of a clip on the model's skeleton, with the training thresholds.
-pub fn skating(loaded: &Loaded, motion: &Motion) -> f64 {
+/// Foot-skating ratio of `motion` on the model's skeleton, with the training thresholds, on the
+/// floor levels of `reference` (the clip before post-processing), so that before and after are
+/// measured with the same yardstick.
+pub fn skating(loaded: &Loaded, motion: &Motion, reference: &Motion) -> f64 {
     let rig = &loaded.rig;
+    let (n, feet) = (rig.skeleton.len(), &rig.keys.feet);
+    let reference = world_positions(reference);
+    let floors: Vec<f64> = feet.iter().map(|&j| floor_level(&reference, n, j)).collect();
     let th = loaded.info.prepare.encode.contacts;
-    foot_skating_ratio(
-        &world_positions(motion),
-        rig.skeleton.len(),
-        &rig.keys.feet,
-        motion.fps(),
-        rig.units_per_metre,
-        th,
-    )
+    foot_skating_ratio_on_floors(&world_positions(motion), n, feet, &floors, motion.fps(), rig.units_per_metre, th)
 }
 
 /// Writes `stem.bvh` (and `stem.gif` unless `preview` is false); returns the written motion.
 pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview: bool) -> Result<Motion> {
     let raw = clip.decode(loaded);
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
-    let before = skating(loaded, &raw);
-    let motion = if post { postprocess(&raw, &loaded.rig.keys, &contacts, &PostProcess::default()) } else { raw };
+    let before = skating(loaded, &raw, &raw);
+    let motion =
+        if post { postprocess(&raw, &loaded.rig.keys, &contacts, &PostProcess::default()) } else { raw.clone() };
     let bvh = with_suffix(stem, "bvh");
     write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
     let skate = if post {
         format!(
             "foot skating {:.1} % → {:.1} % after post-processing",
             100.0 * before,
-            100.0 * skating(loaded, &motion)
+            100.0 * skating(loaded, &motion, &raw)
         )
     } else {
         format!("foot skating {:.1} % (no post-processing)", 100.0 * before)

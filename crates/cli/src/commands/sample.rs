@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::{sample, Method, Request, Settings};
 use stylemotion_model::backend;
@@ -93,8 +94,23 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     for (i, clip) in samples.clips.iter().enumerate() {
         let stem = args.out.join(format!("{tag}_{i:03}"));
         write_clip(&loaded, clip, &stem, !args.no_postprocess, !args.no_preview)?;
+        report_borders(&loaded, clip, &samples.borders);
     }
     Ok(())
+}
+
+/// For clips stitched from windows: how visible the borders are in the decoded (not yet
+/// post-processed) motion, against the clip's own median velocity change.
+fn report_borders(loaded: &stylemotion_generate::Loaded, clip: &stylemotion_generate::Clip, borders: &[usize]) {
+    let raw = clip.decode(loaded);
+    let positions = stylemotion_motion::kinematics::world_positions(&raw);
+    if let Some(j) = border_jump(&positions, raw.skeleton.len(), borders) {
+        println!(
+            "  window borders at frames {borders:?}: velocity change {:.3} vs the clip's median {:.3} per frame² \
+             (ratio {:.2})",
+            j.border, j.median, j.ratio
+        );
+    }
 }
 
 /// `stylemotion labels`: what a model can be asked for.
