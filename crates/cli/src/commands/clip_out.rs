@@ -12,6 +12,26 @@ use stylemotion_motion::postprocess::{postprocess, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
 use stylemotion_preview::{write_preview, Scene};
 
+/// The flags `sample` and `transfer` share: guidance, seed, what is written, and the device.
+#[derive(clap::Args)]
+pub struct ClipFlags {
+    /// Classifier-free guidance scale; 1 is the plain conditional model.
+    #[arg(long, default_value_t = 1.0)]
+    pub guidance: f32,
+    /// Seed of the sampler's noise: the same seed gives byte-identical files.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the network's output as decoded, without smoothing and foot clean-up.
+    #[arg(long)]
+    pub no_postprocess: bool,
+    /// Skip the GIF previews.
+    #[arg(long)]
+    pub no_preview: bool,
+    /// Backend: flex (CPU), or wgpu / cuda when built with them.
+    #[arg(long, default_value = "flex")]
+    pub device: String,
+}
+
 /// Foot-skating ratio of `motion` on the model's skeleton, with the training thresholds, on the
 /// floor levels of `reference` (the clip before post-processing), so that before and after are
 /// measured with the same yardstick.

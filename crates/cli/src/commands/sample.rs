@@ -10,7 +10,7 @@ use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::{sample, Method, Request, Settings};
 use stylemotion_model::backend;
 
-use crate::commands::clip_out::{file_safe, write_clip};
+use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
 use crate::commands::model_source::load_model;
 
 #[derive(Args)]
@@ -39,33 +39,22 @@ pub struct SampleArgs {
     /// DDIM steps (default 50).
     #[arg(long)]
     steps: Option<usize>,
-    /// Classifier-free guidance scale; 1 is the plain conditional model.
-    #[arg(long, default_value_t = 1.0)]
-    guidance: f32,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Output folder.
     #[arg(long, default_value = "samples")]
     out: PathBuf,
-    /// Write the network's output as decoded, without smoothing and foot clean-up.
-    #[arg(long)]
-    no_postprocess: bool,
-    /// Skip the GIF previews.
-    #[arg(long)]
-    no_preview: bool,
-    /// Backend: flex (CPU), or wgpu / cuda when built with them.
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[command(flatten)]
+    flags: ClipFlags,
 }
 
 pub fn run(args: &SampleArgs) -> Result<()> {
     if args.n == 0 {
         anyhow::bail!("-n must be at least 1");
     }
-    if !args.guidance.is_finite() {
+    if !args.flags.guidance.is_finite() {
         anyhow::bail!("--guidance must be a finite number");
     }
     let method = Method::parse(&args.sampler, args.steps)?;
-    let device = backend::device(&args.device)?;
+    let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
@@ -76,8 +65,8 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         n: args.n,
         frames: args.frames.unwrap_or(window),
         overlap: args.overlap.unwrap_or(window / 4),
-        settings: Settings { method, guidance: args.guidance, clamp_x0: None },
-        seed: args.seed,
+        settings: Settings { method, guidance: args.flags.guidance, clamp_x0: None },
+        seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
     let samples = sample(&loaded, &req)?;
@@ -86,14 +75,14 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         args.n,
         req.frames,
         method,
-        args.guidance,
+        args.flags.guidance,
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.seed);
+    let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.flags.seed);
     for (i, clip) in samples.clips.iter().enumerate() {
         let stem = args.out.join(format!("{tag}_{i:03}"));
-        write_clip(&loaded, clip, &stem, !args.no_postprocess, !args.no_preview)?;
+        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
         report_borders(&loaded, clip, &samples.borders);
     }
     Ok(())

@@ -11,7 +11,7 @@ use stylemotion_generate::{transfer, Input, Method, Settings, TransferMethod, Tr
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
-use crate::commands::clip_out::{file_safe, write_clip};
+use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
 use crate::commands::model_source::load_model;
 
 #[derive(Args)]
@@ -39,20 +39,14 @@ pub struct TransferArgs {
     /// DDIM steps over the whole schedule's span up to t0 (default 50).
     #[arg(long)]
     steps: Option<usize>,
-    #[arg(long, default_value_t = 1.0)]
-    guidance: f32,
+    /// Frames each later window shares with the previous one, for inputs longer than a window.
     #[arg(long)]
     overlap: Option<usize>,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Output folder.
     #[arg(long, default_value = "transfer")]
     out: PathBuf,
-    #[arg(long)]
-    no_postprocess: bool,
-    #[arg(long)]
-    no_preview: bool,
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[command(flatten)]
+    flags: ClipFlags,
 }
 
 pub fn run(args: &TransferArgs) -> Result<()> {
@@ -60,7 +54,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     noising_steps(args.strength, 1)?;
     let method = TransferMethod::parse(&args.method)?;
     let sampler = Method::parse(&args.sampler, args.steps)?;
-    let device = backend::device(&args.device)?;
+    let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = match &args.content {
         Some(c) => content_index(&loaded.info.contents, c)?,
@@ -77,9 +71,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         style_weights,
         strength: args.strength,
         method,
-        settings: Settings { method: sampler, guidance: args.guidance, clamp_x0: None },
+        settings: Settings { method: sampler, guidance: args.flags.guidance, clamp_x0: None },
         overlap: args.overlap.unwrap_or(loaded.config.window / 4),
-        seed: args.seed,
+        seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
     let clip = transfer(&loaded, &input, &req)?;
@@ -93,7 +87,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let stem_in = args.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     let stem = args.out.join(format!("{stem_in}_to_{}", file_safe(&args.style)));
-    let motion = write_clip(&loaded, &clip, &stem, !args.no_postprocess, !args.no_preview)?;
+    let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
     Ok(())
