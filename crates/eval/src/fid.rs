@@ -22,7 +22,7 @@ pub struct Gaussian {
 impl Gaussian {
     /// Statistics of `features` (row-major, `n × d`); `n` must be at least 2.
     pub fn of(features: &[f32], d: usize) -> Gaussian {
-        assert!(d > 0 && features.len() % d == 0, "features must be n × d");
+        assert!(d > 0 && features.len().is_multiple_of(d), "features must be n × d");
         let n = features.len() / d;
         assert!(n >= 2, "a covariance needs at least two samples, got {n}");
         let mut mean = vec![0.0f64; d];
@@ -205,5 +205,41 @@ mod tests {
         let mut m = vec![0.0; d * d];
         (0..d).for_each(|i| m[i * d + i] = 1.0);
         m
+    }
+}
+
+#[cfg(test)]
+mod evaluation_size {
+    use super::*;
+    use stylemotion_model::SplitMix64;
+
+    fn correlated(n: usize, d: usize, seed: u64) -> Vec<f32> {
+        let mut rng = SplitMix64::new(seed);
+        let mut normal = || {
+            let (u1, u2) = (1.0 - rng.uniform(), rng.uniform());
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        let mut out = Vec::new();
+        for _ in 0..n {
+            let z: Vec<f64> = (0..d).map(|_| normal()).collect();
+            for i in 0..d {
+                out.push((z[i] + 0.5 * z[(i + 1) % d] * (i as f64 / d as f64)) as f32);
+            }
+        }
+        out
+    }
+
+    /// At the evaluation's size (128 features), a set against itself is still 0, and the
+    /// estimate between two samples of one distribution shrinks as N grows (FID's known upward
+    /// bias, about proportional to 1/N).
+    #[test]
+    fn at_evaluation_size_self_is_zero_and_bias_shrinks_with_n() {
+        let d = 128;
+        let x = correlated(2000, d, 1);
+        assert!(fid(&x, &x, d) < 1e-6);
+        let at = |n: usize| fid(&correlated(n, d, 10 + n as u64), &x, d);
+        let (small, medium, large) = (at(200), at(1000), at(4000));
+        assert!(small > medium && medium > large, "{small} {medium} {large}");
+        assert!(large < 0.3 * small, "{small} {large}");
     }
 }

@@ -81,6 +81,7 @@ pub struct Report {
     pub model_variant: String,
     pub model_steps: u64,
     pub data: String,
+    /// The classifiers folder.
     pub classifiers: String,
     /// The classifiers' own accuracy on all real test windows (from `classifiers.json`).
     pub classifier_test_accuracy: ClassifierAccuracy,
@@ -125,7 +126,7 @@ impl Report {
             model_variant: format!("{:?}", loaded.config.variant),
             model_steps: loaded.step,
             data: ds.source.display().to_string(),
-            classifiers: m.source.clone(),
+            classifiers: classifiers.origin.clone(),
             classifier_test_accuracy: ClassifierAccuracy {
                 content: m.content.test_accuracy,
                 style: m.style.test_accuracy,
@@ -154,9 +155,10 @@ impl Report {
         let s = &self.settings;
         let steps = s.ddim_steps.map(|k| format!(" {k} steps")).unwrap_or_default();
         let mut md = format!(
-            "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers trained on {} \
+            "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers {} \
              (test accuracy: content {:.1} %, style {:.1} %).\n\n\
-             N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, guidance {}, seed {}. \
+             N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, \
+             guidance {}, seed {}. \
              Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
              multimodality over {} pairs per (content, style) class.\n\n",
             self.model,
@@ -192,7 +194,8 @@ impl Report {
         }
         if let Some(t) = &self.transfer {
             md.push_str(&format!(
-                "\n## Style transfer\n\nSDEdit at strength {}, {} real test windows per repeat, each to a random other style.\n\n\
+                "\n## Style transfer\n\nSDEdit at strength {}, {} real test windows per repeat, \
+                 each to a random other style.\n\n\
                  | metric | restyled | input (unchanged) |\n|---|---|---|\n\
                  | style accuracy (vs target; input: vs own style) | {} | {} |\n\
                  | content accuracy (vs input content) | {} | {} |\n\
@@ -206,7 +209,8 @@ impl Report {
                 t.root_distance_m.show(4),
             ));
         }
-        md.push_str("\n## Style accuracy per style (all repeats)\n\n| style | samples | generated | real |\n|---|---|---|---|\n");
+        md.push_str("\n## Style accuracy per style (all repeats)\n\n");
+        md.push_str("| style | samples | generated | real |\n|---|---|---|---|\n");
         let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1} %", 100.0 * v));
         for p in &self.per_style_accuracy {
             md.push_str(&format!("| {} | {} | {} | {} |\n", p.style, p.samples, pct(p.generated), pct(p.real)));

@@ -88,6 +88,8 @@ pub struct Outputs {
 
 /// Both frozen classifiers on the inference device.
 pub struct Classifiers {
+    /// Where they were loaded from (a folder, or the name given to `load_from_bytes`).
+    pub origin: String,
     pub meta: Meta,
     pub content: Classifier,
     pub style: Classifier,
@@ -130,7 +132,7 @@ impl Classifiers {
         let meta: Meta = serde_json::from_value(value).with_context(|| format!("{origin}/{META_FILE}: bad fields"))?;
         let content = weights(content, &meta.content.config, device, &format!("{origin}/{CONTENT_FILE}"))?;
         let style = weights(style, &meta.style.config, device, &format!("{origin}/{STYLE_FILE}"))?;
-        Ok(Self { meta, content, style, device: device.clone() })
+        Ok(Self { origin: origin.to_string(), meta, content, style, device: device.clone() })
     }
 
     /// Loads a folder written by [`Classifiers::save`].
