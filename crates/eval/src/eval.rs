@@ -279,7 +279,8 @@ pub fn evaluate(
                     method: TransferMethod::Sdedit,
                     settings: settings.sampler,
                     overlap: ds.settings.window / 4,
-                    seed: seed.wrapping_add(k as u64),
+                    // A stream family of its own, apart from the generation noise of this repeat.
+                    seed: (seed ^ 0x7472_616E_7366_6572).wrapping_add(k as u64),
                 };
                 let clip = transfer(loaded, &input, &req)?;
                 distances
