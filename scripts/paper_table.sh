@@ -27,7 +27,9 @@ EVAL_TRANSFER="${EVAL_TRANSFER:-100}"
 EVAL_SAMPLER="${EVAL_SAMPLER:-ddim}"
 EVAL_STEPS="${EVAL_STEPS:-50}"
 EVAL_SEED="${EVAL_SEED:-0}"
-CLASSIFIERS="$OUT/classifiers"
+# The classifiers shipped with the default model (trained on the training split only), so that
+# the table and the model card are scored by the same frozen networks.
+CLASSIFIERS="${CLASSIFIERS:-models/default/classifiers}"
 
 # name|extra train flags. The ablations and baselines use the paper's form of the physical loss.
 RUNS=(
@@ -87,6 +89,10 @@ eval_all() {
     fi
     if [ ! -f "$dir/model.smm" ]; then
       echo "== eval $name: no model.smm yet, skipped =="
+      continue
+    fi
+    if ! tail -n 1 "$dir/metrics.jsonl" | grep -q "\"step\":$STEPS,"; then
+      echo "== eval $name: training has not reached step $STEPS yet, skipped =="
       continue
     fi
     echo "== eval $name =="

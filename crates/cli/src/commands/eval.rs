@@ -7,21 +7,24 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
-use stylemotion_eval::{evaluate, Classifiers, EvalSettings};
-use stylemotion_generate::{load, Method, Settings};
+use stylemotion_eval::{evaluate, EvalSettings};
+use stylemotion_generate::{Method, Settings};
+
+use crate::commands::model_source::{load_classifiers, load_model};
 use stylemotion_model::backend;
 
 #[derive(Args)]
 pub struct EvalArgs {
-    /// A run folder (or its model.smm).
+    /// A run folder (or its model.smm); default: the model built into stylemotion.
     #[arg(long)]
-    model: PathBuf,
+    model: Option<PathBuf>,
     /// The dataset folder the model and the classifiers were trained on.
     #[arg(long)]
     data: PathBuf,
-    /// Folder written by `stylemotion train-classifiers`.
-    #[arg(long, default_value = "runs/classifiers")]
-    classifiers: PathBuf,
+    /// Folder written by `stylemotion train-classifiers`; default: the classifiers built into
+    /// stylemotion (trained on the Bandai-Namco training split).
+    #[arg(long)]
+    classifiers: Option<PathBuf>,
     /// Generated (and real) samples per repeat.
     #[arg(short = 'n', long, default_value_t = EvalSettings::default().n)]
     n: usize,
@@ -63,8 +66,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     let method = Method::parse(&args.sampler, args.steps)?;
     let device = backend::device(&args.device)?;
-    let classifiers = Classifiers::load(&args.classifiers, &burn::prelude::Device::flex())?;
-    let loaded = load(&args.model, &device)?;
+    let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
+    let loaded = load_model(args.model.as_deref(), &device)?;
     let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
     let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
         .map_err(anyhow::Error::msg)
@@ -78,12 +81,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         strength: args.strength,
         ..EvalSettings::default()
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        if args.model.is_dir() {
-            args.model.join("eval")
-        } else {
-            PathBuf::from("eval")
-        }
+    let out = args.out.clone().unwrap_or_else(|| match &args.model {
+        Some(run) if run.is_dir() => run.join("eval"),
+        _ => PathBuf::from("eval"),
     });
     let report = evaluate(&loaded, &classifiers, &ds, &settings, &mut |line| println!("{line}"))?;
     report.write(&out)?;

@@ -1,11 +1,12 @@
-//! Which model a sampling command uses: `--model RUN`, or the default model built into the
-//! binary (trained on Bandai-Namco; docs/model-card.md), so that an installed `stylemotion`
-//! makes motion from any folder with no dataset and no training.
+//! Which model a command uses: `--model RUN`, or the default model built into the binary
+//! (trained on Bandai-Namco; docs/model-card.md), so that an installed `stylemotion` makes
+//! motion from any folder with no dataset and no training; likewise the evaluation classifiers.
 
 use std::path::Path;
 
 use anyhow::Result;
 use burn::prelude::Device;
+use stylemotion_eval::Classifiers;
 use stylemotion_generate::{load, load_bytes, Loaded};
 
 /// What messages call the built-in model.
@@ -19,5 +20,44 @@ pub fn load_model(model: Option<&Path>, device: &Device) -> Result<Loaded> {
     match model {
         Some(run) => load(run, device),
         None => load_bytes(Path::new(BUILTIN_NAME), BUILTIN_MODEL, device),
+    }
+}
+
+/// What messages call the built-in classifiers.
+pub const BUILTIN_CLASSIFIERS: &str = "built-in classifiers (models/default/classifiers)";
+
+macro_rules! classifier_file {
+    ($name:literal) => {
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/default/classifiers/", $name))
+    };
+}
+
+/// Loads `--classifiers` when given, else the content and style classifiers shipped with the
+/// default model (trained on the Bandai-Namco training split only).
+pub fn load_classifiers(dir: Option<&Path>, device: &Device) -> Result<Classifiers> {
+    match dir {
+        Some(dir) => Classifiers::load(dir, device),
+        None => Classifiers::load_from_bytes(
+            classifier_file!("classifiers.json"),
+            classifier_file!("content.bpk"),
+            classifier_file!("style.bpk"),
+            BUILTIN_CLASSIFIERS,
+            device,
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_built_in_model_and_classifiers_load_and_share_one_vocabulary() {
+        let device = Device::flex();
+        let model = load_model(None, &device).unwrap();
+        let classifiers = load_classifiers(None, &device).unwrap();
+        assert_eq!(model.info.contents, classifiers.meta.contents);
+        assert_eq!(model.info.styles, classifiers.meta.styles);
+        assert!(model.step > 0, "the built-in model is trained");
     }
 }
