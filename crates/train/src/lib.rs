@@ -23,6 +23,7 @@ pub mod plot;
 pub mod progress;
 pub mod run;
 pub mod setup;
+pub mod warm_start;
 
 pub use info::RunInfo;
 pub use options::{Ablation, TrainOptions};

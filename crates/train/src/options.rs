@@ -71,6 +71,8 @@ pub struct TrainOptions {
     pub alpha_bar_weighting: Option<bool>,
     /// Overrides the config's batch size.
     pub batch: Option<usize>,
+    /// A new run starts from this model file's averaged weights (same network required).
+    pub init_from: Option<PathBuf>,
     /// Total steps of the run (a resumed run continues up to it).
     pub steps: u64,
     /// The run folder.

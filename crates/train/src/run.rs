@@ -124,7 +124,11 @@ fn start(
             bail!("{dir} has no checkpoint to resume from; run without --resume to start a new run there");
         }
         let seed = opts.seed.unwrap_or(0);
-        return Ok((Trainer::new(&build_config(opts, ds)?, device, seed), seed));
+        let mut trainer = Trainer::new(&build_config(opts, ds)?, device, seed);
+        if let Some(from) = &opts.init_from {
+            crate::warm_start::init_from(&mut trainer, from, device)?;
+        }
+        return Ok((trainer, seed));
     }
     if !opts.resume {
         bail!("{dir} already holds a run (checkpoint.smck); pass --resume to continue it or choose another --out");

@@ -51,6 +51,11 @@ pub struct TrainArgs {
     /// Windows per step (default: the config's, 128).
     #[arg(long)]
     batch: Option<usize>,
+    /// Start a new run from this model file's (or run folder's) averaged weights; the network must
+    /// be the same, the losses and training settings may differ (e.g. a second stage without the
+    /// discriminator). Adam starts fresh.
+    #[arg(long)]
+    init_from: Option<PathBuf>,
     /// Write a checkpoint every N steps (and always at the end).
     #[arg(long, default_value_t = 500)]
     checkpoint_every: u64,
@@ -70,6 +75,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         physical_form: args.physical_form.as_deref().map(parse_physical_form).transpose()?,
         alpha_bar_weighting: args.alpha_bar_weighting.then_some(true),
         batch: args.batch,
+        init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,
         out: args.out.clone(),
         resume: args.resume,

@@ -35,6 +35,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
         physical_form: None,
         alpha_bar_weighting: None,
         batch: Some(4),
+        init_from: None,
         steps,
         out: root.join(run),
         resume: false,
