@@ -114,6 +114,7 @@ impl PrepArgs {
 }
 
 fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::View { input, out } => commands::view::view(&input, &out),
@@ -140,5 +141,15 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `stylemotion labels | head` closes stdout early: end quietly, as Unix tools do, instead of
+/// panicking on the failed write (Rust ignores SIGPIPE by default; this restores the default).
+fn quiet_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
