@@ -101,11 +101,17 @@ fn classifiers_and_eval_end_to_end() {
         assert_eq!(values.len(), 2, "{m}: one value per repeat");
         assert!(values.iter().all(|v| v.as_f64().unwrap().is_finite()), "{m}: {values:?}");
     }
+    // Post-processed figures exist for generated clips only, one value per repeat.
+    for m in ["foot_skating", "jitter"] {
+        assert_eq!(gen["post_processed"][m]["values"].as_array().unwrap().len(), 2, "{m}");
+    }
+    assert!(report["real"].get("post_processed").is_none());
     let acc = gen["style_accuracy"]["mean"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&acc));
     assert!(report["real"]["fid_test"]["mean"].as_f64().unwrap() >= 0.0);
     let md = std::fs::read_to_string(d.join("e1/report.md")).unwrap();
     assert!(md.contains("| FID vs test") && md.contains("## Style transfer"), "{md}");
+    assert!(md.contains("jitter after post-processing"), "{md}");
 
     // Same seed, same report figures; strength 0 returns the inputs, so the restyled clips are
     // classified exactly as the inputs are.

@@ -5,18 +5,21 @@
 use std::time::Instant;
 
 use anyhow::{bail, Result};
+use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::representation::{decode, Start};
 use stylemotion_data::{PreparedDataset, Window};
 use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::{transfer, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Clip, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::SplitMix64;
+use stylemotion_motion::postprocess::{postprocess, PostProcess};
 use stylemotion_motion::Motion;
 
 use crate::fid::{frechet_distance, Gaussian};
 use crate::metrics::{
-    accuracy, diversity, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS,
+    accuracy, diversity, edited_motion_metrics, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
+    MULTIMODALITY_PAIRS,
 };
-use crate::report::{PerStyle, Report, SetMetrics, TransferMetrics};
+use crate::report::{PerStyle, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
 use crate::sampling::{one_hot_style, sample_labelled};
 use crate::store::{Classifiers, Outputs};
 
@@ -106,6 +109,21 @@ fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
     (s / n, j / n)
 }
 
+/// Mean foot-skating ratio and jitter of clips after the default post-processing.
+fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
+    let th = loaded.info.prepare.encode.contacts;
+    let layout = FrameLayout { rotations: loaded.config.n_rot };
+    let (mut s, mut j) = (0.0, 0.0);
+    for (clip, raw) in clips.iter().zip(motions) {
+        let post = postprocess(raw, &loaded.rig.keys, &clip.contacts(&layout), &PostProcess::default());
+        let (a, b) = edited_motion_metrics(raw, &post, &loaded.rig, th);
+        s += a;
+        j += b;
+    }
+    let n = motions.len().max(1) as f64;
+    (s / n, j / n)
+}
+
 /// The per-repeat figures of one set.
 #[derive(Default)]
 struct Collect {
@@ -117,6 +135,8 @@ struct Collect {
     multimodality: Vec<f64>,
     foot_skating: Vec<f64>,
     jitter: Vec<f64>,
+    post_skating: Vec<f64>,
+    post_jitter: Vec<f64>,
 }
 
 impl Collect {
@@ -153,6 +173,10 @@ impl Collect {
             multimodality: MeanCi::of(self.multimodality),
             foot_skating: MeanCi::of(self.foot_skating),
             jitter: MeanCi::of(self.jitter),
+            post_processed: (!self.post_skating.is_empty()).then(|| PostProcessedMetrics {
+                foot_skating: MeanCi::of(self.post_skating),
+                jitter: MeanCi::of(self.post_jitter),
+            }),
         }
     }
 }
@@ -244,6 +268,9 @@ pub fn evaluate(
         let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
         gen.push(&gen_out, &labels, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
+        let (skating, jitter) = post_processed_means(&clips, &motions, loaded);
+        gen.post_skating.push(skating);
+        gen.post_jitter.push(jitter);
         gen_hits.add(&gen_out.style, &labels);
         log(&format!(
             "repeat {}/{}: FID test {:.3} (real floor {:.3}), content acc {:.3}, style acc {:.3}",

@@ -27,6 +27,17 @@ pub struct SetMetrics {
     pub foot_skating: MeanCi,
     /// Mean jerk of the world joint positions, m/s³.
     pub jitter: MeanCi,
+    /// Foot skating and jitter of the same clips after the default post-processing (what
+    /// `stylemotion sample` writes); generated clips only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub post_processed: Option<PostProcessedMetrics>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PostProcessedMetrics {
+    /// On the floor levels of the clips before post-processing.
+    pub foot_skating: MeanCi,
+    pub jitter: MeanCi,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -191,6 +202,15 @@ impl Report {
         ];
         for (name, a, b, digits) in rows {
             md.push_str(&format!("| {name} | {} | {} |\n", a.show(digits), b.show(digits)));
+        }
+        if let Some(p) = &g.post_processed {
+            md.push_str(&format!(
+                "| foot skating after post-processing ↓ | {} | {} |\n| jitter after post-processing (m/s³) → | {} | {} |\n",
+                p.foot_skating.show(4),
+                r.foot_skating.show(4),
+                p.jitter.show(2),
+                r.jitter.show(2)
+            ));
         }
         if let Some(t) = &self.transfer {
             md.push_str(&format!(
