@@ -31,7 +31,8 @@ EVAL_SEED="${EVAL_SEED:-0}"
 # the table and the model card are scored by the same frozen networks.
 CLASSIFIERS="${CLASSIFIERS:-models/default/classifiers}"
 
-# name|extra train flags. The ablations and baselines use the paper's form of the physical loss.
+# name|extra train flags. The first ablations and the baselines use the paper's form of the physical
+# loss; the `-abar` ablations repeat them with the ᾱ_t weighting of the adversarial and physical terms.
 RUNS=(
   "full|"
   "full-matched|--physical-form matched"
@@ -41,6 +42,10 @@ RUNS=(
   "no-root|--ablate root"
   "no-physical|--ablate physical"
   "no-disc|--ablate disc"
+  "no-foot-abar|--ablate foot --alpha-bar-weighting"
+  "no-root-abar|--ablate root --alpha-bar-weighting"
+  "no-physical-abar|--ablate physical --alpha-bar-weighting"
+  "no-disc-abar|--ablate disc --alpha-bar-weighting"
   "ddpm|--baseline ddpm"
   "findlay|--baseline findlay"
 )
