@@ -195,11 +195,21 @@ def velocity(x):
     return x[:, :, 1:] - x[:, :, :-1]
 
 
-def physical(x0_hat, x0, order, form):
+def per_sample(x):
+    return x.flatten(1).mean(dim=1)
+
+
+def batch_mean(values, weights):
+    """crates/model/src/losses.rs `batch_mean`: plain mean, or weighted by ᾱ_t (normalised)."""
+    return values.mean() if weights is None else (values * weights).sum() / weights.sum()
+
+
+def physical(x0_hat, x0, order, form, weights):
     d_hat, d = x0_hat, x0
     for _ in range(order):
         d_hat, d = velocity(d_hat), velocity(d)
-    return (d_hat**2).mean() if form == "literal" else F.mse_loss(d_hat, d)
+    per = per_sample(d_hat**2) if form == "literal" else per_sample((d_hat - d) ** 2)
+    return batch_mean(per, weights)
 
 
 class Trainer:
@@ -242,16 +252,17 @@ class Trainer:
         d_loss.backward()
         self.opt_disc.step()
 
+        weights = self.alpha_bars[t].float() if cfg["train"]["alpha_bar_weighting"] else None
         terms = {
             "noise": (F.mse_loss(eps_hat, eps), w["noise"]),
             "foot": (F.mse_loss(contacts_hat, contacts), w["foot"]),
             "root": (F.mse_loss(root_hat, root), w["root"]),
-            "vel": (physical(x0_hat, x0, 1, cfg["physical_form"]), w["vel"]),
-            "acc": (physical(x0_hat, x0, 2, cfg["physical_form"]), w["acc"]),
+            "vel": (physical(x0_hat, x0, 1, cfg["physical_form"], weights), w["vel"]),
+            "acc": (physical(x0_hat, x0, 2, cfg["physical_form"], weights), w["acc"]),
         }
         # L_adv reaches the generator through D's input only: D's step is already taken.
         self.disc.requires_grad_(False)
-        terms["adv"] = (((self.disc(fake) - 1.0) ** 2).mean(), w["adv"])
+        terms["adv"] = (batch_mean(per_sample((self.disc(fake) - 1.0) ** 2), weights), w["adv"])
         self.disc.requires_grad_(True)
         total = sum(value * weight for value, weight in terms.values())
         self.opt_model.zero_grad(set_to_none=True)
@@ -284,13 +295,9 @@ def count(module):
 
 
 def supported(cfg):
-    """The reference implements the full model with every term on, unweighted."""
+    """The reference implements the full model with every term on (ᾱ_t weighting or not)."""
     terms = cfg["terms"]
-    return (
-        cfg["variant"] == "full"
-        and all(terms[k] for k in ("foot", "root", "physical", "disc"))
-        and not cfg["train"]["alpha_bar_weighting"]
-    )
+    return cfg["variant"] == "full" and all(terms[k] for k in ("foot", "root", "physical", "disc"))
 
 
 def main():

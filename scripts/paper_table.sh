@@ -31,23 +31,25 @@ EVAL_SEED="${EVAL_SEED:-0}"
 # the table and the model card are scored by the same frozen networks.
 CLASSIFIERS="${CLASSIFIERS:-models/default/classifiers}"
 
-# name|extra train flags. The first ablations and the baselines use the paper's form of the physical
-# loss; the `-abar` ablations repeat them with the ᾱ_t weighting of the adversarial and physical terms.
+# name|extra train flags, every loss setting explicit so that the rows do not depend on the presets'
+# defaults. The first ablations and the baselines use the paper's form of the physical loss, as
+# written; the `-abar` ablations repeat them with the ᾱ_t weighting of the adversarial and physical
+# terms.
 RUNS=(
-  "full|"
-  "full-matched|--physical-form matched"
-  "full-abar|--alpha-bar-weighting"
-  "full-matched-abar|--physical-form matched --alpha-bar-weighting"
-  "no-foot|--ablate foot"
-  "no-root|--ablate root"
-  "no-physical|--ablate physical"
-  "no-disc|--ablate disc"
-  "no-foot-abar|--ablate foot --alpha-bar-weighting"
-  "no-root-abar|--ablate root --alpha-bar-weighting"
-  "no-physical-abar|--ablate physical --alpha-bar-weighting"
-  "no-disc-abar|--ablate disc --alpha-bar-weighting"
-  "ddpm|--baseline ddpm"
-  "findlay|--baseline findlay"
+  "full|--physical-form literal --alpha-bar-weighting false"
+  "full-matched|--physical-form matched --alpha-bar-weighting false"
+  "full-abar|--physical-form literal --alpha-bar-weighting true"
+  "full-matched-abar|--physical-form matched --alpha-bar-weighting true"
+  "no-foot|--ablate foot --physical-form literal --alpha-bar-weighting false"
+  "no-root|--ablate root --physical-form literal --alpha-bar-weighting false"
+  "no-physical|--ablate physical --physical-form literal --alpha-bar-weighting false"
+  "no-disc|--ablate disc --physical-form literal --alpha-bar-weighting false"
+  "ddpm|--baseline ddpm --physical-form literal --alpha-bar-weighting false"
+  "findlay|--baseline findlay --physical-form literal --alpha-bar-weighting false"
+  "no-foot-abar|--ablate foot --physical-form literal --alpha-bar-weighting true"
+  "no-root-abar|--ablate root --physical-form literal --alpha-bar-weighting true"
+  "no-physical-abar|--ablate physical --physical-form literal --alpha-bar-weighting true"
+  "no-disc-abar|--ablate disc --physical-form literal --alpha-bar-weighting true"
 )
 
 if [ ! -x "$BIN" ]; then

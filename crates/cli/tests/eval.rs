@@ -2,11 +2,13 @@
 //! tiny model trained for a few steps: the files they write, what the reports hold, loading the
 //! classifiers from bytes, and the error cases.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
 use stylemotion_eval::Classifiers;
 use stylemotion_motion::synthetic::write_labelled_folder;
+
+mod common;
+use common::{failed, ok, run};
 
 fn folder() -> PathBuf {
     let d = std::env::temp_dir().join(format!("stylemotion-cli-eval-{}", std::process::id()));
@@ -15,27 +17,6 @@ fn folder() -> PathBuf {
     let labels: Vec<(&str, &str)> = pairs.iter().cycle().take(20).copied().collect();
     write_labelled_folder(&d.join("data"), &labels, 64).unwrap();
     d
-}
-
-fn run(d: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stylemotion"))
-        .args(args)
-        .env("STYLEMOTION_CACHE", d.join("cache"))
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
-    out.into_owned()
-}
-
-fn failed(o: &Output) -> String {
-    assert!(!o.status.success(), "expected a failure: {}", String::from_utf8_lossy(&o.stdout));
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{err}");
-    err
 }
 
 #[test]

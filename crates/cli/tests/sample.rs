@@ -1,12 +1,15 @@
 //! `stylemotion sample`, `labels` and `transfer` end to end on a tiny model trained for two steps
 //! on synthetic clips: outputs, determinism and the error cases.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
+use std::process::Command;
 
 use stylemotion_motion::bvh::to_bvh_string;
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+
+mod common;
+use common::{failed, ok, run};
 
 fn folder() -> PathBuf {
     let d = std::env::temp_dir().join(format!("stylemotion-cli-sample-{}", std::process::id()));
@@ -21,25 +24,6 @@ fn folder() -> PathBuf {
     }
     std::fs::write(d.join("data/labels.csv"), labels).unwrap();
     d
-}
-
-fn run(d: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stylemotion"))
-        .args(args)
-        .env("STYLEMOTION_CACHE", d.join("cache"))
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
-    out.into_owned()
-}
-
-fn failed(o: &Output) -> String {
-    assert!(!o.status.success(), "expected a failure: {}", String::from_utf8_lossy(&o.stdout));
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]

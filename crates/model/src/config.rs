@@ -114,7 +114,9 @@ pub struct TrainConfig {
     /// classifier-free guidance). An extension of the paper.
     pub cond_dropout: f64,
     /// Weight each sample's adversarial and physical terms by ᾱ_t: x̂0 at large t is mostly
-    /// noise, so its realism says little. Off by default (the paper has no such weight).
+    /// noise, so its realism says little. On by default, chosen by the comparison table
+    /// (docs/results.md: FID 26 against 192 without it on the tiny preset); the paper has no such
+    /// weight (`--alpha-bar-weighting false` trains as written).
     pub alpha_bar_weighting: bool,
 }
 
@@ -248,7 +250,9 @@ impl ModelConfig {
             disc,
             weights: LossWeights { noise: 1.0, foot: 1.0, root: 1.0, adv: 1.0, vel: 0.01, acc: 0.01 },
             terms: Terms { foot: true, root: true, physical: true, disc: true },
-            physical_form: PhysicalForm::Literal,
+            // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`
+            // does not pull generated motion towards standing still.
+            physical_form: PhysicalForm::Matched,
             diffusion: DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 },
             train: TrainConfig {
                 lr: 2e-4,
@@ -259,7 +263,7 @@ impl ModelConfig {
                 batch_size: 128,
                 ema_decay: 0.9999,
                 cond_dropout: 0.1,
-                alpha_bar_weighting: false,
+                alpha_bar_weighting: true,
             },
         }
     }
@@ -439,7 +443,7 @@ mod tests {
     }
 
     #[test]
-    fn paper_defaults() {
+    fn paper_defaults_and_the_two_measured_departures() {
         let c = ModelConfig::cpu(126, 10, 17);
         let w = &c.weights;
         assert_eq!((w.noise, w.foot, w.root, w.adv, w.vel, w.acc), (1.0, 1.0, 1.0, 1.0, 0.01, 0.01));
@@ -447,10 +451,11 @@ mod tests {
         assert_eq!((t.lr, t.disc_lr, t.batch_size), (2e-4, 1e-4, 128));
         assert_eq!((t.adam_beta1, t.adam_beta2, t.adam_eps), (0.9, 0.999, 1e-8));
         assert_eq!((t.ema_decay, t.cond_dropout), (0.9999, 0.1));
-        assert!(!t.alpha_bar_weighting);
+        // The two defaults chosen by measurement instead of taken from the paper (results.md).
+        assert!(t.alpha_bar_weighting);
         assert_eq!((c.diffusion.steps, c.diffusion.beta_start, c.diffusion.beta_end), (1000, 1e-4, 0.02));
         assert_eq!((c.n_root, c.n_contact, c.window), (4, 4, 32));
-        assert_eq!(c.physical_form, PhysicalForm::Literal);
+        assert_eq!(c.physical_form, PhysicalForm::Matched);
     }
 
     #[test]

@@ -349,7 +349,8 @@ fn baselines_train_their_own_terms_only() {
 #[test]
 fn alpha_bar_weighting_changes_only_the_weighted_terms() {
     let _rng = rng_lock();
-    let plain = tiny();
+    let mut plain = tiny();
+    plain.train.alpha_bar_weighting = false;
     let mut weighted = tiny();
     weighted.train.alpha_bar_weighting = true;
     let a = losses_with(&plain);

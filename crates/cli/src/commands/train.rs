@@ -39,12 +39,13 @@ pub struct TrainArgs {
     #[arg(long)]
     baseline: Option<String>,
     /// Form of the velocity and acceleration losses: literal (the paper's eqs. 9–10) or matched
-    /// (x̂0's differences against x0's). Default: the config's.
+    /// (x̂0's differences against x0's). Default: the config's (the presets': matched).
     #[arg(long)]
     physical_form: Option<String>,
-    /// Weight each sample's adversarial and physical terms by ᾱ_t.
-    #[arg(long)]
-    alpha_bar_weighting: bool,
+    /// Weight each sample's adversarial and physical terms by ᾱ_t: true or false (default: the
+    /// config's; the presets' is true). `--alpha-bar-weighting` alone means true.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    alpha_bar_weighting: Option<bool>,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
     #[arg(long, default_value = "flex")]
     device: String,
@@ -73,7 +74,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         ablate: args.ablate.as_deref().map(Ablation::parse_list).transpose()?.unwrap_or_default(),
         baseline: args.baseline.as_deref().map(parse_baseline).transpose()?,
         physical_form: args.physical_form.as_deref().map(parse_physical_form).transpose()?,
-        alpha_bar_weighting: args.alpha_bar_weighting.then_some(true),
+        alpha_bar_weighting: args.alpha_bar_weighting,
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,
