@@ -50,6 +50,7 @@ RUNS=(
   "no-root-abar|--ablate root --physical-form literal --alpha-bar-weighting true"
   "no-physical-abar|--ablate physical --physical-form literal --alpha-bar-weighting true"
   "no-disc-abar|--ablate disc --physical-form literal --alpha-bar-weighting true"
+  "findlay-abar|--baseline findlay --physical-form matched --alpha-bar-weighting true"
 )
 
 if [ ! -x "$BIN" ]; then
