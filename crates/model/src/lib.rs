@@ -39,15 +39,16 @@
 //! ## Sizes and speed
 //!
 //! With Bandai-Namco sizes (126 rotation channels, 10 contents, 17 styles), parameters of the
-//! denoiser / discriminator: `tiny` 40,182 / 14,417; `cpu` 1,781,574 / 149,825; `paper`
-//! 21,436,934 / 545,409. One full training step (D step + G step + EMA) at batch 128 on the
-//! project's 2-core machine, release build, measured with `examples/bench_step.rs` while the
-//! machine was otherwise quiet: `tiny` 0.13 s, `cpu` 0.74 s (about 9,700 steps in two hours).
+//! denoiser / discriminator: `tiny` 40,182 / 14,417; `cpu` 3,646,982 / 149,825; `paper`
+//! 21,436,934 / 545,409. One full training step at batch 64 of the `cpu` preset takes ~0.9 s on
+//! the project's 2-core machine (release build); the first level is as wide as the rotations it
+//! carries, and every preset adds the noise skip (`NetConfig::noise_skip`, docs/training.md).
 //!
 //! ## Choices made here (where the paper and the design notes are silent)
 //!
 //! - Losses are element means (see [`losses`]); ᾱ_t weighting of the physical and adversarial
-//!   terms is a per-sample weighted mean, `Σ ᾱ_b L_b / Σ ᾱ_b`, off by default. Without it the
+//!   terms is a per-sample weighted mean, `Σ ᾱ_b L_b / Σ ᾱ_b`, on by default (chosen by the
+//!   comparison table, docs/results.md), and the physical terms default to the matched form. Without it the
 //!   literal physical terms are dominated by large t: x̂0 − x0 = −√((1−ᾱ)/ᾱ)(ε̂ − ε), so an
 //!   error in ε̂ is amplified up to ~157× at t = 999 (the benchmark example prints the terms).
 //! - Conditioning: time MLP + content row + style row, then SiLU, into every residual block as
