@@ -122,3 +122,28 @@ fn mismatched_resumes_are_refused_with_the_reason() {
     assert!(e.contains("version is 7, this build reads 1"), "{e}");
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// `--init-from`: a new run (other seed, discriminator off) starts from another run's averaged
+/// weights instead of its own random init.
+#[test]
+fn a_warm_started_run_begins_at_the_other_runs_weights() {
+    let root = temp_dir("warm-start");
+    dataset(&root);
+    train(&options(&root, "first", 3, 3)).unwrap();
+    let first = RunPaths::new(&root.join("first")).model;
+    let second = |name: &str, init: bool| {
+        let mut o = options(&root, name, 1, 1);
+        o.seed = Some(99);
+        o.ablate = vec![stylemotion_train::Ablation::Disc];
+        o.init_from = init.then(|| first.clone());
+        train(&o).unwrap();
+        weights(&RunPaths::new(&root.join(name)).model)
+    };
+    let max_diff = |a: &[Vec<f32>], b: &[Vec<f32>]| {
+        a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max)
+    };
+    let reference = weights(&first);
+    // One Adam step (lr 2e-4) from the loaded weights stays next to them; a fresh init does not.
+    assert!(max_diff(&second("warm", true), &reference) < 2e-3);
+    assert!(max_diff(&second("cold", false), &reference) > 0.05);
+}
