@@ -87,6 +87,9 @@ fn classifiers_and_eval_end_to_end() {
         assert_eq!(gen["post_processed"][m]["values"].as_array().unwrap().len(), 2, "{m}");
     }
     assert!(report["real"].get("post_processed").is_none());
+    // The label-matched FID floor is a real-set figure, one value per repeat.
+    assert_eq!(report["real"]["fid_floor_label_matched"]["values"].as_array().unwrap().len(), 2);
+    assert!(gen.get("fid_floor_label_matched").is_none());
     let acc = gen["style_accuracy"]["mean"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&acc));
     assert!(report["real"]["fid_test"]["mean"].as_f64().unwrap() >= 0.0);

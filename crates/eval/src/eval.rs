@@ -137,6 +137,7 @@ struct Collect {
     jitter: Vec<f64>,
     post_skating: Vec<f64>,
     post_jitter: Vec<f64>,
+    fid_floor_matched: Vec<f64>,
 }
 
 impl Collect {
@@ -173,6 +174,7 @@ impl Collect {
             multimodality: MeanCi::of(self.multimodality),
             foot_skating: MeanCi::of(self.foot_skating),
             jitter: MeanCi::of(self.jitter),
+            fid_floor_label_matched: (!self.fid_floor_matched.is_empty()).then(|| MeanCi::of(self.fid_floor_matched)),
             post_processed: (!self.post_skating.is_empty()).then(|| PostProcessedMetrics {
                 foot_skating: MeanCi::of(self.post_skating),
                 jitter: MeanCi::of(self.post_jitter),
@@ -233,6 +235,10 @@ pub fn evaluate(
         let c = &ds.clips[w.clip as usize];
         (c.content, c.style)
     };
+    let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
+    for w in &train {
+        train_by_label.entry(label_of(*w)).or_default().push(*w);
+    }
     let n_styles = ds.styles.len();
     let (mut gen, mut real) = (Collect::default(), Collect::default());
     let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
@@ -250,6 +256,21 @@ pub fn evaluate(
         let floor_windows: Vec<Window> =
             draw(train.len(), settings.n, &mut rng).into_iter().map(|i| train[i]).collect();
         let floor = classify(&floor_windows);
+        // The same floor with the repeat's test label mix: for each drawn test window, a random
+        // training window of the same (content, style), or any training window when the training
+        // split has none of that pair.
+        // Its own generator, so that adding it left every other draw of the protocol unchanged.
+        let mut matched_rng =
+            SplitMix64::new(settings.seed.wrapping_mul(1_000_033).wrapping_add(0x6d61_7463 + r as u64));
+        let matched_windows: Vec<Window> = labels
+            .iter()
+            .map(|l| match train_by_label.get(l) {
+                Some(ws) => ws[matched_rng.below(ws.len())],
+                None => train[matched_rng.below(train.len())],
+            })
+            .collect();
+        let matched = classify(&matched_windows);
+        real.fid_floor_matched.push(frechet_distance(&Gaussian::of(&matched.content_features, d), &test_g));
         let real_fids = (
             frechet_distance(&Gaussian::of(&floor.content_features, d), &test_g),
             frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),

@@ -27,6 +27,11 @@ pub struct SetMetrics {
     pub foot_skating: MeanCi,
     /// Mean jerk of the world joint positions, m/s³.
     pub jitter: MeanCi,
+    /// Real set only: the FID floor with training windows drawn with the test windows' label mix
+    /// (the plain floor uses the training split's mix, which holds contents the test split
+    /// lacks, and so is inflated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fid_floor_label_matched: Option<MeanCi>,
     /// Foot skating and jitter of the same clips after the default post-processing (what
     /// `stylemotion sample` writes); generated clips only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -202,6 +207,13 @@ impl Report {
         ];
         for (name, a, b, digits) in rows {
             md.push_str(&format!("| {name} | {} | {} |\n", a.show(digits), b.show(digits)));
+        }
+        if let Some(m) = &r.fid_floor_label_matched {
+            md.push_str(&format!(
+                "| FID vs test ↓ (real: train windows with the test label mix vs test = matched floor) | {} | {} |\n",
+                g.fid_test.show(3),
+                m.show(3)
+            ));
         }
         if let Some(p) = &g.post_processed {
             md.push_str(&format!(
