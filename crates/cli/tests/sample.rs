@@ -6,7 +6,7 @@ use std::process::Command;
 
 use stylemotion_motion::bvh::to_bvh_string;
 use stylemotion_motion::geom::Axis;
-use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::synthetic::{humanoid, wavy_motion, write_labelled_folder};
 
 mod common;
 use common::{failed, ok, run};
@@ -14,15 +14,8 @@ use common::{failed, ok, run};
 fn folder() -> PathBuf {
     let d = std::env::temp_dir().join(format!("stylemotion-cli-sample-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(d.join("data")).unwrap();
-    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
-    let mut labels = String::from("file,content,style\n");
-    for (i, (c, s)) in [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")].iter().enumerate() {
-        std::fs::write(d.join(format!("data/c{i}.bvh")), to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh()))
-            .unwrap();
-        labels.push_str(&format!("c{i}.bvh,{c},{s}\n"));
-    }
-    std::fs::write(d.join("data/labels.csv"), labels).unwrap();
+    let labels = [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")];
+    write_labelled_folder(&d.join("data"), &labels, 80).unwrap();
     d
 }
 
@@ -63,13 +56,13 @@ fn sample_labels_and_transfer() {
     let e = failed(&run(&d, &["sample", "--model", &s("nowhere"), "--content", "walk", "--style", "old"]));
     assert!(e.contains("does not exist"), "{e}");
 
-    let input = s("data/c1.bvh");
+    let input = s("data/clip1.bvh");
     let t = ["transfer", &input, "--model", &model, "--style", "proud", "--sampler", "ddim", "--steps", "5"];
     let e = failed(&run(&d, &[&t[..], &["--strength", "1.5"]].concat()));
     assert!(e.contains("--strength must be between 0 and 1"), "{e}");
     let done = ok(&run(&d, &[&t[..], &["--strength", "0.4", "--out", &s("t"), "--no-preview"]].concat()));
     assert!(done.contains("root path distance to the input"), "{done}");
-    assert!(d.join("t/c1_to_proud.bvh").exists());
+    assert!(d.join("t/clip1_to_proud.bvh").exists());
     let done = ok(&run(&d, &[&t[..], &["--method", "inversion", "--out", &s("t"), "--no-preview"]].concat()));
     assert!(done.contains("Inversion"), "{done}");
 

@@ -5,22 +5,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use stylemotion_motion::bvh::to_bvh_string;
-use stylemotion_motion::geom::Axis;
-use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::synthetic::write_labelled_folder;
 
 fn folder() -> PathBuf {
     let d = std::env::temp_dir().join(format!("stylemotion-cli-train-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(d.join("data")).unwrap();
-    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
-    let mut labels = String::from("file,content,style\n");
-    for (i, (c, s)) in [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")].iter().enumerate() {
-        let bvh = to_bvh_string(&wavy_motion(&sk, 80, 30.0, i as u64).to_bvh());
-        std::fs::write(d.join(format!("data/c{i}.bvh")), bvh).unwrap();
-        labels.push_str(&format!("c{i}.bvh,{c},{s}\n"));
-    }
-    std::fs::write(d.join("data/labels.csv"), labels).unwrap();
+    let labels = [("walk", "proud"), ("walk", "old"), ("run", "old"), ("run", "proud")];
+    write_labelled_folder(&d.join("data"), &labels, 80).unwrap();
     d
 }
 

@@ -169,7 +169,7 @@ fn prepared_bandai_namco_dataset_holds_its_invariants() {
 #[test]
 fn foot_cleanup_leaves_real_skating_near_the_data() {
     use stylemotion_motion::contacts::{
-        floor_level, foot_contacts, foot_skating_ratio, foot_skating_ratio_on_floors, ContactThresholds,
+        floor_levels, foot_contacts, foot_skating_ratio, foot_skating_ratio_on_floors, ContactThresholds,
     };
     use stylemotion_motion::postprocess::{postprocess, PostProcess};
     let Some(dir) = data_dir("bandai-namco") else { return };
@@ -188,7 +188,7 @@ fn foot_cleanup_leaves_real_skating_near_the_data() {
         let cleaned = postprocess(&motion, &keys, &probs, &PostProcess::default());
         let before = foot_skating_ratio(&pos, n, &keys.feet, fps, upm, th);
         // Measured on the recorded clip's floor levels, as `sample` and `transfer` do.
-        let floors: Vec<f64> = keys.feet.iter().map(|&j| floor_level(&pos, n, j)).collect();
+        let floors = floor_levels(&pos, n, &keys.feet);
         let after = foot_skating_ratio_on_floors(&world_positions(&cleaned), n, &keys.feet, &floors, fps, upm, th);
         (before, after)
     });

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use stylemotion_data::rig::Rig;
 use stylemotion_model::SplitMix64;
-use stylemotion_motion::contacts::{floor_level, foot_skating_ratio, foot_skating_ratio_on_floors, ContactThresholds};
+use stylemotion_motion::contacts::{floor_levels, foot_skating_ratio, foot_skating_ratio_on_floors, ContactThresholds};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::{Motion, Vec3};
 
@@ -122,7 +122,7 @@ pub fn edited_motion_metrics(
 ) -> (f64, f64) {
     let n = rig.skeleton.len();
     let reference = world_positions(original);
-    let floors: Vec<f64> = rig.keys.feet.iter().map(|&j| floor_level(&reference, n, j)).collect();
+    let floors = floor_levels(&reference, n, &rig.keys.feet);
     let world = world_positions(edited);
     let fps = edited.fps();
     let skating =

@@ -26,6 +26,11 @@ pub fn floor_level(positions: &[Vec3], joints: usize, j: usize) -> f64 {
     heights.get(heights.len() / 20).copied().unwrap_or(0.0)
 }
 
+/// [`floor_level`] of each of `feet`.
+pub fn floor_levels(positions: &[Vec3], joints: usize, feet: &[usize]) -> Vec<f64> {
+    feet.iter().map(|&j| floor_level(positions, joints, j)).collect()
+}
+
 /// Contacts of the given joints (frame-major `[frame][k]`), from world positions (`[frame * joints + joint]`).
 /// Heights are measured from each joint's [`floor_level`].
 pub fn foot_contacts(
@@ -64,7 +69,7 @@ pub fn foot_skating_ratio(
     units_per_metre: f64,
     th: ContactThresholds,
 ) -> f64 {
-    let floors: Vec<f64> = feet.iter().map(|&j| floor_level(positions, joints, j)).collect();
+    let floors = floor_levels(positions, joints, feet);
     foot_skating_ratio_on_floors(positions, joints, feet, &floors, fps, units_per_metre, th)
 }
 

@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_generate::{Clip, Loaded};
-use stylemotion_motion::contacts::{floor_level, foot_skating_ratio_on_floors};
+use stylemotion_motion::contacts::{floor_levels, foot_skating_ratio_on_floors};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::postprocess::{postprocess, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
@@ -39,7 +39,7 @@ pub fn skating(loaded: &Loaded, motion: &Motion, reference: &Motion) -> f64 {
     let rig = &loaded.rig;
     let (n, feet) = (rig.skeleton.len(), &rig.keys.feet);
     let reference = world_positions(reference);
-    let floors: Vec<f64> = feet.iter().map(|&j| floor_level(&reference, n, j)).collect();
+    let floors = floor_levels(&reference, n, feet);
     let th = loaded.info.prepare.encode.contacts;
     foot_skating_ratio_on_floors(&world_positions(motion), n, feet, &floors, motion.fps(), rig.units_per_metre, th)
 }
