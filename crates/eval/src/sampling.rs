@@ -24,7 +24,7 @@ pub fn sample_labelled(
 ) -> anyhow::Result<Vec<Clip>> {
     let window = loaded.config.window;
     let plan = Plan::new(window, window, 0)?;
-    let (c, last) = (loaded.config.diffused_channels(), loaded.schedule.steps() - 1);
+    let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
     let n_styles = loaded.config.n_styles;
     let mut clips = Vec::with_capacity(labels.len());
     for (k, chunk) in labels.chunks(batch.max(1)).enumerate() {
@@ -34,7 +34,7 @@ pub fn sample_labelled(
         };
         let mut noise = Noise::new(seed.wrapping_add(k as u64), chunk.len());
         let device = loaded.device.clone();
-        let out = run(&loaded.model, &loaded.schedule, &plan, &cond, settings, &mut noise, |_, noise| {
+        let out = run(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
             (noise.next(c, window, &device), last)
         });
         clips.extend(to_clips(loaded, out.x0, out.root, out.contacts));

@@ -36,9 +36,9 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
     let plan = Plan::new(req.frames, window, req.overlap)?;
     let cond = Conditions::repeat(req.content, req.style_weights.clone(), req.n);
     let mut noise = Noise::new(req.seed, req.n);
-    let (c, last) = (loaded.config.diffused_channels(), loaded.schedule.steps() - 1);
+    let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
     let device = loaded.device.clone();
-    let out = run(&loaded.model, &loaded.schedule, &plan, &cond, &req.settings, &mut noise, |_, noise| {
+    let out = run(&loaded.model, &loaded.diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {
         (noise.next(c, window, &device), last)
     });
     Ok(Samples { clips: to_clips(loaded, out.x0, out.root, out.contacts), borders: out.borders })

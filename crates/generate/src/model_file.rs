@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_data::rig::Rig;
-use stylemotion_model::{io, Model, ModelConfig, Schedule};
+use stylemotion_model::{io, Diffusion, Model, ModelConfig};
 use stylemotion_train::{RunInfo, RunPaths};
 
 /// A trained model ready to sample from.
@@ -15,7 +15,7 @@ pub struct Loaded {
     pub path: PathBuf,
     pub model: Model,
     pub config: ModelConfig,
-    pub schedule: Schedule,
+    pub diffusion: Diffusion,
     pub info: RunInfo,
     pub rig: Rig,
     /// Training steps behind the weights (from the header; 0 when absent).
@@ -86,6 +86,6 @@ fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> R
         );
     }
     let step = header.extra.get("step").and_then(|s| s.as_u64()).unwrap_or(0);
-    let schedule = Schedule::new(&config.diffusion);
-    Ok(Loaded { path, model, config, schedule, info, rig, step, device: device.clone() })
+    let diffusion = Diffusion::new(&config.diffusion);
+    Ok(Loaded { path, model, config, diffusion, info, rig, step, device: device.clone() })
 }

@@ -6,7 +6,7 @@
 
 use anyhow::{bail, Result};
 use burn::prelude::*;
-use stylemotion_model::{ModelOutput, Schedule};
+use stylemotion_model::{Diffusion, ModelOutput};
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
@@ -86,10 +86,10 @@ pub struct Known {
 
 impl Known {
     /// x_t with the known part replaced by the known values noised to t.
-    fn impose(&self, x: Tensor<3>, schedule: &Schedule, t: usize, noise: &mut Noise) -> Tensor<3> {
+    fn impose(&self, x: Tensor<3>, diffusion: &Diffusion, t: usize, noise: &mut Noise) -> Tensor<3> {
         let [b, c, frames] = x.dims();
         let z = noise.next(c, frames, &x.device());
-        let noised = schedule.q_sample(self.values.clone(), z, &vec![t; b]);
+        let noised = diffusion.q_sample(self.values.clone(), z, &vec![t; b]);
         self.blend(noised, x)
     }
 
@@ -108,7 +108,9 @@ pub struct Denoised {
     pub contacts: Option<Tensor<3>>,
 }
 
-/// ε̂ under guidance `w`, with the conditional pass's heads.
+/// The network's prediction under guidance `w`, with the conditional pass's heads. The
+/// combination u + w (c − u) is affine with weights summing to 1, so it means the same whether
+/// the prediction is ε, x0 or v.
 pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions, w: f32) -> ModelOutput {
     if w == 1.0 {
         return model.predict(x, t, cond);
@@ -116,25 +118,46 @@ pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions,
     let b = cond.batch();
     let both = cond.concat(&cond.unconditional(model.none_content()));
     let out = model.predict(Tensor::cat(vec![x.clone(), x], 0), t, &both);
-    let [_, c, frames] = out.eps.dims();
-    let eps_c = out.eps.clone().slice([0..b, 0..c, 0..frames]);
-    let eps_u = out.eps.slice([b..2 * b, 0..c, 0..frames]);
+    let [_, c, frames] = out.pred.dims();
+    let pred_c = out.pred.clone().slice([0..b, 0..c, 0..frames]);
+    let pred_u = out.pred.slice([b..2 * b, 0..c, 0..frames]);
     let first = |h: Option<Tensor<3>>| {
         h.map(|h| {
             let [_, c, f] = h.dims();
             h.slice([0..b, 0..c, 0..f])
         })
     };
-    ModelOutput { eps: eps_u.clone() + (eps_c - eps_u) * w, root: first(out.root), contacts: first(out.contacts) }
+    ModelOutput { pred: pred_u.clone() + (pred_c - pred_u) * w, root: first(out.root), contacts: first(out.contacts) }
+}
+
+/// (x̂0, ε̂) at x_t from the (guided) prediction, with x̂0 clamped to ±`clamp` when asked (ε̂
+/// then follows the clamped x̂0).
+fn estimate(
+    diffusion: &Diffusion,
+    x: Tensor<3>,
+    pred: Tensor<3>,
+    t: usize,
+    clamp: Option<f32>,
+) -> (Tensor<3>, Tensor<3>) {
+    let ts = vec![t; x.dims()[0]];
+    let (x0, eps) = diffusion.interpret(x.clone(), pred, &ts);
+    match clamp {
+        None => (x0, eps),
+        Some(c) => {
+            let x0 = x0.clamp(-c, c);
+            let eps = diffusion.eps_from_x0(x, x0.clone(), &ts);
+            (x0, eps)
+        }
+    }
 }
 
 /// Denoises `x` (at timestep `start`) to x0 along `settings.method`'s timesteps.
-// Each argument is a different piece of the sampling problem (model, schedule, state, start,
+// Each argument is a different piece of the sampling problem (model, diffusion, state, start,
 // labels, settings, noise stream, inpainting constraint); bundling them would only rename them.
 #[allow(clippy::too_many_arguments)]
 pub fn denoise<D: Denoiser>(
     model: &D,
-    schedule: &Schedule,
+    diffusion: &Diffusion,
     mut x: Tensor<3>,
     start: usize,
     cond: &Conditions,
@@ -143,43 +166,21 @@ pub fn denoise<D: Denoiser>(
     known: Option<&Known>,
 ) -> Denoised {
     let ts = settings.method.timesteps(start);
-    let (ab, betas) = (schedule.alpha_bars(), schedule.betas());
     let device = x.device();
     let mut heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         if let Some(k) = known {
-            x = k.impose(x, schedule, t, noise);
+            x = k.impose(x, diffusion, t, noise);
         }
         let out = guided(model, x.clone(), t, cond, settings.guidance);
         heads = (out.root, out.contacts);
-        let eps = out.eps;
+        let (x0, eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
         x = match settings.method {
-            Method::Ddpm => {
-                // x_{t-1} = (x_t − β_t/√(1−ᾱ_t) ε̂)/√(1−β_t) + √β_t z, z = 0 at the last step.
-                let mean = match settings.clamp_x0 {
-                    None => {
-                        (x - eps * (betas[t] / (1.0 - ab[t]).sqrt()) as f32) * (1.0 / (1.0 - betas[t]).sqrt()) as f32
-                    }
-                    Some(c) => posterior_mean(schedule, schedule.predict_x0(x.clone(), eps, &[t]).clamp(-c, c), x, t),
-                };
-                if t == 0 {
-                    mean
-                } else {
-                    let [_, c, f] = mean.dims();
-                    mean + noise.next(c, f, &device) * betas[t].sqrt() as f32
-                }
-            }
-            Method::Ddim { .. } => {
-                let [b, ..] = x.dims();
-                let mut x0 = schedule.predict_x0(x, eps.clone(), &vec![t; b]);
-                if let Some(c) = settings.clamp_x0 {
-                    x0 = x0.clamp(-c, c);
-                }
-                match ts.get(i + 1) {
-                    None => x0,
-                    Some(&s) => x0 * ab[s].sqrt() as f32 + eps * (1.0 - ab[s]).sqrt() as f32,
-                }
-            }
+            Method::Ddpm => diffusion.ddpm_step(x, x0, t, || {
+                let [_, c, f] = eps.dims();
+                noise.next(c, f, &device)
+            }),
+            Method::Ddim { .. } => diffusion.ddim_step(x0, eps, ts.get(i + 1).copied()),
         };
     }
     if let Some(k) = known {
@@ -188,20 +189,11 @@ pub fn denoise<D: Denoiser>(
     Denoised { x0: x, root: heads.0, contacts: heads.1 }
 }
 
-/// The DDPM posterior mean from a (clamped) x̂0: the same step as eq. 3 written in x̂0.
-fn posterior_mean(schedule: &Schedule, x0: Tensor<3>, x: Tensor<3>, t: usize) -> Tensor<3> {
-    let (ab, betas) = (schedule.alpha_bars(), schedule.betas());
-    let ab_prev = if t == 0 { 1.0 } else { ab[t - 1] };
-    let c0 = ab_prev.sqrt() * betas[t] / (1.0 - ab[t]);
-    let ct = (1.0 - betas[t]).sqrt() * (1.0 - ab_prev) / (1.0 - ab[t]);
-    x0 * c0 as f32 + x * ct as f32
-}
-
 /// DDIM inversion: runs the deterministic DDIM update forwards, from clean `x0` up to timestep
 /// `end`, under `cond` (no guidance), giving the x_end that DDIM maps back to about `x0`.
 pub fn invert<D: Denoiser>(
     model: &D,
-    schedule: &Schedule,
+    diffusion: &Diffusion,
     x0: Tensor<3>,
     end: usize,
     steps: usize,
@@ -209,14 +201,12 @@ pub fn invert<D: Denoiser>(
 ) -> Tensor<3> {
     let mut ts = ddim_timesteps(end, steps);
     ts.reverse();
-    let ab = schedule.alpha_bars();
     let mut x = x0;
     for w in ts.windows(2) {
         let (t, next) = (w[0], w[1]);
-        let [b, ..] = x.dims();
-        let eps = model.predict(x.clone(), t, cond).eps;
-        let x0_hat = schedule.predict_x0(x, eps.clone(), &vec![t; b]);
-        x = x0_hat * ab[next].sqrt() as f32 + eps * (1.0 - ab[next]).sqrt() as f32;
+        let pred = model.predict(x.clone(), t, cond).pred;
+        let (x0_hat, eps) = estimate(diffusion, x, pred, t, None);
+        x = diffusion.ddim_step(x0_hat, eps, Some(next));
     }
     x
 }

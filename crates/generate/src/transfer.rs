@@ -55,7 +55,7 @@ pub fn noising_steps(strength: f64, steps: usize) -> Result<usize> {
 
 /// Restyles `input` (already encoded for this model).
 pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result<Clip> {
-    let steps = noising_steps(req.strength, loaded.schedule.steps())?;
+    let steps = noising_steps(req.strength, loaded.diffusion.steps())?;
     let mut clip = Clip { frames: input.frames, rows: input.rows.clone(), start: input.start };
     if steps == 0 {
         return Ok(clip);
@@ -67,7 +67,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
     let cond = Conditions::repeat(req.content, req.style_weights.clone(), 1);
     let mut noise = Noise::new(req.seed, 1);
     let c = loaded.config.diffused_channels();
-    let (model, schedule) = (&loaded.model, &loaded.schedule);
+    let (model, diffusion) = (&loaded.model, &loaded.diffusion);
     let mut settings = req.settings;
     let ddim_steps = match settings.method {
         Method::Ddim { steps } => steps,
@@ -77,11 +77,11 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         settings.method = Method::Ddim { steps: ddim_steps };
     }
     let source = cond.unconditional(model_none(loaded));
-    let out = run(model, schedule, &plan, &cond, &settings, &mut noise, |s, noise| {
+    let out = run(model, diffusion, &plan, &cond, &settings, &mut noise, |s, noise| {
         let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
         let x = match req.method {
-            TransferMethod::Sdedit => schedule.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
-            TransferMethod::Inversion => invert(model, schedule, part, t0, ddim_steps, &source),
+            TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
+            TransferMethod::Inversion => invert(model, diffusion, part, t0, ddim_steps, &source),
         };
         (x, t0)
     });

@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Result};
 use burn::prelude::*;
-use stylemotion_model::Schedule;
+use stylemotion_model::Diffusion;
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
@@ -64,7 +64,7 @@ fn append(acc: Option<Tensor<3>>, part: Option<Tensor<3>>) -> Option<Tensor<3>> 
 /// at T − 1 for sampling; the noised input for editing).
 pub fn run<D: Denoiser>(
     model: &D,
-    schedule: &Schedule,
+    diffusion: &Diffusion,
     plan: &Plan,
     cond: &Conditions,
     settings: &Settings,
@@ -85,7 +85,7 @@ pub fn run<D: Denoiser>(
             let mask = Tensor::cat(vec![Tensor::ones([b, 1, k], &device), Tensor::zeros([b, 1, w - k], &device)], 2);
             Known { values, mask }
         });
-        let out = denoise(model, schedule, x_init, t0, cond, settings, noise, known.as_ref());
+        let out = denoise(model, diffusion, x_init, t0, cond, settings, noise, known.as_ref());
         let new_from = made.saturating_sub(s);
         if made > 0 {
             borders.push(made);

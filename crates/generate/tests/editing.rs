@@ -24,7 +24,7 @@ fn inpainting_keeps_the_known_frames() {
     let cond = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
     let settings = Settings { method: Method::Ddim { steps: 20 }, ..Settings::default() };
     let x = Noise::new(2, 1).next(c, 32, d);
-    let out = denoise(&loaded.model, &loaded.schedule, x, 999, &cond, &settings, &mut Noise::new(3, 1), Some(&known));
+    let out = denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(3, 1), Some(&known));
     let (got, want) = (floats(out.x0), floats(values));
     for ch in 0..c {
         for f in 0..8 {

@@ -7,10 +7,10 @@ use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{ddim_timesteps, guided};
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, Settings};
 use stylemotion_model::config::DiffusionConfig;
-use stylemotion_model::Schedule;
+use stylemotion_model::Diffusion;
 
-fn paper() -> Schedule {
-    Schedule::new(&DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 })
+fn paper() -> Diffusion {
+    Diffusion::new(&DiffusionConfig::paper())
 }
 
 fn toy_cond(b: usize) -> Conditions {
@@ -69,13 +69,13 @@ fn guidance_scale_one_is_the_conditional_model_and_zero_the_unconditional() {
     let m = &loaded.model;
     let x = Noise::new(4, 2).next(loaded.config.n_rot, 32, &loaded.device);
     let cond = Conditions { content: vec![0, 1], style_weights: vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.5, 0.5]] };
-    let c = floats(m.predict(x.clone(), 500, &cond).eps);
-    let u = floats(m.predict(x.clone(), 500, &cond.unconditional(m.none_content())).eps);
+    let c = floats(m.predict(x.clone(), 500, &cond).pred);
+    let u = floats(m.predict(x.clone(), 500, &cond.unconditional(m.none_content())).pred);
     let close = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-    assert_eq!(floats(guided(m, x.clone(), 500, &cond, 1.0).eps), c);
-    assert!(close(&floats(guided(m, x.clone(), 500, &cond, 0.0).eps), &u) < 1e-5);
+    assert_eq!(floats(guided(m, x.clone(), 500, &cond, 1.0).pred), c);
+    assert!(close(&floats(guided(m, x.clone(), 500, &cond, 0.0).pred), &u) < 1e-5);
     let w3: Vec<f32> = c.iter().zip(&u).map(|(c, u)| u + 3.0 * (c - u)).collect();
-    assert!(close(&floats(guided(m, x, 500, &cond, 3.0).eps), &w3) < 1e-4);
+    assert!(close(&floats(guided(m, x, 500, &cond, 3.0).pred), &w3) < 1e-4);
     assert!(close(&c, &u) > 1e-4, "the conditions change the prediction");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -89,7 +89,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
         let settings = Settings { method, guidance: 2.0, clamp_x0: None };
         let x = Noise::new(seed, 2).next(loaded.config.n_rot, 32, &loaded.device);
         let out =
-            denoise(&loaded.model, &loaded.schedule, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);
+            denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);
         (floats(out.x0), floats(out.root.unwrap()), floats(out.contacts.unwrap()))
     };
     for method in [Method::Ddpm, Method::Ddim { steps: 10 }] {

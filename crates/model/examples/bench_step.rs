@@ -26,6 +26,7 @@ fn main() {
     }
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(&config, &device, 1);
+    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
     println!(
         "preset {preset}: model {} params, discriminator {} params",
         trainer.model.num_params(),

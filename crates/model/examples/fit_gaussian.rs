@@ -1,13 +1,13 @@
 //! Can the network denoise at all? Trains the DDPM baseline on i.i.d. N(0, 1) clips of 126
 //! channels, whose best possible noise loss is exactly mean_t(ᾱ_t) ≈ 0.276, and prints how
-//! close it gets. This is how the need for `NetConfig::noise_skip` was found.
+//! close it gets (ε-prediction). This is how the need for `DiffusionConfig::noise_skip` was found.
 //!
 //! `cargo run --release -p stylemotion-model --example fit_gaussian -- [LR] [STEPS] [BASE] [skip]`
 //! e.g. `-- 1e-3 300 16` (the tiny width, no skip: stalls near 0.94) vs `-- 1e-3 300 16 skip`.
 
 use burn::prelude::*;
 use burn::tensor::Distribution;
-use stylemotion_model::{Batch, ModelConfig, SplitMix64, Trainer, Variant};
+use stylemotion_model::{Batch, ModelConfig, PredictionTarget, SplitMix64, Trainer, Variant};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -16,17 +16,20 @@ fn main() {
     let steps: usize = arg(2, "300").parse().expect("STEPS is a whole number");
     let (channels, contents, styles, frames, batch) = (126, 18, 19, 32, 64);
 
-    let mut config = ModelConfig::tiny(channels, contents, styles).with_variant(Variant::Ddpm);
+    let mut config = ModelConfig::tiny(channels, contents, styles)
+        .with_variant(Variant::Ddpm)
+        .with_prediction(PredictionTarget::Eps);
     config.train.lr = lr;
     config.net.base_channels = arg(3, "16").parse().expect("BASE is a whole number");
-    config.net.noise_skip = arg(4, "") == "skip";
+    config.diffusion.noise_skip = arg(4, "") == "skip";
     let optimum = {
-        let schedule = stylemotion_model::Schedule::new(&config.diffusion);
+        let schedule = stylemotion_model::Diffusion::new(&config.diffusion);
         schedule.alpha_bars().iter().sum::<f64>() / schedule.steps() as f64
     };
 
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(&config, &device, 1);
+    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
     let mut rng = SplitMix64::new(3);
     let mut recent = Vec::new();
     for k in 0..steps {

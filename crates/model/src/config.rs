@@ -7,6 +7,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
 
+/// Default weights of the geometric terms (position, joint velocity, foot velocity), chosen so
+/// that each is of the order of the denoising term on real batches (docs/training.md
+/// "Geometric losses").
+pub const GEOMETRIC_WEIGHTS: [f64; 3] = [30.0, 300.0, 300.0];
+
 /// Which network and which losses are trained (paper Table 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -52,12 +57,11 @@ pub struct NetConfig {
     pub groups: usize,
     /// Hidden channels of the small root and contact heads; 0 = no heads.
     pub head_channels: usize,
-    /// Add √(1 − ᾱ_t)·x_t to the predicted noise, so the network learns only the residual.
-    /// That sum is the best linear denoiser of unit-variance data, and without it a first level
-    /// narrower than the diffused channels (tiny, cpu) cannot pass the noise through: on i.i.d.
-    /// N(0, 1) clips such a net stalls at L_noise ≈ 0.94 against an optimum of 0.28.
+    /// The output layer: GN → conv with the conv zero-initialised (`true`; a signed, linear path
+    /// whose first prediction is the data mean), or the older GN → SiLU → conv (`false`), whose
+    /// SiLU can hardly carry a signed linear gain (docs/training.md "Output path").
     #[serde(default)]
-    pub noise_skip: bool,
+    pub linear_output: bool,
 }
 
 /// Discriminator sizes (see `discriminator.rs`).
@@ -78,6 +82,15 @@ pub struct LossWeights {
     pub adv: f64,
     pub vel: f64,
     pub acc: f64,
+    /// Joint positions of x̂0 through forward kinematics (metres², `geometric.rs`).
+    #[serde(default)]
+    pub position: f64,
+    /// Joint velocities of x̂0 (metres per frame, squared).
+    #[serde(default)]
+    pub joint_velocity: f64,
+    /// Foot velocity where the data's contacts are on (metres per frame, squared).
+    #[serde(default)]
+    pub foot_velocity: f64,
 }
 
 /// Which terms are on (the ablations of paper Table 3). Off means not computed at all.
@@ -89,14 +102,80 @@ pub struct Terms {
     pub physical: bool,
     /// The discriminator: its own step and the generator's L_adv.
     pub disc: bool,
+    /// The geometric terms through forward kinematics (positions, joint and foot velocities).
+    #[serde(default)]
+    pub geometric: bool,
 }
 
-/// The forward process: T steps, β linear from `beta_start` to `beta_end`.
+/// How β grows over the steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BetaSchedule {
+    /// β linear from `beta_start` to `beta_end` (the paper).
+    #[default]
+    Linear,
+    /// Nichol & Dhariwal 2021's cosine ᾱ (ignores `beta_start` and `beta_end`).
+    Cosine,
+}
+
+/// What the network's diffused output predicts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PredictionTarget {
+    /// The noise ε (the paper, and Ho et al.).
+    #[default]
+    Eps,
+    /// The clean clip x0 (MDM, EDGE and most motion diffusion models).
+    X0,
+    /// v = √ᾱ ε − √(1 − ᾱ) x0 (Salimans & Ho 2022).
+    V,
+}
+
+/// The forward process: T steps, the β schedule, and what the network predicts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiffusionConfig {
     pub steps: usize,
     pub beta_start: f64,
     pub beta_end: f64,
+    #[serde(default)]
+    pub schedule: BetaSchedule,
+    #[serde(default)]
+    pub prediction: PredictionTarget,
+    /// ε-prediction only: read the network's output as the residual on √(1 − ᾱ_t)·x_t, the best
+    /// linear denoiser of unit-variance data. Without it a first level narrower than the diffused
+    /// channels cannot pass the noise through (on i.i.d. N(0, 1) clips such a net stalls at
+    /// L_noise ≈ 0.94 against an optimum of 0.28), but it leaves a per-frame noise floor in the
+    /// samples (docs/training.md "The noise skip"). Ignored for the x0 and v targets.
+    #[serde(default)]
+    pub noise_skip: bool,
+}
+
+impl DiffusionConfig {
+    /// The paper's process: 1000 steps, linear β from 1e-4 to 0.02, ε-prediction.
+    pub fn paper() -> Self {
+        Self {
+            steps: 1000,
+            beta_start: 1e-4,
+            beta_end: 0.02,
+            schedule: BetaSchedule::Linear,
+            prediction: PredictionTarget::Eps,
+            noise_skip: false,
+        }
+    }
+}
+
+/// How the denoising term (L_noise, or its x0/v counterpart) weights each sample's step t.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DenoiseWeighting {
+    /// Every t alike (the paper's L_simple).
+    #[default]
+    Uniform,
+    /// Weighted by ᾱ_t.
+    AlphaBar,
+    /// Min-SNR-γ (Hang et al. 2023): the x0 error weighted by min(SNR_t, γ), written in the
+    /// prediction's own space (`train.min_snr_gamma`).
+    MinSnr,
 }
 
 /// Optimisers, batch, EMA and condition dropout.
@@ -118,6 +197,16 @@ pub struct TrainConfig {
     /// (docs/results.md: FID 26 against 192 without it on the tiny preset); the paper has no such
     /// weight (`--alpha-bar-weighting false` trains as written).
     pub alpha_bar_weighting: bool,
+    /// The denoising term's per-sample weighting; weights are normalised to mean 1 per batch.
+    #[serde(default)]
+    pub denoise_weighting: DenoiseWeighting,
+    /// γ of [`DenoiseWeighting::MinSnr`].
+    #[serde(default = "default_min_snr_gamma")]
+    pub min_snr_gamma: f64,
+}
+
+fn default_min_snr_gamma() -> f64 {
+    5.0
 }
 
 /// The whole model: data sizes, network, diffusion, losses and training.
@@ -164,7 +253,7 @@ impl ModelConfig {
                 cond_dim: 32,
                 groups: 4,
                 head_channels: 16,
-                noise_skip: true,
+                linear_output: true,
             },
             DiscConfig { channels: 16, down: 2 },
         )
@@ -189,7 +278,7 @@ impl ModelConfig {
                 cond_dim: 256,
                 groups: 16,
                 head_channels: 64,
-                noise_skip: true,
+                linear_output: true,
             },
             DiscConfig { channels: 64, down: 2 },
         )
@@ -211,7 +300,7 @@ impl ModelConfig {
                 cond_dim: 512,
                 groups: 32,
                 head_channels: 128,
-                noise_skip: true,
+                linear_output: true,
             },
             DiscConfig { channels: 128, down: 2 },
         )
@@ -248,12 +337,25 @@ impl ModelConfig {
             net,
             findlay_net,
             disc,
-            weights: LossWeights { noise: 1.0, foot: 1.0, root: 1.0, adv: 1.0, vel: 0.01, acc: 0.01 },
-            terms: Terms { foot: true, root: true, physical: true, disc: true },
+            weights: LossWeights {
+                noise: 1.0,
+                foot: 1.0,
+                root: 1.0,
+                adv: 1.0,
+                vel: 0.01,
+                acc: 0.01,
+                position: GEOMETRIC_WEIGHTS[0],
+                joint_velocity: GEOMETRIC_WEIGHTS[1],
+                foot_velocity: GEOMETRIC_WEIGHTS[2],
+            },
+            terms: Terms { foot: true, root: true, physical: true, disc: true, geometric: true },
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`
             // does not pull generated motion towards standing still.
             physical_form: PhysicalForm::Matched,
-            diffusion: DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 },
+            // x0-prediction with Min-SNR-5 (docs/training.md "What the network predicts": at equal compute it removes
+            // 97 % of the ε + noise-skip model's jitter and improves FID and both accuracies);
+            // `with_prediction(PredictionTarget::Eps)` gives the paper's form back.
+            diffusion: DiffusionConfig { prediction: PredictionTarget::X0, ..DiffusionConfig::paper() },
             train: TrainConfig {
                 lr: 2e-4,
                 disc_lr: 1e-4,
@@ -264,8 +366,21 @@ impl ModelConfig {
                 ema_decay: 0.9999,
                 cond_dropout: 0.1,
                 alpha_bar_weighting: true,
+                denoise_weighting: DenoiseWeighting::MinSnr,
+                min_snr_gamma: default_min_snr_gamma(),
             },
         }
+    }
+
+    /// Switch the prediction target, with the companions each was measured with: ε with the
+    /// noise skip and uniform weighting (the paper's form as stylemotion first trained it), x0
+    /// and v with Min-SNR-γ and no skip.
+    pub fn with_prediction(mut self, prediction: PredictionTarget) -> Self {
+        self.diffusion.prediction = prediction;
+        self.diffusion.noise_skip = prediction == PredictionTarget::Eps;
+        self.train.denoise_weighting =
+            if prediction == PredictionTarget::Eps { DenoiseWeighting::Uniform } else { DenoiseWeighting::MinSnr };
+        self
     }
 
     /// Switch to a baseline of paper Table 2 (or back to the full model), setting the terms
@@ -273,7 +388,7 @@ impl ModelConfig {
     pub fn with_variant(mut self, variant: Variant) -> Self {
         self.variant = variant;
         let full = variant == Variant::Full;
-        self.terms = Terms { foot: full, root: full, physical: full, disc: variant != Variant::Ddpm };
+        self.terms = Terms { foot: full, root: full, physical: full, disc: variant != Variant::Ddpm, geometric: full };
         self
     }
 
@@ -352,6 +467,9 @@ impl ModelConfig {
                 d.steps, d.beta_start, d.beta_end
             ));
         }
+        if self.train.min_snr_gamma.is_nan() || self.train.min_snr_gamma <= 0.0 {
+            return bad(format!("min_snr_gamma must be positive, got {}", self.train.min_snr_gamma));
+        }
         if !(0.0..1.0).contains(&self.train.cond_dropout) {
             return bad(format!("cond_dropout must be in [0, 1), got {}", self.train.cond_dropout));
         }
@@ -363,7 +481,14 @@ impl ModelConfig {
     }
 
     pub fn from_toml(text: &str) -> Result<Self, ModelError> {
-        let config: Self = toml::from_str(text).map_err(|e| ModelError::Config(e.to_string()))?;
+        let value: serde_json::Value = toml::from_str(text).map_err(|e| ModelError::Config(e.to_string()))?;
+        Self::from_value(value)
+    }
+
+    /// A config from its JSON form, written by this build or an older one (see [`upgrade`]).
+    pub fn from_value(mut value: serde_json::Value) -> Result<Self, ModelError> {
+        upgrade(&mut value);
+        let config: Self = serde_json::from_value(value).map_err(|e| ModelError::Config(e.to_string()))?;
         config.validate()?;
         Ok(config)
     }
@@ -389,6 +514,24 @@ impl ModelConfig {
         let mut out = Vec::new();
         diff_values("", &a, &b, &mut out);
         out
+    }
+}
+
+/// Rewrites a config written by an older build into today's fields, in place:
+/// - `net.noise_skip` (and `findlay_net.noise_skip`) moved to `diffusion.noise_skip` when the
+///   diffusion took over the skip; such files predate the prediction choice, so they are ε-models.
+///
+/// Fields added since (the schedule, the prediction target, the output path, the denoising
+/// weighting) have serde defaults that mean what those older builds did.
+pub fn upgrade(value: &mut serde_json::Value) {
+    let mut skip = None;
+    for net in ["net", "findlay_net"] {
+        if let Some(old) = value.get_mut(net).and_then(|n| n.as_object_mut()).and_then(|n| n.remove("noise_skip")) {
+            skip = skip.or(old.as_bool());
+        }
+    }
+    if let (Some(skip), Some(diffusion)) = (skip, value.get_mut("diffusion").and_then(|d| d.as_object_mut())) {
+        diffusion.entry("noise_skip").or_insert(serde_json::Value::Bool(skip));
     }
 }
 
@@ -451,9 +594,15 @@ mod tests {
         assert_eq!((t.lr, t.disc_lr, t.batch_size), (2e-4, 1e-4, 128));
         assert_eq!((t.adam_beta1, t.adam_beta2, t.adam_eps), (0.9, 0.999, 1e-8));
         assert_eq!((t.ema_decay, t.cond_dropout), (0.9999, 0.1));
-        // The two defaults chosen by measurement instead of taken from the paper (results.md).
+        // The defaults chosen by measurement instead of taken from the paper (results.md,
+        // training.md "What the network predicts").
         assert!(t.alpha_bar_weighting);
+        assert_eq!((t.denoise_weighting, t.min_snr_gamma), (DenoiseWeighting::MinSnr, 5.0));
         assert_eq!((c.diffusion.steps, c.diffusion.beta_start, c.diffusion.beta_end), (1000, 1e-4, 0.02));
+        assert_eq!((c.diffusion.schedule, c.diffusion.prediction), (BetaSchedule::Linear, PredictionTarget::X0));
+        assert!(!c.diffusion.noise_skip && c.net.linear_output);
+        let eps = c.clone().with_prediction(PredictionTarget::Eps);
+        assert!(eps.diffusion.noise_skip && eps.train.denoise_weighting == DenoiseWeighting::Uniform);
         assert_eq!((c.n_root, c.n_contact, c.window), (4, 4, 32));
         assert_eq!(c.physical_form, PhysicalForm::Matched);
     }
@@ -463,7 +612,7 @@ mod tests {
         let full = ModelConfig::tiny(12, 3, 4);
         assert_eq!(full.diffused_channels(), 12);
         let ddpm = full.clone().with_variant(Variant::Ddpm);
-        assert_eq!(ddpm.terms, Terms { foot: false, root: false, physical: false, disc: false });
+        assert_eq!(ddpm.terms, Terms { foot: false, root: false, physical: false, disc: false, geometric: false });
         assert_eq!(ddpm.diffused_channels(), 20);
         assert_eq!(ddpm.active_net(), &full.net);
         let findlay = full.clone().with_variant(Variant::Findlay);
@@ -483,6 +632,34 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("window 30"));
         let text = ModelConfig::tiny(12, 3, 4).to_toml().replace("groups = 4", "groups = 3");
         assert!(ModelConfig::from_toml(&text).is_err());
+    }
+
+    /// A config as the first builds wrote it: the noise skip in the network, no prediction target.
+    #[test]
+    fn older_configs_upgrade_to_eps_with_the_skip_in_the_diffusion() {
+        let today = ModelConfig::cpu(126, 10, 17).with_prediction(PredictionTarget::Eps);
+        let mut old = serde_json::to_value(&today).unwrap();
+        for net in ["net", "findlay_net"] {
+            let net = old[net].as_object_mut().unwrap();
+            net.remove("linear_output");
+            net.insert("noise_skip".into(), true.into());
+        }
+        let d = old["diffusion"].as_object_mut().unwrap();
+        for field in ["schedule", "prediction", "noise_skip"] {
+            d.remove(field);
+        }
+        let t = old["train"].as_object_mut().unwrap();
+        t.remove("denoise_weighting");
+        t.remove("min_snr_gamma");
+        let back = ModelConfig::from_value(old).unwrap();
+        assert_eq!(back.diffusion.prediction, PredictionTarget::Eps);
+        assert!(back.diffusion.noise_skip);
+        assert!(!back.net.linear_output);
+        assert_eq!(back.train.denoise_weighting, DenoiseWeighting::Uniform);
+        let mut expected = today;
+        expected.net.linear_output = false;
+        expected.findlay_net.linear_output = false;
+        assert_eq!(back, expected);
     }
 
     #[test]

@@ -1,5 +1,10 @@
-//! The forward process of DDPM (paper eqs. 1–2, 7–8): a linear β schedule, q(x_t | x0) and
-//! the reconstruction x̂0 from predicted noise.
+//! The Gaussian diffusion process, and all of its maths: the β schedule, q(x_t | x0), the
+//! conversions between the network's prediction and ε, x0 and v, the posterior q(x_{t−1} | x_t, x0),
+//! and the DDPM, DDIM and reverse-DDIM steps (as guided-diffusion's `GaussianDiffusion`).
+//!
+//! The network sees only (x_t, t, labels) and returns a raw tensor; what that tensor means is
+//! the diffusion's [`PredictionTarget`], and [`Diffusion::interpret`] turns it into x̂0 and ε̂.
+//! Samplers keep only their loops, guidance and inpainting.
 //!
 //! Timesteps are indices `0..steps`; index `t` uses `β_t` and `ᾱ_t = Π_{s≤t} (1 − β_s)`, so
 //! `t = 0` is the first, least noisy step. Coefficients are computed in f64 and stored, then
@@ -7,24 +12,39 @@
 
 use burn::prelude::*;
 
-use crate::config::DiffusionConfig;
+use crate::config::{BetaSchedule, DiffusionConfig, PredictionTarget};
 
 #[derive(Debug, Clone, PartialEq)]
-pub struct Schedule {
+pub struct Diffusion {
     betas: Vec<f64>,
     alpha_bars: Vec<f64>,
+    prediction: PredictionTarget,
+    noise_skip: bool,
 }
 
-impl Schedule {
-    /// β linear from `beta_start` to `beta_end` over `steps` (inclusive at both ends).
-    pub fn new(config: &DiffusionConfig) -> Self {
-        let n = config.steps;
-        let betas: Vec<f64> = (0..n)
+/// The β of each step: linear from `beta_start` to `beta_end` (inclusive at both ends; the
+/// paper), or Nichol & Dhariwal's cosine ᾱ(t) = cos²((t/T + s)/(1 + s) · π/2), s = 0.008, with
+/// β clipped at 0.999.
+fn betas(config: &DiffusionConfig) -> Vec<f64> {
+    let n = config.steps;
+    match config.schedule {
+        BetaSchedule::Linear => (0..n)
             .map(|i| {
                 let f = if n == 1 { 0.0 } else { i as f64 / (n - 1) as f64 };
                 config.beta_start + f * (config.beta_end - config.beta_start)
             })
-            .collect();
+            .collect(),
+        BetaSchedule::Cosine => {
+            let s = 0.008;
+            let f = |i: usize| ((i as f64 / n as f64 + s) / (1.0 + s) * std::f64::consts::FRAC_PI_2).cos().powi(2);
+            (0..n).map(|i| (1.0 - f(i + 1) / f(i)).min(0.999)).collect()
+        }
+    }
+}
+
+impl Diffusion {
+    pub fn new(config: &DiffusionConfig) -> Self {
+        let betas = betas(config);
         let alpha_bars = betas
             .iter()
             .scan(1.0, |prod, beta| {
@@ -32,7 +52,7 @@ impl Schedule {
                 Some(*prod)
             })
             .collect();
-        Self { betas, alpha_bars }
+        Self { betas, alpha_bars, prediction: config.prediction, noise_skip: config.noise_skip }
     }
 
     pub fn steps(&self) -> usize {
@@ -51,6 +71,17 @@ impl Schedule {
         &self.alpha_bars
     }
 
+    /// What the network's raw output means.
+    pub fn prediction(&self) -> PredictionTarget {
+        self.prediction
+    }
+
+    /// Signal-to-noise ratio ᾱ_t / (1 − ᾱ_t) of step `t`.
+    pub fn snr(&self, t: usize) -> f64 {
+        let ab = self.alpha_bars[t];
+        ab / (1.0 - ab)
+    }
+
     /// Per-sample `f(ᾱ_t)` as a `[B, 1, 1]` tensor that broadcasts over `[B, C, T]`.
     pub fn coefficient(&self, t: &[usize], f: impl Fn(f64) -> f64, device: &Device) -> Tensor<3> {
         let values: Vec<f32> = t.iter().map(|&i| f(self.alpha_bars[i]) as f32).collect();
@@ -59,7 +90,12 @@ impl Schedule {
 
     /// Per-sample ᾱ_t as `[B]`.
     pub fn alpha_bar_tensor(&self, t: &[usize], device: &Device) -> Tensor<1> {
-        let values: Vec<f32> = t.iter().map(|&i| self.alpha_bars[i] as f32).collect();
+        self.per_sample(t, |i| self.alpha_bars[i], device)
+    }
+
+    /// Per-sample `f(t)` as `[B]`.
+    pub fn per_sample(&self, t: &[usize], f: impl Fn(usize) -> f64, device: &Device) -> Tensor<1> {
+        let values: Vec<f32> = t.iter().map(|&i| f(i) as f32).collect();
         Tensor::from_floats(values.as_slice(), device)
     }
 
@@ -72,11 +108,130 @@ impl Schedule {
     }
 
     /// x̂0 = (x_t − √(1 − ᾱ_t) ε̂) / √ᾱ_t (paper eq. 8), unclamped.
-    pub fn predict_x0(&self, x_t: Tensor<3>, eps_hat: Tensor<3>, t: &[usize]) -> Tensor<3> {
+    pub fn x0_from_eps(&self, x_t: Tensor<3>, eps: Tensor<3>, t: &[usize]) -> Tensor<3> {
         let device = x_t.device();
         let s = self.coefficient(t, |ab| (1.0 - ab).sqrt(), &device);
         let inv_a = self.coefficient(t, |ab| 1.0 / ab.sqrt(), &device);
-        (x_t - eps_hat * s) * inv_a
+        (x_t - eps * s) * inv_a
+    }
+
+    /// ε̂ = (x_t − √ᾱ_t x̂0) / √(1 − ᾱ_t).
+    pub fn eps_from_x0(&self, x_t: Tensor<3>, x0: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        let device = x_t.device();
+        let a = self.coefficient(t, f64::sqrt, &device);
+        let inv_s = self.coefficient(t, |ab| 1.0 / (1.0 - ab).sqrt(), &device);
+        (x_t - x0 * a) * inv_s
+    }
+
+    /// v = √ᾱ_t ε − √(1 − ᾱ_t) x0 (Salimans & Ho 2022).
+    pub fn v_from(&self, x0: Tensor<3>, eps: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        let device = x0.device();
+        let a = self.coefficient(t, f64::sqrt, &device);
+        let s = self.coefficient(t, |ab| (1.0 - ab).sqrt(), &device);
+        eps * a - x0 * s
+    }
+
+    /// x̂0 = √ᾱ_t x_t − √(1 − ᾱ_t) v̂.
+    pub fn x0_from_v(&self, x_t: Tensor<3>, v: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        let device = x_t.device();
+        let a = self.coefficient(t, f64::sqrt, &device);
+        let s = self.coefficient(t, |ab| (1.0 - ab).sqrt(), &device);
+        x_t * a - v * s
+    }
+
+    /// ε̂ = √(1 − ᾱ_t) x_t + √ᾱ_t v̂.
+    pub fn eps_from_v(&self, x_t: Tensor<3>, v: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        let device = x_t.device();
+        let a = self.coefficient(t, f64::sqrt, &device);
+        let s = self.coefficient(t, |ab| (1.0 - ab).sqrt(), &device);
+        x_t * s + v * a
+    }
+
+    /// The network's raw output read as the prediction target, with the noise skip added where it
+    /// is on: for ε, ε̂ = raw + √(1 − ᾱ_t) x_t (the best linear denoiser of unit-variance data;
+    /// the form the shipped ε-models were trained with, docs/training.md "The noise skip").
+    pub fn predicted_target(&self, x_t: &Tensor<3>, raw: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        match (self.prediction, self.noise_skip) {
+            (PredictionTarget::Eps, true) => {
+                raw + x_t.clone() * self.coefficient(t, |ab| (1.0 - ab).sqrt(), &x_t.device())
+            }
+            _ => raw,
+        }
+    }
+
+    /// What [`Diffusion::predicted_target`] should equal for a clean `x0` noised with `eps`.
+    pub fn target(&self, x0: Tensor<3>, eps: Tensor<3>, t: &[usize]) -> Tensor<3> {
+        match self.prediction {
+            PredictionTarget::Eps => eps,
+            PredictionTarget::X0 => x0,
+            PredictionTarget::V => self.v_from(x0, eps, t),
+        }
+    }
+
+    /// (x̂0, ε̂) from the network's raw output at x_t.
+    pub fn interpret(&self, x_t: Tensor<3>, raw: Tensor<3>, t: &[usize]) -> (Tensor<3>, Tensor<3>) {
+        let pred = self.predicted_target(&x_t, raw, t);
+        match self.prediction {
+            PredictionTarget::Eps => (self.x0_from_eps(x_t, pred.clone(), t), pred),
+            PredictionTarget::X0 => (pred.clone(), self.eps_from_x0(x_t, pred, t)),
+            PredictionTarget::V => (self.x0_from_v(x_t.clone(), pred.clone(), t), self.eps_from_v(x_t, pred, t)),
+        }
+    }
+
+    /// The per-sample loss weight, in the prediction's own space, that makes the denoising loss
+    /// an x0 loss weighted by min(SNR_t, γ) (Min-SNR-γ, Hang et al. 2023): min(SNR, γ)/SNR for ε,
+    /// min(SNR, γ) for x0, min(SNR, γ)/(SNR + 1) for v.
+    pub fn min_snr_weight(&self, t: usize, gamma: f64) -> f64 {
+        let snr = self.snr(t);
+        let clipped = snr.min(gamma);
+        match self.prediction {
+            PredictionTarget::Eps => clipped / snr,
+            PredictionTarget::X0 => clipped,
+            PredictionTarget::V => clipped / (snr + 1.0),
+        }
+    }
+
+    /// Coefficients (on x̂0, on x_t) of the posterior mean of q(x_{t−1} | x_t, x0).
+    pub fn posterior_mean_coefficients(&self, t: usize) -> (f64, f64) {
+        let (ab, beta) = (self.alpha_bars[t], self.betas[t]);
+        let ab_prev = if t == 0 { 1.0 } else { self.alpha_bars[t - 1] };
+        ((ab_prev.sqrt() * beta / (1.0 - ab)), ((1.0 - beta).sqrt() * (1.0 - ab_prev) / (1.0 - ab)))
+    }
+
+    /// The posterior variance β̃_t = (1 − ᾱ_{t−1}) / (1 − ᾱ_t) · β_t (0 at t = 0).
+    pub fn posterior_variance(&self, t: usize) -> f64 {
+        let ab_prev = if t == 0 { 1.0 } else { self.alpha_bars[t - 1] };
+        (1.0 - ab_prev) / (1.0 - self.alpha_bars[t]) * self.betas[t]
+    }
+
+    /// The posterior mean μ̃_t(x_t, x̂0) for one timestep shared by the batch.
+    pub fn posterior_mean(&self, x0: Tensor<3>, x_t: Tensor<3>, t: usize) -> Tensor<3> {
+        let (c0, ct) = self.posterior_mean_coefficients(t);
+        x0 * c0 as f32 + x_t * ct as f32
+    }
+
+    /// One DDPM ancestral step (paper eq. 3, σ_t² = β_t): x_{t−1} = μ̃_t(x_t, x̂0) + √β_t z, with
+    /// z = 0 at the last step. `z` is drawn only when needed.
+    pub fn ddpm_step(&self, x_t: Tensor<3>, x0: Tensor<3>, t: usize, z: impl FnOnce() -> Tensor<3>) -> Tensor<3> {
+        let mean = self.posterior_mean(x0, x_t, t);
+        if t == 0 {
+            mean
+        } else {
+            mean + z() * self.betas[t].sqrt() as f32
+        }
+    }
+
+    /// One deterministic DDIM step (η = 0) to timestep `next` (`None` = the end: x̂0 itself):
+    /// x_next = √ᾱ_next x̂0 + √(1 − ᾱ_next) ε̂. With `next` above the current step it is the
+    /// reverse (inversion) step.
+    pub fn ddim_step(&self, x0: Tensor<3>, eps: Tensor<3>, next: Option<usize>) -> Tensor<3> {
+        match next {
+            None => x0,
+            Some(s) => {
+                let ab = self.alpha_bars[s];
+                x0 * ab.sqrt() as f32 + eps * (1.0 - ab).sqrt() as f32
+            }
+        }
     }
 }
 
@@ -85,8 +240,20 @@ mod tests {
     use super::*;
     use crate::testutil::{assert_close, floats, plain, t3};
 
-    fn paper_schedule() -> Schedule {
-        Schedule::new(&DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02 })
+    fn config(prediction: PredictionTarget, schedule: BetaSchedule) -> DiffusionConfig {
+        DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02, schedule, prediction, noise_skip: false }
+    }
+
+    fn paper_schedule() -> Diffusion {
+        Diffusion::new(&config(PredictionTarget::Eps, BetaSchedule::Linear))
+    }
+
+    fn sample_tensors(d: &Device) -> (Vec<f32>, Tensor<3>, Tensor<3>) {
+        let x0_values: Vec<f32> = (0..24).map(|i| (i as f32 * 0.37).sin() * 2.0).collect();
+        let eps_values: Vec<f32> = (0..24).map(|i| (i as f32 * 1.3).cos()).collect();
+        let x0 = t3(&x0_values, [3, 2, 4], d);
+        let eps = t3(&eps_values, [3, 2, 4], d);
+        (x0_values, x0, eps)
     }
 
     #[test]
@@ -109,6 +276,21 @@ mod tests {
     }
 
     #[test]
+    fn cosine_schedule_follows_its_closed_form() {
+        let s = Diffusion::new(&config(PredictionTarget::Eps, BetaSchedule::Cosine));
+        let f = |t: f64| ((t / 1000.0 + 0.008) / 1.008 * std::f64::consts::FRAC_PI_2).cos().powi(2);
+        // ᾱ_t (index t, i.e. after t + 1 steps) = f(t + 1) / f(0) wherever β is not clipped.
+        for t in [0usize, 10, 250, 500, 900] {
+            let want = f(t as f64 + 1.0) / f(0.0);
+            assert!((s.alpha_bars()[t] - want).abs() < 1e-12, "t = {t}: {} vs {want}", s.alpha_bars()[t]);
+        }
+        assert!(s.betas().iter().all(|&b| b > 0.0 && b <= 0.999));
+        assert_eq!(s.betas()[999], 0.999);
+        // Half-way, the cosine schedule keeps far more signal than the linear one.
+        assert!(s.alpha_bars()[499] > 0.45 && paper_schedule().alpha_bars()[499] < 0.1);
+    }
+
+    #[test]
     fn q_sample_at_first_step_is_hand_computed() {
         let s = paper_schedule();
         let d = plain();
@@ -120,17 +302,108 @@ mod tests {
     }
 
     #[test]
-    fn predict_x0_inverts_the_forward_noising() {
+    fn x0_from_eps_inverts_the_forward_noising() {
         let s = paper_schedule();
         let d = plain();
-        let x0_values: Vec<f32> = (0..24).map(|i| (i as f32 * 0.37).sin() * 2.0).collect();
-        let eps_values: Vec<f32> = (0..24).map(|i| (i as f32 * 1.3).cos()).collect();
-        let x0 = t3(&x0_values, [3, 2, 4], &d);
-        let eps = t3(&eps_values, [3, 2, 4], &d);
+        let (x0_values, x0, eps) = sample_tensors(&d);
         let t = [0, 500, 999];
         let x_t = s.q_sample(x0, eps.clone(), &t);
-        let back = floats(s.predict_x0(x_t, eps, &t));
+        let back = floats(s.x0_from_eps(x_t, eps, &t));
         // At t = 999 the inverse multiplies f32 rounding by 1/√ᾱ ≈ 157.
         assert_close(&back, &x0_values, 2e-4);
+    }
+
+    /// Every conversion against the closed forms, for each target: interpreting the exact target
+    /// gives back the x0 and ε that made x_t.
+    #[test]
+    fn conversions_between_eps_x0_and_v_agree_with_the_closed_forms() {
+        let d = plain();
+        let (x0_values, x0, eps) = sample_tensors(&d);
+        let eps_values = floats(eps.clone());
+        let t = [3, 400, 900];
+        for prediction in [PredictionTarget::Eps, PredictionTarget::X0, PredictionTarget::V] {
+            let s = Diffusion::new(&config(prediction, BetaSchedule::Linear));
+            let x_t = s.q_sample(x0.clone(), eps.clone(), &t);
+            let target = s.target(x0.clone(), eps.clone(), &t);
+            let (x0_hat, eps_hat) = s.interpret(x_t.clone(), target.clone(), &t);
+            assert_close(&floats(x0_hat), &x0_values, 3e-3);
+            assert_close(&floats(eps_hat), &eps_values, 3e-3);
+            if prediction == PredictionTarget::V {
+                // v by hand: √ᾱ ε − √(1 − ᾱ) x0, element by element.
+                let v = floats(target);
+                for (i, value) in v.iter().enumerate() {
+                    let ab = s.alpha_bars()[t[i / 8]];
+                    let want = ab.sqrt() as f32 * eps_values[i] - (1.0 - ab).sqrt() as f32 * x0_values[i];
+                    assert!((value - want).abs() < 1e-5, "v[{i}] = {value}, want {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_noise_skip_adds_the_linear_denoiser_to_eps_only() {
+        let d = plain();
+        let (_, x0, eps) = sample_tensors(&d);
+        let t = [3, 400, 900];
+        let mut cfg = config(PredictionTarget::Eps, BetaSchedule::Linear);
+        cfg.noise_skip = true;
+        let s = Diffusion::new(&cfg);
+        let x_t = s.q_sample(x0, eps, &t);
+        let raw = Tensor::<3>::zeros([3, 2, 4], &d);
+        let skip = floats(s.predicted_target(&x_t, raw.clone(), &t));
+        let x_t_values = floats(x_t.clone());
+        for (i, value) in skip.iter().enumerate() {
+            let want = (1.0 - s.alpha_bars()[t[i / 8]]).sqrt() as f32 * x_t_values[i];
+            assert!((value - want).abs() < 1e-6);
+        }
+        cfg.prediction = PredictionTarget::X0;
+        let s = Diffusion::new(&cfg);
+        assert_close(&floats(s.predicted_target(&x_t, raw, &t)), &[0.0; 24], 0.0);
+    }
+
+    #[test]
+    fn min_snr_weights_are_the_same_x0_weight_in_every_space() {
+        let t = 700;
+        for (prediction, factor) in [(PredictionTarget::Eps, 0), (PredictionTarget::X0, 1), (PredictionTarget::V, 2)] {
+            let s = Diffusion::new(&config(prediction, BetaSchedule::Linear));
+            let snr = s.snr(t);
+            // ‖ε̂ − ε‖² = SNR ‖x̂0 − x0‖² and ‖v̂ − v‖² = (SNR + 1) ‖x̂0 − x0‖².
+            let to_x0 = [snr, 1.0, snr + 1.0][factor];
+            let x0_weight = s.min_snr_weight(t, 5.0) * to_x0;
+            assert!((x0_weight - snr.min(5.0)).abs() < 1e-12, "{prediction:?}");
+            assert!((s.min_snr_weight(0, 5.0) * [s.snr(0), 1.0, s.snr(0) + 1.0][factor] - 5.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn ddpm_step_from_x0_equals_paper_eq_3_in_eps() {
+        let s = paper_schedule();
+        let d = plain();
+        let (_, x0, eps) = sample_tensors(&d);
+        let t = 420;
+        let x_t = s.q_sample(x0, eps.clone(), &[t; 3]);
+        let x0_hat = s.x0_from_eps(x_t.clone(), eps.clone(), &[t; 3]);
+        let zero = || Tensor::<3>::zeros([3, 2, 4], &d);
+        let ours = floats(s.ddpm_step(x_t.clone(), x0_hat, t, zero));
+        let (b, ab) = (s.betas()[t], s.alpha_bars()[t]);
+        let eq3 = floats((x_t - eps * (b / (1.0 - ab).sqrt()) as f32) * (1.0 / (1.0 - b).sqrt()) as f32);
+        assert_close(&ours, &eq3, 1e-5);
+        assert_eq!(s.posterior_variance(0), 0.0);
+        let beta_tilde = (1.0 - s.alpha_bars()[t - 1]) / (1.0 - ab) * b;
+        assert!((s.posterior_variance(t) - beta_tilde).abs() < 1e-15 && beta_tilde < b);
+    }
+
+    #[test]
+    fn ddim_step_there_and_back_is_the_identity_for_exact_predictions() {
+        let s = paper_schedule();
+        let d = plain();
+        let (x0_values, x0, eps) = sample_tensors(&d);
+        // Up from x0 to step 600 (the reverse step) is q_sample with the same ε ...
+        let x600 = s.ddim_step(x0.clone(), eps.clone(), Some(600));
+        assert_close(&floats(x600.clone()), &floats(s.q_sample(x0, eps.clone(), &[600; 3])), 1e-6);
+        // ... and down again with the exact ε gives x0 back, at the end x̂0 itself.
+        let (x0_hat, eps_hat) = s.interpret(x600, eps, &[600; 3]);
+        assert_close(&floats(x0_hat.clone()), &x0_values, 1e-4);
+        assert_eq!(floats(s.ddim_step(x0_hat.clone(), eps_hat, None)), floats(x0_hat));
     }
 }

@@ -1,9 +1,13 @@
 //! Model files: a one-line JSON header, then the weights in burn's burnpack format.
 //!
-//! The header carries a format name and version, the kind of module, the full [`ModelConfig`]
-//! and a free `extra` object where the trainer puts what belongs with the weights (label
-//! vocabulary, normalisation statistics, step count). Loading refuses a file whose format,
-//! version, kind or config differs from what the caller expects, and says what differs.
+//! The header carries a format name and version, the kind of module, the full [`ModelConfig`],
+//! a free `extra` object where the trainer puts what belongs with the weights (label
+//! vocabulary, normalisation statistics, step count), and the SHA-256 checksum of the file's
+//! contents. Loading refuses a file whose checksum, format, version, kind or config differs from
+//! what the caller expects, and says what differs.
+//!
+//! Version 1 files (before the checksum and the prediction target) still load: their config is
+//! upgraded by [`crate::config::upgrade`] (they are ε-models with the noise skip).
 
 use std::path::Path;
 
@@ -19,7 +23,51 @@ use crate::unet::Model;
 /// The value of the header's `format` field.
 pub const FORMAT: &str = "stylemotion-model";
 /// Bumped whenever the file layout or the meaning of the weights changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest version this build still reads.
+pub const OLDEST_VERSION: u32 = 1;
+
+const CHECKSUM_KEY: &[u8] = b",\"checksum\":\"";
+
+fn sha256_hex(header: &[u8], body: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    let mut hasher = Sha256::new();
+    hasher.update(header);
+    hasher.update(b"\n");
+    hasher.update(body);
+    hasher.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The header line for `header_json` (a JSON object without a `checksum` field) followed by
+/// `body`: the same object with `"checksum"` appended as its last field, the SHA-256 (hex) of the
+/// original bytes, a newline and the body. Hashing the bytes as written (not a re-serialised
+/// value) keeps the digest exact whatever JSON's float parsing does.
+pub fn seal(header_json: &[u8], body: &[u8]) -> Vec<u8> {
+    assert!(header_json.len() > 2 && header_json.ends_with(b"}"), "a header is a non-empty JSON object");
+    let mut line = header_json[..header_json.len() - 1].to_vec();
+    line.extend_from_slice(CHECKSUM_KEY);
+    line.extend_from_slice(sha256_hex(header_json, body).as_bytes());
+    line.extend_from_slice(b"\"}");
+    line
+}
+
+/// Checks a sealed header line (see [`seal`]) against the body that follows it.
+pub fn verify_checksum(line: &[u8], body: &[u8]) -> Result<(), String> {
+    let at = line.windows(CHECKSUM_KEY.len()).rposition(|w| w == CHECKSUM_KEY).ok_or("the header has no checksum")?;
+    let stored = &line[at + CHECKSUM_KEY.len()..];
+    let stored = stored.strip_suffix(b"\"}").ok_or("the header's checksum is not its last field")?;
+    let mut original = line[..at].to_vec();
+    original.push(b'}');
+    let actual = sha256_hex(&original, body);
+    if stored != actual.as_bytes() {
+        return Err(format!(
+            "damaged: the contents' checksum is {actual}, the header says {} (the file was changed or cut \
+             after it was written)",
+            String::from_utf8_lossy(stored)
+        ));
+    }
+    Ok(())
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Header {
@@ -30,11 +78,21 @@ pub struct Header {
     pub config: ModelConfig,
     #[serde(default)]
     pub extra: serde_json::Value,
+    /// See [`seal`]; `None` only in version 1 files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checksum: Option<String>,
 }
 
 impl Header {
     pub fn new(kind: &str, config: &ModelConfig, extra: serde_json::Value) -> Self {
-        Self { format: FORMAT.into(), version: FORMAT_VERSION, kind: kind.into(), config: config.clone(), extra }
+        Self {
+            format: FORMAT.into(),
+            version: FORMAT_VERSION,
+            kind: kind.into(),
+            config: config.clone(),
+            extra,
+            checksum: None,
+        }
     }
 }
 
@@ -44,9 +102,10 @@ fn file_err(path: &Path, message: impl Into<String>) -> ModelError {
 
 /// Writes `header` and `module`'s weights to `path`.
 pub fn save_module<M: Module>(path: &Path, module: &M, header: &Header) -> Result<(), ModelError> {
-    let mut bytes = serde_json::to_vec(header).expect("a header always serialises");
-    bytes.push(b'\n');
     let weights = module.clone().into_record().into_bytes().map_err(|e| file_err(path, e.to_string()))?;
+    let header = Header { checksum: None, ..header.clone() };
+    let mut bytes = seal(&serde_json::to_vec(&header).expect("a header always serialises"), &weights);
+    bytes.push(b'\n');
     bytes.extend_from_slice(&weights);
     std::fs::write(path, bytes).map_err(|source| ModelError::Io { path: path.display().to_string(), source })
 }
@@ -74,17 +133,27 @@ fn split_parts(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<u8>), ModelErro
         return Err(file_err(path, format!("format is `{format}`, expected `{FORMAT}`")));
     }
     let version = value.get("version").and_then(|v| v.as_u64());
-    if version != Some(FORMAT_VERSION as u64) {
+    let readable = OLDEST_VERSION as u64..=FORMAT_VERSION as u64;
+    if !version.is_some_and(|v| readable.contains(&v)) {
         return Err(file_err(
             path,
             format!(
-                "format version {}, this build reads version {FORMAT_VERSION}",
+                "format version {}, this build reads versions {OLDEST_VERSION} to {FORMAT_VERSION}",
                 version.map_or("missing".to_string(), |v| v.to_string())
             ),
         ));
     }
+    let weights = &bytes[split + 1..];
+    let mut value = value;
+    if version == Some(1) {
+        if let Some(config) = value.get_mut("config") {
+            crate::config::upgrade(config);
+        }
+    } else {
+        verify_checksum(&bytes[..split], weights).map_err(|m| file_err(path, m))?;
+    }
     let header: Header = serde_json::from_value(value).map_err(|e| file_err(path, format!("bad header: {e}")))?;
-    Ok((header, bytes[split + 1..].to_vec()))
+    Ok((header, weights.to_vec()))
 }
 
 /// Loads weights into `module` after checking that the file holds `kind` weights made with

@@ -6,15 +6,18 @@
 //! `cuda` behind cargo features of the same names).
 //!
 //! Tensors are channels-first, `[B, C, T]`. Only the joint rotations x are diffused; the model
-//! predicts the noise ε̂, the root r̂ and the contact probabilities f̂.
+//! predicts the diffusion's target (ε, x0 or v; x0 by default), the root r̂ and the contact
+//! probabilities f̂.
 //!
 //! - [`config`]: [`ModelConfig`], every size and weight, with presets `tiny`, `cpu`, `paper`
 //!   and the baselines of paper Table 2 ([`Variant`]).
 //! - [`unet`]: [`Model`], the 1-D U-Net denoiser (`blocks`, `embedding`, `attention` hold its
 //!   parts).
-//! - [`diffusion`]: [`Schedule`], β/ᾱ, q(x_t | x0) and x̂0.
+//! - [`diffusion`]: [`Diffusion`], the process and all of its maths: β/ᾱ (linear or cosine),
+//!   q(x_t | x0), the ε/x0/v conversions, the posterior, the DDPM and DDIM steps.
 //! - [`discriminator`]: [`Discriminator`], the LSGAN critic D(x, r, f).
 //! - [`losses`]: each term of paper eq. 11 (element means).
+//! - [`geometric`]: differentiable forward kinematics and the geometric terms on x̂0.
 //! - [`ema`]: [`Ema`], the warm-up EMA of the weights, and [`init_params`].
 //! - [`step`]: [`Trainer`] and [`Batch`]: one D step + one G step, with condition dropout.
 //! - [`backend`]: the device by name (`flex`, `wgpu`, `cuda`).
@@ -27,10 +30,13 @@
 //! let config = ModelConfig::tiny(12, 3, 4);
 //! let device = Device::flex().autodiff();
 //! let mut trainer = Trainer::new(&config, &device, 42);
+//! // The geometric terms need a skeleton; training uses the dataset's, this a stand-in.
+//! trainer.body = Some(stylemotion_model::Body::chain(12));
 //! let mut rng = SplitMix64::new(7);
 //! let zeros = |c| Tensor::<3>::zeros([8, c, 32], &device);
+//! let ones = |c| Tensor::<3>::ones([8, c, 32], &device);
 //! let batch = Batch::with_random_noise(
-//!     &config, zeros(12), zeros(4), zeros(4), vec![0; 8], vec![1; 8], &mut rng,
+//!     &config, ones(12), zeros(4), zeros(4), vec![0; 8], vec![1; 8], &mut rng,
 //! );
 //! let losses = trainer.step(&batch, &mut rng);
 //! assert!(losses.noise > 0.0 && losses.total.is_finite());
@@ -73,6 +79,7 @@ pub mod discriminator;
 pub mod ema;
 pub mod embedding;
 pub mod error;
+pub mod geometric;
 pub mod io;
 pub mod losses;
 pub mod rng;
@@ -84,11 +91,12 @@ mod model_tests;
 #[cfg(test)]
 mod testutil;
 
-pub use config::{ModelConfig, PhysicalForm, Variant};
-pub use diffusion::Schedule;
+pub use config::{BetaSchedule, DenoiseWeighting, ModelConfig, PhysicalForm, PredictionTarget, Variant};
+pub use diffusion::Diffusion;
 pub use discriminator::Discriminator;
 pub use ema::{init_params, Ema};
 pub use error::ModelError;
+pub use geometric::{Body, BodyJoint, JointRotation};
 pub use rng::SplitMix64;
 pub use step::{Batch, Prediction, StepLosses, Trainer};
 pub use unet::{Model, ModelOutput};

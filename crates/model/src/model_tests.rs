@@ -23,6 +23,21 @@ fn tiny() -> ModelConfig {
     ModelConfig::tiny(N_ROT, N_CONTENTS, N_STYLES)
 }
 
+/// A trainer with the stand-in skeleton that the geometric terms need.
+fn new_trainer(config: &ModelConfig, device: &Device, seed: u64) -> Trainer {
+    let mut trainer = Trainer::new(config, device, seed);
+    trainer.body = Some(crate::geometric::Body::chain(config.n_rot));
+    trainer
+}
+
+/// `tiny` with a randomly initialised output layer: the presets' zero-initialised one predicts
+/// the same 0 for any input and label until trained.
+fn random_output() -> ModelConfig {
+    let mut config = tiny();
+    config.net.linear_output = false;
+    config
+}
+
 fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
     Tensor::from_ints(v, device)
 }
@@ -76,7 +91,7 @@ fn every_preset_and_variant_runs_forward() {
             let model = Model::new(&config, &device);
             let x = Tensor::<3>::zeros([1, config.diffused_channels(), 32], &device);
             let out = model.forward(x, ints(&[999], &device), ints(&[10], &device), ints(&[17], &device));
-            assert_eq!(out.eps.dims(), [1, config.diffused_channels(), 32], "{name} {variant:?}");
+            assert_eq!(out.pred.dims(), [1, config.diffused_channels(), 32], "{name} {variant:?}");
             assert_eq!(out.root.is_some(), variant == Variant::Full);
             if config.terms.disc {
                 let d = Discriminator::new(&config, &device);
@@ -95,7 +110,7 @@ fn output_shapes_at_training_and_longer_lengths() {
     for frames in [32, 64, 8] {
         let x = Tensor::<3>::random([3, N_ROT, frames], Distribution::Normal(0.0, 1.0), &device);
         let out = model.forward(x, ints(&[0, 500, 999], &device), ints(&[0, 1, 3], &device), ints(&[4, 0, 2], &device));
-        assert_eq!(out.eps.dims(), [3, N_ROT, frames]);
+        assert_eq!(out.pred.dims(), [3, N_ROT, frames]);
         assert_eq!(out.root.unwrap().dims(), [3, 4, frames]);
         let contacts = out.contacts.unwrap();
         assert_eq!(contacts.dims(), [3, 4, frames]);
@@ -115,7 +130,7 @@ fn baselines_diffuse_root_and_contacts_and_have_no_heads() {
         let model = seeded_model(&config, 1, &device);
         let x = Tensor::<3>::zeros([2, N_ROT + 8, 32], &device);
         let out = model.forward(x, ints(&[3, 4], &device), ints(&[0, 1], &device), ints(&[2, 3], &device));
-        assert_eq!(out.eps.dims(), [2, N_ROT + 8, 32]);
+        assert_eq!(out.pred.dims(), [2, N_ROT + 8, 32]);
         assert!(out.root.is_none() && out.contacts.is_none());
     }
     let full = Model::new(&tiny(), &device).num_params();
@@ -138,51 +153,54 @@ fn refuses_lengths_the_u_net_cannot_halve() {
 fn one_hot_style_weights_equal_the_index_and_blends_differ() {
     let _rng = rng_lock();
     let device = autodiff();
-    let model = seeded_model(&tiny(), 2, &device);
+    let model = seeded_model(&random_output(), 2, &device);
     let x = Tensor::<3>::random([2, N_ROT, 16], Distribution::Normal(0.0, 1.0), &device);
     let t = ints(&[10, 700], &device);
     let content = ints(&[1, 2], &device);
     let by_index = model.forward(x.clone(), t.clone(), content.clone(), ints(&[3, 4], &device));
     let weights = one_hot(ints(&[3, 4], &device), N_STYLES + 1);
     let by_weights = model.forward_with_style_weights(x.clone(), t.clone(), content.clone(), weights);
-    assert_close(&floats(by_index.eps.clone()), &floats(by_weights.eps), 1e-5);
+    assert_close(&floats(by_index.pred.clone()), &floats(by_weights.pred), 1e-5);
     assert_close(&floats(by_index.root.unwrap()), &floats(by_weights.root.unwrap()), 1e-5);
     let blend = Tensor::<2>::from_floats([[0.0, 0.5, 0.0, 0.5, 0.0], [0.0, 0.5, 0.0, 0.5, 0.0]], &device);
     let mixed = model.forward_with_style_weights(x, t, content, blend);
-    let diff: f32 = floats(mixed.eps).iter().zip(floats(by_index.eps)).map(|(a, b)| (a - b).abs()).sum();
+    let diff: f32 = floats(mixed.pred).iter().zip(floats(by_index.pred)).map(|(a, b)| (a - b).abs()).sum();
     assert!(diff > 1e-3);
 }
 
+/// The network sees (x_t, t, labels) only: the same weights give the same output whatever the
+/// diffusion makes of it.
 #[test]
-fn the_noise_skip_adds_the_linear_denoiser_to_the_same_network() {
+fn the_network_output_does_not_depend_on_the_diffusion() {
     let _rng = rng_lock();
     let device = autodiff();
-    let mut with = tiny();
-    with.net.noise_skip = true;
-    let mut without = tiny();
-    without.net.noise_skip = false;
-    // The skip has no parameters, so the same seed gives the same weights.
-    let (a, b) = (seeded_model(&with, 9, &device), seeded_model(&without, 9, &device));
+    let x0_model = tiny();
+    let eps_model = tiny().with_prediction(crate::config::PredictionTarget::Eps);
+    let (a, b) = (seeded_model(&x0_model, 9, &device), seeded_model(&eps_model, 9, &device));
     let x = Tensor::<3>::random([2, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
     let labels = |v: &[i64]| ints(v, &device);
-    let t = [3usize, 900];
-    let out = |m: &Model| floats(m.forward(x.clone(), labels(&[3, 900]), labels(&[0, 1]), labels(&[2, 3])).eps);
-    let (ea, eb, xs) = (out(&a), out(&b), floats(x.clone()));
-    let schedule = crate::diffusion::Schedule::new(&with.diffusion);
-    let per_sample = N_ROT * 32;
-    for (i, ((ya, yb), xv)) in ea.iter().zip(&eb).zip(&xs).enumerate() {
-        let coef = (1.0 - schedule.alpha_bars()[t[i / per_sample]]).sqrt() as f32;
-        assert!((ya - yb - coef * xv).abs() < 1e-4, "element {i}: {ya} - {yb} vs {coef} * {xv}");
-    }
+    let out = |m: &Model| floats(m.forward(x.clone(), labels(&[3, 900]), labels(&[0, 1]), labels(&[2, 3])).pred);
+    assert_eq!(out(&a), out(&b));
+}
+
+/// The zero-initialised linear output predicts exactly 0 (the data mean, for x0) before training.
+#[test]
+fn the_linear_output_starts_at_zero() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let model = seeded_model(&tiny(), 4, &device);
+    let x = Tensor::<3>::random([2, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
+    let out = model.forward(x, ints(&[3, 900], &device), ints(&[0, 1], &device), ints(&[2, 3], &device));
+    assert!(floats(out.pred).iter().all(|&v| v == 0.0));
 }
 
 #[test]
 fn seeded_init_is_deterministic() {
     let _rng = rng_lock();
     let device = autodiff();
-    let a = Trainer::new(&tiny(), &device, 7);
-    let b = Trainer::new(&tiny(), &device, 7);
-    let c = Trainer::new(&tiny(), &device, 8);
+    let a = new_trainer(&tiny(), &device, 7);
+    let b = new_trainer(&tiny(), &device, 7);
+    let c = new_trainer(&tiny(), &device, 8);
     assert!(values(&a.model) == values(&b.model), "same seed, different model init");
     let disc = |t: &Trainer| values(t.disc.as_ref().unwrap());
     assert!(disc(&a) == disc(&b), "same seed, different discriminator init");
@@ -195,7 +213,7 @@ fn the_disc_step_leaves_the_generator_unchanged_and_vice_versa() {
     let _rng = rng_lock();
     let device = autodiff();
     let config = tiny();
-    let mut trainer = Trainer::new(&config, &device, 3);
+    let mut trainer = new_trainer(&config, &device, 3);
     let batch = batch(&config, 4, 32, 11, &device);
     let prediction = trainer.predict(&batch, &batch.content, &batch.style);
     let model_before = params(&trainer.model);
@@ -225,7 +243,7 @@ fn the_disc_loss_sends_no_gradient_to_the_generator() {
     let _rng = rng_lock();
     let device = autodiff();
     let config = tiny();
-    let trainer = Trainer::new(&config, &device, 3);
+    let trainer = new_trainer(&config, &device, 3);
     let batch = batch(&config, 2, 32, 1, &device);
     let prediction = trainer.predict(&batch, &batch.content, &batch.style);
     let disc = trainer.disc.as_ref().unwrap();
@@ -257,7 +275,7 @@ fn batches_that_do_not_fit_the_config_are_refused() {
     let device = autodiff();
     let full = tiny();
     let ddpm = tiny().with_variant(Variant::Ddpm);
-    let trainer = Trainer::new(&ddpm, &device, 1);
+    let trainer = new_trainer(&ddpm, &device, 1);
     // ε drawn for the full model's 12 diffused channels, not the baseline's 20.
     let b = batch(&full, 4, 32, 1, &device);
     trainer.predict(&b, &b.content, &b.style);
@@ -265,7 +283,7 @@ fn batches_that_do_not_fit_the_config_are_refused() {
 
 fn losses_with(config: &ModelConfig) -> StepLosses {
     let device = autodiff();
-    let mut trainer = Trainer::new(config, &device, 5);
+    let mut trainer = new_trainer(config, &device, 5);
     let batch = batch(config, 4, 32, 9, &device);
     trainer.step(&batch, &mut SplitMix64::new(1))
 }
@@ -277,7 +295,10 @@ fn assert_total(l: &StepLosses, config: &ModelConfig) {
         + w.root as f32 * l.root
         + w.vel as f32 * l.vel
         + w.acc as f32 * l.acc
-        + w.adv as f32 * l.adv;
+        + w.adv as f32 * l.adv
+        + w.position as f32 * l.position
+        + w.joint_velocity as f32 * l.joint_velocity
+        + w.foot_velocity as f32 * l.foot_velocity;
     assert!((sum - l.total).abs() <= 1e-4 * sum.abs().max(1.0), "{l:?}");
 }
 
@@ -294,6 +315,9 @@ fn full_model_computes_every_term() {
         ("acc", l.acc),
         ("adv", l.adv),
         ("disc", l.disc),
+        ("position", l.position),
+        ("joint_velocity", l.joint_velocity),
+        ("foot_velocity", l.foot_velocity),
     ] {
         assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
     }
@@ -322,9 +346,15 @@ fn ablation_switches_zero_their_terms() {
     assert_total(&l, &config);
 
     let mut config = tiny();
+    config.terms.geometric = false;
+    let l = losses_with(&config);
+    assert!(l.position == 0.0 && l.joint_velocity == 0.0 && l.foot_velocity == 0.0 && l.vel > 0.0, "{l:?}");
+    assert_total(&l, &config);
+
+    let mut config = tiny();
     config.terms.disc = false;
     let device = autodiff();
-    assert!(Trainer::new(&config, &device, 1).disc.is_none());
+    assert!(new_trainer(&config, &device, 1).disc.is_none());
     let l = losses_with(&config);
     assert!(l.adv == 0.0 && l.disc == 0.0 && l.vel > 0.0, "{l:?}");
     assert_total(&l, &config);
@@ -342,16 +372,40 @@ fn baselines_train_their_own_terms_only() {
     let config = tiny().with_variant(Variant::Findlay);
     let l = losses_with(&config);
     assert!(l.noise > 0.0 && l.adv > 0.0 && l.disc > 0.0, "{l:?}");
-    assert!(l.foot == 0.0 && l.root == 0.0 && l.vel == 0.0 && l.acc == 0.0, "{l:?}");
+    assert!(l.foot == 0.0 && l.root == 0.0 && l.vel == 0.0 && l.acc == 0.0 && l.position == 0.0, "{l:?}");
     assert_total(&l, &config);
+}
+
+/// Min-SNR-γ on x0: the denoising term is Σ w_b L_b / Σ w_b with w_b = min(SNR_t, γ); uniform
+/// gives the plain mean. Checked against the per-sample x0 errors of the same forward pass.
+#[test]
+fn the_denoising_weighting_is_the_normalised_min_snr_mean() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let mut config = tiny();
+    config.terms = crate::config::Terms { foot: false, root: false, physical: false, disc: false, geometric: false };
+    let trainer = new_trainer(&config, &device, 5);
+    let mut b = batch(&config, 4, 32, 9, &device);
+    b.t = vec![0, 100, 500, 999];
+    let p = trainer.predict(&b, &b.content, &b.style);
+    let per = floats(crate::losses::per_sample_mse(p.target_hat.clone(), p.target.clone()));
+    let w: Vec<f32> = b.t.iter().map(|&t| trainer.diffusion.snr(t).min(5.0) as f32).collect();
+    let want = per.iter().zip(&w).map(|(l, w)| l * w).sum::<f32>() / w.iter().sum::<f32>();
+    let mut trainer = trainer;
+    let l = trainer.generator_step(p, &b);
+    assert!((l.noise - want).abs() < 1e-5 * want.max(1.0), "{} vs {want}", l.noise);
+    assert!((w[0] - 5.0).abs() < 1e-6 && w[3] < 1e-3);
 }
 
 #[test]
 fn alpha_bar_weighting_changes_only_the_weighted_terms() {
     let _rng = rng_lock();
-    let mut plain = tiny();
+    // Under ε-prediction x̂0's error grows with t (×1/√ᾱ_t), so the ᾱ_t weighting lowers the
+    // physical terms; under x0-prediction it need not.
+    let eps = tiny().with_prediction(crate::config::PredictionTarget::Eps);
+    let mut plain = eps.clone();
     plain.train.alpha_bar_weighting = false;
-    let mut weighted = tiny();
+    let mut weighted = eps;
     weighted.train.alpha_bar_weighting = true;
     let a = losses_with(&plain);
     let b = losses_with(&weighted);
@@ -383,13 +437,13 @@ fn training_reduces_the_loss_on_a_fixed_batch() {
     let mut config = tiny();
     config.train.lr = 2e-3;
     config.terms.disc = false;
-    let mut trainer = Trainer::new(&config, &device, 4);
+    let mut trainer = new_trainer(&config, &device, 4);
     let mut fixed = batch(&config, 8, 32, 2, &device);
     fixed.t = vec![5, 50, 100, 150, 200, 250, 300, 350];
     let mut rng = SplitMix64::new(0);
     let first = trainer.step(&fixed, &mut rng);
     let mut last = first;
-    for _ in 0..40 {
+    for _ in 0..80 {
         last = trainer.step(&fixed, &mut rng);
     }
     assert!(last.noise < 0.7 * first.noise, "{first:?} → {last:?}");
@@ -400,7 +454,7 @@ fn training_reduces_the_loss_on_a_fixed_batch() {
 fn probe_loss(model: &Model, x: Tensor<3>, probe: &[Tensor<3>; 3]) -> Tensor<1> {
     let device = x.device();
     let out = model.forward(x, ints(&[20, 600], &device), ints(&[0, 3], &device), ints(&[1, 4], &device));
-    (out.eps * probe[0].clone()).sum()
+    (out.pred * probe[0].clone()).sum()
         + (out.root.unwrap() * probe[1].clone()).sum()
         + (out.contacts.unwrap() * probe[2].clone()).sum()
 }
@@ -514,8 +568,77 @@ fn model_files_round_trip() {
     let (loaded, _) = load_module(&path, other, "ema", &config).unwrap();
     let x = Tensor::<3>::random([1, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
     let run =
-        |m: &Model| floats(m.forward(x.clone(), ints(&[3], &device), ints(&[0], &device), ints(&[1], &device)).eps);
+        |m: &Model| floats(m.forward(x.clone(), ints(&[3], &device), ints(&[0], &device), ints(&[1], &device)).pred);
     assert!(run(&loaded) == run(&model), "loaded model predicts differently");
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// One flipped byte anywhere (weights or header) is refused, with the reason.
+#[test]
+fn damaged_model_files_are_refused() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny();
+    let model = seeded_model(&config, 1, &device);
+    let path = temp_path("damaged.smm");
+    save_model(&path, &model, "ema", &config, serde_json::json!({ "step": 3 })).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
+    // A byte in the middle of the weights, then a digit of the step in the header.
+    let step_digit = bytes[..newline].windows(8).position(|w| w == b"\"step\":3").unwrap() + 7;
+    for at in [newline + (bytes.len() - newline) / 2, step_digit] {
+        let mut damaged = bytes.clone();
+        damaged[at] ^= if at > newline { 0x10 } else { b'3' ^ b'4' };
+        std::fs::write(&path, &damaged).unwrap();
+        let e = load_model(&path, "ema", &device).unwrap_err().to_string();
+        assert!(e.contains("damaged: the contents' checksum is"), "byte {at}: {e}");
+    }
+    // Cut short.
+    std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
+    assert!(load_model(&path, "ema", &device).unwrap_err().to_string().contains("damaged"));
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// A version 1 file (no checksum, the noise skip in the network, no prediction target) loads as
+/// the ε-model with the skip that it is; a version this build does not know is refused.
+#[test]
+fn version_one_model_files_load_as_eps_models() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let mut config = tiny().with_prediction(crate::config::PredictionTarget::Eps);
+    config.net.linear_output = false;
+    config.findlay_net.linear_output = false;
+    let model = seeded_model(&config, 1, &device);
+    let path = temp_path("version-one.smm");
+    save_model(&path, &model, "ema", &config, serde_json::json!({})).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
+    header["version"] = 1.into();
+    header.as_object_mut().unwrap().remove("checksum");
+    for net in ["net", "findlay_net"] {
+        let net = header["config"][net].as_object_mut().unwrap();
+        net.remove("linear_output");
+        net.insert("noise_skip".into(), true.into());
+    }
+    let diffusion = header["config"]["diffusion"].as_object_mut().unwrap();
+    for field in ["schedule", "prediction", "noise_skip"] {
+        diffusion.remove(field);
+    }
+    let mut old = serde_json::to_vec(&header).unwrap();
+    old.push(b'\n');
+    old.extend_from_slice(&bytes[newline + 1..]);
+    std::fs::write(&path, &old).unwrap();
+    let (loaded, header) = load_model(&path, "ema", &device).unwrap();
+    assert_eq!(header.version, 1);
+    assert_eq!(header.config, config);
+    assert!(params(&loaded) == params(&model), "loaded weights differ");
+    let mut future = old.clone();
+    let at = future.windows(11).position(|w| w == b"\"version\":1").unwrap();
+    future[at + 10] = b'9';
+    std::fs::write(&path, &future).unwrap();
+    let e = load_model(&path, "ema", &device).unwrap_err().to_string();
+    assert!(e.contains("format version 9, this build reads versions 1 to 2"), "{e}");
     std::fs::remove_file(&path).unwrap();
 }
 

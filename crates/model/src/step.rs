@@ -2,7 +2,7 @@
 //! generator step, each with its own Adam.
 //!
 //! Order within a step ([`Trainer::step`]): condition dropout → noise the clean clip → one
-//! generator forward and x̂0 ([`Trainer::predict`]) → if the discriminator is on, D learns real
+//! generator forward, read by the diffusion as its target and as x̂0 ([`Trainer::predict`]) → if the discriminator is on, D learns real
 //! vs the *detached* fake and takes its Adam step ([`Trainer::disc_step`]) → the generator's
 //! terms, L_adv scored by the updated D, one backward of the weighted sum of which only the
 //! generator's gradients are applied, EMA update ([`Trainer::generator_step`]).
@@ -10,10 +10,11 @@
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 
-use crate::config::ModelConfig;
-use crate::diffusion::Schedule;
+use crate::config::{DenoiseWeighting, ModelConfig};
+use crate::diffusion::Diffusion;
 use crate::discriminator::Discriminator;
 use crate::ema::{init_params, Ema};
+use crate::geometric::{geometric_losses, Body};
 use crate::losses::{
     acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse, velocity_loss,
 };
@@ -94,6 +95,15 @@ pub struct StepLosses {
     pub adv: f32,
     /// The discriminator's own LSGAN loss (before its step).
     pub disc: f32,
+    /// Joint positions through forward kinematics (m²).
+    #[serde(default)]
+    pub position: f32,
+    /// Joint velocities (m² per frame²).
+    #[serde(default)]
+    pub joint_velocity: f32,
+    /// Foot velocity under the data's contacts (m² per frame²).
+    #[serde(default)]
+    pub foot_velocity: f32,
     /// The weighted sum the generator minimised.
     pub total: f32,
 }
@@ -101,7 +111,7 @@ pub struct StepLosses {
 /// The model, the discriminator, both optimisers and the EMA: what a training run updates.
 pub struct Trainer {
     pub config: ModelConfig,
-    pub schedule: Schedule,
+    pub diffusion: Diffusion,
     pub model: Model,
     /// `None` when the discriminator is switched off.
     pub disc: Option<Discriminator>,
@@ -110,6 +120,8 @@ pub struct Trainer {
     pub ema: Ema<Model>,
     /// Steps taken so far.
     pub steps: u64,
+    /// The skeleton for the geometric terms; they need it when `config.terms.geometric` is on.
+    pub body: Option<Body>,
 }
 
 /// Adam with the config's β1, β2 and ε (burn's default ε of 1e-5 is never used).
@@ -137,13 +149,14 @@ impl Trainer {
         });
         Self {
             config: config.clone(),
-            schedule: Schedule::new(&config.diffusion),
+            diffusion: Diffusion::new(&config.diffusion),
             ema: Ema::new(&model, config.train.ema_decay),
             model,
             opt_disc: disc.as_ref().map(|_| adam(config)),
             disc,
             opt_model: adam(config),
             steps: 0,
+            body: None,
         }
     }
 
@@ -171,9 +184,11 @@ impl Trainer {
         } else {
             Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone() * 2.0 - 1.0], 1)
         };
-        let x_t = self.schedule.q_sample(clean, batch.eps.clone(), &batch.t);
+        let x_t = self.diffusion.q_sample(clean.clone(), batch.eps.clone(), &batch.t);
         let output = self.model.forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
-        let x0_hat = self.schedule.predict_x0(x_t, output.eps.clone(), &batch.t);
+        let target_hat = self.diffusion.predicted_target(&x_t, output.pred.clone(), &batch.t);
+        let target = self.diffusion.target(clean, batch.eps.clone(), &batch.t);
+        let (x0_hat, _) = self.diffusion.interpret(x_t, output.pred.clone(), &batch.t);
         let fake = match (&output.root, &output.contacts) {
             (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
             // Baselines: the diffused tensor already holds root and ±1 contacts.
@@ -183,7 +198,7 @@ impl Trainer {
                 Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
             }
         };
-        Prediction { output, x0_hat, fake }
+        Prediction { output, target_hat, target, x0_hat, fake }
     }
 
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
@@ -205,14 +220,22 @@ impl Trainer {
     pub fn generator_step(&mut self, prediction: Prediction, batch: &Batch) -> StepLosses {
         let cfg = &self.config;
         let w = &cfg.weights;
-        let Prediction { output, x0_hat, fake } = prediction;
+        let Prediction { output, target_hat, target, x0_hat, fake } = prediction;
         let rot_hat = x0_hat.narrow(1, 0, cfg.n_rot);
-        let weights =
-            cfg.train.alpha_bar_weighting.then(|| self.schedule.alpha_bar_tensor(&batch.t, &batch.x0.device()));
+        let device = batch.x0.device();
+        let weights = cfg.train.alpha_bar_weighting.then(|| self.diffusion.alpha_bar_tensor(&batch.t, &device));
+        let denoise_weights = match cfg.train.denoise_weighting {
+            DenoiseWeighting::Uniform => None,
+            DenoiseWeighting::AlphaBar => Some(self.diffusion.alpha_bar_tensor(&batch.t, &device)),
+            DenoiseWeighting::MinSnr => {
+                let gamma = cfg.train.min_snr_gamma;
+                Some(self.diffusion.per_sample(&batch.t, |t| self.diffusion.min_snr_weight(t, gamma), &device))
+            }
+        };
 
         // Terms are read back together after the backward pass: one device sync per step.
         let mut logged: Vec<(Term, Tensor<1>)> = Vec::new();
-        let l_noise = batch_mean(per_sample_mse(output.eps, batch.eps.clone()), None);
+        let l_noise = batch_mean(per_sample_mse(target_hat, target), denoise_weights);
         logged.push((Term::Noise, l_noise.clone()));
         let mut total = l_noise * w.noise;
 
@@ -221,7 +244,8 @@ impl Trainer {
             logged.push((Term::Foot, l.clone()));
             total = total + l * w.foot;
         }
-        if let (true, Some(root_hat)) = (cfg.terms.root, output.root) {
+        let root_hat = output.root;
+        if let (true, Some(root_hat)) = (cfg.terms.root, root_hat.clone()) {
             let l = batch_mean(per_sample_mse(root_hat, batch.root.clone()), None);
             logged.push((Term::Root, l.clone()));
             total = total + l * w.root;
@@ -229,10 +253,31 @@ impl Trainer {
         if cfg.terms.physical {
             let form = cfg.physical_form;
             let vel = batch_mean(velocity_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
-            let acc = batch_mean(acceleration_loss(rot_hat, batch.x0.clone(), form), weights.clone());
+            let acc = batch_mean(acceleration_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
             logged.push((Term::Vel, vel.clone()));
             logged.push((Term::Acc, acc.clone()));
             total = total + vel * w.vel + acc * w.acc;
+        }
+        if cfg.terms.geometric {
+            let body = self.body.as_ref().expect("the geometric terms need the skeleton (set Trainer::body)");
+            let root_for_feet = root_hat.unwrap_or_else(|| batch.root.clone());
+            let g = geometric_losses(
+                body,
+                rot_hat.clone(),
+                batch.x0.clone(),
+                batch.root.clone(),
+                root_for_feet,
+                batch.contacts.clone(),
+            );
+            for (term, per_sample, weight) in [
+                (Term::Position, g.position, w.position),
+                (Term::JointVelocity, g.velocity, w.joint_velocity),
+                (Term::FootVelocity, g.foot, w.foot_velocity),
+            ] {
+                let l = batch_mean(per_sample, weights.clone());
+                logged.push((term, l.clone()));
+                total = total + l * weight;
+            }
         }
         if let Some(disc) = &self.disc {
             // A copy of D that tracks no weight gradients: L_adv reaches the generator through
@@ -260,6 +305,9 @@ impl Trainer {
                 Term::Vel => &mut losses.vel,
                 Term::Acc => &mut losses.acc,
                 Term::Adv => &mut losses.adv,
+                Term::Position => &mut losses.position,
+                Term::JointVelocity => &mut losses.joint_velocity,
+                Term::FootVelocity => &mut losses.foot_velocity,
                 Term::Total => &mut losses.total,
             } = value;
         }
@@ -276,6 +324,9 @@ enum Term {
     Vel,
     Acc,
     Adv,
+    Position,
+    JointVelocity,
+    FootVelocity,
     Total,
 }
 
@@ -283,6 +334,10 @@ enum Term {
 #[derive(Debug, Clone)]
 pub struct Prediction {
     pub output: ModelOutput,
+    /// The network's prediction read as the diffusion's target (ε̂, x̂0 or v̂; noise skip added).
+    pub target_hat: Tensor<3>,
+    /// What `target_hat` should be: ε, x0 or v of the clean clip.
+    pub target: Tensor<3>,
     /// x̂0 on the diffused channels.
     pub x0_hat: Tensor<3>,
     /// D's input for the generated clip: `[x̂0 rotations; r̂; f̂]`, `[B, n_rot + 8, T]`.

@@ -4,25 +4,27 @@
 //! self-attention on the attended levels) and a stride-2 downsample between levels; the lowest
 //! level's blocks act as the bottleneck. Decoder: per level from the second-lowest up, nearest ×2
 //! upsample + conv, concatenation with the encoder's output at that level, then residual blocks.
-//! Outputs come from the decoder's last features: ε̂ through GN → SiLU → conv, and, for the full
-//! model, the root r̂ and the contact probabilities f̂ (sigmoid) through their own small heads.
+//! Outputs come from the decoder's last features: the diffusion's prediction target (ε, x0 or v;
+//! the network knows nothing of the schedule) through GN → conv (zero-initialised; or GN → SiLU →
+//! conv for older files), and, for the full model, the root r̂ and the contact probabilities f̂
+//! (sigmoid) through their own small heads.
 
-use burn::nn::conv::Conv1d;
-use burn::nn::{GroupNorm, GroupNormConfig};
+use burn::nn::conv::{Conv1d, Conv1dConfig};
+use burn::nn::{GroupNorm, GroupNormConfig, Initializer, PaddingConfig1d};
 use burn::prelude::*;
 use burn::tensor::activation::{sigmoid, silu};
 
 use crate::attention::AttentionBlock;
 use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
 use crate::config::ModelConfig;
-use crate::diffusion::Schedule;
 use crate::embedding::Conditioning;
 
 /// What one forward pass predicts, all `[B, C, T]`.
 #[derive(Debug, Clone)]
 pub struct ModelOutput {
-    /// Predicted noise on the diffused channels (`config.diffused_channels()`).
-    pub eps: Tensor<3>,
+    /// The raw prediction on the diffused channels (`config.diffused_channels()`): what it means
+    /// is the diffusion's choice (`Diffusion::interpret`).
+    pub pred: Tensor<3>,
     /// Normalised root channels r̂ (`n_root`); `None` for the baselines, which have no heads.
     pub root: Option<Tensor<3>>,
     /// Contact probabilities f̂ in (0, 1) (`n_contact`); `None` for the baselines.
@@ -62,9 +64,8 @@ pub struct Model {
     out_conv: Conv1d,
     root_head: Option<Head>,
     contact_head: Option<Head>,
-    /// √(1 − ᾱ_t) per step when the config's `noise_skip` is on (see `NetConfig::noise_skip`).
-    #[module(skip)]
-    noise_skip: Option<Vec<f32>>,
+    /// GN → conv instead of GN → SiLU → conv (`NetConfig::linear_output`).
+    linear_output: bool,
     n_contents: usize,
     n_styles: usize,
     frame_multiple: usize,
@@ -115,13 +116,17 @@ impl Model {
             decoder,
             upsample,
             out_norm: GroupNormConfig::new(net.groups, ch[0]).init(device),
-            out_conv: conv3(ch[0], n_in, device),
+            out_conv: if net.linear_output {
+                Conv1dConfig::new(ch[0], n_in, 3)
+                    .with_padding(PaddingConfig1d::Explicit(1, 1))
+                    .with_initializer(Initializer::Zeros)
+                    .init(device)
+            } else {
+                conv3(ch[0], n_in, device)
+            },
             root_head: head(config.n_root),
             contact_head: head(config.n_contact),
-            noise_skip: net.noise_skip.then(|| {
-                let schedule = Schedule::new(&config.diffusion);
-                schedule.alpha_bars().iter().map(|ab| (1.0 - ab).sqrt() as f32).collect()
-            }),
+            linear_output: net.linear_output,
             n_contents: config.n_contents,
             n_styles: config.n_styles,
             frame_multiple: 1 << (levels - 1),
@@ -137,8 +142,8 @@ impl Model {
         content: Tensor<1, Int>,
         style: Tensor<1, Int>,
     ) -> ModelOutput {
-        let cond = self.cond.forward(t.clone(), content, style);
-        self.forward_cond(x_t, t, cond)
+        let cond = self.cond.forward(t, content, style);
+        self.forward_cond(x_t, cond)
     }
 
     /// Predicts from blended style-table rows (style mixing): `style_weights [B, n_styles + 1]`,
@@ -151,8 +156,8 @@ impl Model {
         style_weights: Tensor<2>,
     ) -> ModelOutput {
         let content_weights = one_hot(content, self.n_contents + 1);
-        let cond = self.cond.forward_weighted(t.clone(), content_weights, style_weights);
-        self.forward_cond(x_t, t, cond)
+        let cond = self.cond.forward_weighted(t, content_weights, style_weights);
+        self.forward_cond(x_t, cond)
     }
 
     /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
@@ -160,18 +165,13 @@ impl Model {
         (self.n_contents + 1, self.n_styles + 1)
     }
 
-    fn forward_cond(&self, x_t: Tensor<3>, t: Tensor<1, Int>, cond: Tensor<2>) -> ModelOutput {
+    fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>) -> ModelOutput {
         let frames = x_t.dims()[2];
         assert!(
             frames.is_multiple_of(self.frame_multiple),
             "clip length {frames} is not a multiple of {}",
             self.frame_multiple
         );
-        let skip = self.noise_skip.as_ref().map(|coef| {
-            let b = x_t.dims()[0];
-            let coef = Tensor::<1>::from_floats(coef.as_slice(), &x_t.device()).select(0, t);
-            x_t.clone() * coef.reshape([b, 1, 1])
-        });
         let mut h = self.input.forward(x_t);
         let mut skips = Vec::with_capacity(self.encoder.len());
         for (l, level) in self.encoder.iter().enumerate() {
@@ -186,13 +186,11 @@ impl Model {
             h = Tensor::cat(vec![up.forward(h), skip], 1);
             h = level.forward(h, &cond);
         }
-        let mut eps = self.out_conv.forward(silu(self.out_norm.forward(h.clone())));
-        if let Some(skip) = skip {
-            eps = eps + skip;
-        }
+        let normed = self.out_norm.forward(h.clone());
+        let pred = self.out_conv.forward(if self.linear_output { normed } else { silu(normed) });
         let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
         let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
-        ModelOutput { eps, root, contacts }
+        ModelOutput { pred, root, contacts }
     }
 }
 

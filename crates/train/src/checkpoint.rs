@@ -2,7 +2,8 @@
 //! bit for bit, in one file written atomically.
 //!
 //! Layout: one JSON header line ([`Header`]: format, version, step, seed, config, the run's data
-//! description and the byte length of each section), then the sections back to back, each in
+//! description, the byte length of each section and the SHA-256 checksum of the contents, as in
+//! model files), then the sections back to back, each in
 //! burn's burnpack format: `model`, `ema`, `opt_model`, and `disc`, `opt_disc` when the
 //! discriminator is on. Parameter ids are stored with the weights, which is what keys Adam's
 //! moments and the EMA to their parameters after loading.
@@ -23,7 +24,7 @@ use crate::info::RunInfo;
 /// The value of the header's `format` field.
 pub const FORMAT: &str = "stylemotion-checkpoint";
 /// Bumped whenever the layout or the meaning of a section changes.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
@@ -39,6 +40,9 @@ pub struct Header {
     pub info: RunInfo,
     /// `(name, byte length)` of each section, in file order.
     pub sections: Vec<(String, u64)>,
+    /// [`io::seal`]'s checksum of this header and the sections (empty until written).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub checksum: String,
 }
 
 /// A checkpoint read from disk, its sections still as bytes.
@@ -75,12 +79,12 @@ pub fn save(path: &Path, trainer: &Trainer, seed: u64, info: &RunInfo) -> Result
         config: trainer.config.clone(),
         info: info.clone(),
         sections: sections.iter().map(|(n, b)| (n.clone(), b.len() as u64)).collect(),
+        checksum: String::new(),
     };
-    let mut bytes = serde_json::to_vec(&header).expect("a header serialises");
+    let body: Vec<u8> = sections.into_iter().flat_map(|(_, b)| b).collect();
+    let mut bytes = io::seal(&serde_json::to_vec(&header).expect("a header serialises"), &body);
     bytes.push(b'\n');
-    for (_, b) in &sections {
-        bytes.extend_from_slice(b);
-    }
+    bytes.extend_from_slice(&body);
     write_atomic(path, &bytes)
 }
 
@@ -102,6 +106,7 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
             return Err(bad(format!("{field} is {theirs}, this build reads {ours}")));
         }
     }
+    io::verify_checksum(&bytes[..split], &bytes[split + 1..]).map_err(bad)?;
     let header: Header = serde_json::from_value(value).map_err(|e| bad(format!("bad header: {e}")))?;
     let mut at = split + 1;
     let mut sections = Vec::new();

@@ -12,6 +12,7 @@
 //! - [`atomic`]: temp file + rename; [`progress`]: the progress bar.
 
 pub mod atomic;
+pub mod body;
 pub mod canvas;
 pub mod checkpoint;
 pub mod draws;

@@ -24,7 +24,7 @@ pub struct Record {
 }
 
 /// The names and values of every loss term, in log order.
-pub fn terms(l: &StepLosses) -> [(&'static str, f32); 8] {
+pub fn terms(l: &StepLosses) -> [(&'static str, f32); 11] {
     [
         ("noise", l.noise),
         ("foot", l.foot),
@@ -33,6 +33,9 @@ pub fn terms(l: &StepLosses) -> [(&'static str, f32); 8] {
         ("acc", l.acc),
         ("adv", l.adv),
         ("disc", l.disc),
+        ("position", l.position),
+        ("joint_velocity", l.joint_velocity),
+        ("foot_velocity", l.foot_velocity),
         ("total", l.total),
     ]
 }

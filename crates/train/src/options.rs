@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use stylemotion_data::PrepareSettings;
-use stylemotion_model::{PhysicalForm, Variant};
+use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
 
 /// A loss term (or group) that `--ablate` switches off (paper Table 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -13,6 +13,8 @@ pub enum Ablation {
     Root,
     Physical,
     Disc,
+    /// The geometric terms through forward kinematics (not a term of the paper).
+    Geometric,
 }
 
 impl Ablation {
@@ -26,7 +28,8 @@ impl Ablation {
                 "root" => Ok(Ablation::Root),
                 "physical" => Ok(Ablation::Physical),
                 "disc" => Ok(Ablation::Disc),
-                other => bail!("unknown ablation `{other}` (expected foot, root, physical or disc)"),
+                "geometric" => Ok(Ablation::Geometric),
+                other => bail!("unknown ablation `{other}` (expected foot, root, physical, disc or geometric)"),
             })
             .collect()
     }
@@ -39,6 +42,13 @@ pub fn parse_physical_form(text: &str) -> Result<PhysicalForm> {
         "matched" => Ok(PhysicalForm::Matched),
         other => bail!("unknown physical-loss form `{other}` (expected literal or matched)"),
     }
+}
+
+/// Parses a closed choice by its config name (`x0`, `cosine`, `min-snr`, …), listing the names
+/// in the error.
+pub fn parse_choice<T: serde::de::DeserializeOwned>(what: &str, text: &str, names: &[&str]) -> Result<T> {
+    serde_json::from_value(serde_json::Value::String(text.to_string()))
+        .map_err(|_| anyhow::anyhow!("unknown {what} `{text}` (expected {})", names.join(", ")))
 }
 
 /// Parses `--baseline`: `ddpm` or `findlay` (paper Table 2).
@@ -69,6 +79,12 @@ pub struct TrainOptions {
     pub physical_form: Option<PhysicalForm>,
     /// Overrides the config's ᾱ_t weighting of the adversarial and physical terms.
     pub alpha_bar_weighting: Option<bool>,
+    /// Overrides the prediction target (with its companions, `ModelConfig::with_prediction`).
+    pub prediction: Option<PredictionTarget>,
+    /// Overrides the β schedule.
+    pub schedule: Option<BetaSchedule>,
+    /// Overrides the denoising term's weighting (after `prediction`).
+    pub denoise_weighting: Option<DenoiseWeighting>,
     /// Overrides the config's batch size.
     pub batch: Option<usize>,
     /// A new run starts from this model file's averaged weights (same network required).
@@ -102,6 +118,9 @@ impl TrainOptions {
             || self.baseline.is_some()
             || self.physical_form.is_some()
             || self.alpha_bar_weighting.is_some()
+            || self.prediction.is_some()
+            || self.schedule.is_some()
+            || self.denoise_weighting.is_some()
             || self.batch.is_some()
     }
 }
@@ -120,5 +139,11 @@ mod tests {
         assert_eq!(parse_physical_form("matched").unwrap(), PhysicalForm::Matched);
         assert!(parse_physical_form("both").unwrap_err().to_string().contains("literal or matched"));
         assert!(parse_baseline("gan").unwrap_err().to_string().contains("ddpm or findlay"));
+        let v: PredictionTarget = parse_choice("prediction target", "v", &["eps", "x0", "v"]).unwrap();
+        assert_eq!(v, PredictionTarget::V);
+        let w: DenoiseWeighting = parse_choice("weighting", "min-snr", &["uniform"]).unwrap();
+        assert_eq!(w, DenoiseWeighting::MinSnr);
+        let e = parse_choice::<BetaSchedule>("schedule", "sigmoid", &["linear", "cosine"]).unwrap_err();
+        assert_eq!(e.to_string(), "unknown schedule `sigmoid` (expected linear, cosine)");
     }
 }

@@ -10,11 +10,12 @@ use crate::metrics::Record;
 const W: usize = 900;
 const H: usize = 500;
 const LEFT: usize = 70;
-const RIGHT: usize = 130;
+const RIGHT: usize = 200;
 const TOP: usize = 20;
 const BOTTOM: usize = 40;
 
-const COLOURS: [Rgb; 8] = [
+/// One colour per term of [`crate::metrics::terms`], in its order (total last, in black).
+const COLOURS: [Rgb; 11] = [
     [31, 119, 180],
     [255, 127, 14],
     [44, 160, 44],
@@ -22,13 +23,17 @@ const COLOURS: [Rgb; 8] = [
     [148, 103, 189],
     [140, 86, 75],
     [227, 119, 194],
+    [127, 127, 127],
+    [188, 189, 34],
+    [23, 190, 207],
     [0, 0, 0],
 ];
 
 /// The loss curve of `records` as PNG bytes (a blank frame when there is nothing to plot).
 pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
     let mut canvas = Canvas::new(W, H);
-    let series: Vec<(&str, Vec<(u64, f64)>)> = ["noise", "foot", "root", "vel", "acc", "adv", "disc", "total"]
+    let names = crate::metrics::terms(&Default::default()).map(|(name, _)| name);
+    let series: Vec<(&str, Vec<(u64, f64)>)> = names
         .iter()
         .enumerate()
         .map(|(i, name)| {
@@ -104,7 +109,7 @@ mod tests {
         assert_eq!((info.width, info.height), (W as u32, H as u32));
         // The first series' colour appears: the noise curve was drawn.
         let has = |c: Rgb| buf.chunks_exact(3).any(|p| p == c);
-        assert!(has(COLOURS[0]) && has(COLOURS[7]));
+        assert!(has(COLOURS[0]) && has(COLOURS[10]));
         assert!(!has(COLOURS[1]), "a term that is off (zero) must not be drawn");
         // Nothing to plot still gives a valid image.
         assert!(plot_losses(&[]).unwrap().starts_with(b"\x89PNG"));

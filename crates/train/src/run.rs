@@ -12,6 +12,7 @@ use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
 use stylemotion_model::{backend, io, Batch, StepLosses, Trainer};
 
 use crate::atomic::{rename, temp_path, write_atomic};
+use crate::body::body_of;
 use crate::checkpoint;
 use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
 use crate::info::RunInfo;
@@ -128,6 +129,7 @@ fn start(
         if let Some(from) = &opts.init_from {
             crate::warm_start::init_from(&mut trainer, from, device)?;
         }
+        trainer.body = Some(body_of(info)?);
         return Ok((trainer, seed));
     }
     if !opts.resume {
@@ -144,7 +146,8 @@ fn start(
     }
     let expected = if opts.shapes_config() { build_config(opts, ds)? } else { h.config.clone() };
     check_fits(&expected, ds)?;
-    let trainer = ckpt.restore(&expected, device).with_context(|| format!("resuming {dir}"))?;
+    let mut trainer = ckpt.restore(&expected, device).with_context(|| format!("resuming {dir}"))?;
+    trainer.body = Some(body_of(info)?);
     Ok((trainer, h.seed))
 }
 

@@ -40,10 +40,20 @@ pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelCo
             Ablation::Root => terms.root = false,
             Ablation::Physical => terms.physical = false,
             Ablation::Disc => terms.disc = false,
+            Ablation::Geometric => terms.geometric = false,
         }
     }
     if let Some(form) = opts.physical_form {
         config.physical_form = form;
+    }
+    if let Some(target) = opts.prediction {
+        config = config.with_prediction(target);
+    }
+    if let Some(schedule) = opts.schedule {
+        config.diffusion.schedule = schedule;
+    }
+    if let Some(weighting) = opts.denoise_weighting {
+        config.train.denoise_weighting = weighting;
     }
     if let Some(on) = opts.alpha_bar_weighting {
         config.train.alpha_bar_weighting = on;

@@ -39,8 +39,15 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
     let (a, b) = (losses(&root.join("full")), losses(&root.join("split")));
     assert_eq!(a.len(), 8);
     assert_eq!(a, b, "resumed losses differ from the uninterrupted run's");
-    // The terms are live: every full-model term is non-zero and the steps differ.
-    assert!(a.iter().all(|(_, t)| t.iter().all(|v| *v != 0.0 && v.is_finite())), "{a:?}");
+    // The terms are live: every full-model term is non-zero and the steps differ. The foot
+    // velocity term is 0 in a batch whose synthetic windows have no foot contact, so it need only
+    // be live in some step (index 9 of `metrics::terms`).
+    let foot_velocity = 9;
+    assert!(
+        a.iter().all(|(_, t)| t.iter().enumerate().all(|(i, v)| (*v != 0.0 || i == foot_velocity) && v.is_finite())),
+        "{a:?}"
+    );
+    assert!(a.iter().any(|(_, t)| t[foot_velocity] > 0.0), "{a:?}");
     assert_ne!(a[0].1, a[1].1);
 
     // Both runs end in the same state.
@@ -52,7 +59,8 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
     // Parameter ids are random per process, so the files differ in ids; the values must not.
     let weights = |run: &str| weights(&RunPaths::new(&root.join(run)).model);
     assert_eq!(weights("full"), weights("split"));
-    let strip = |h: &checkpoint::Header| checkpoint::Header { sections: vec![], ..h.clone() };
+    // The checksum covers the weights' bytes, ids included.
+    let strip = |h: &checkpoint::Header| checkpoint::Header { sections: vec![], checksum: String::new(), ..h.clone() };
     assert_eq!(strip(&ca.header), strip(&cb.header));
     std::fs::remove_dir_all(&root).unwrap();
 }
@@ -114,12 +122,12 @@ fn mismatched_resumes_are_refused_with_the_reason() {
     // A checkpoint from another format version is refused, saying which.
     let ck = RunPaths::new(&root.join("run")).checkpoint;
     let bytes = std::fs::read(&ck).unwrap();
-    let text = String::from_utf8_lossy(&bytes[..200]).replace("\"version\":1", "\"version\":7");
+    let text = String::from_utf8_lossy(&bytes[..200]).replace("\"version\":2", "\"version\":7");
     let mut patched = text.into_bytes();
     patched.extend_from_slice(&bytes[200..]);
     std::fs::write(&ck, patched).unwrap();
     let e = format!("{:#}", train(&options(&root, "run", 4, 2).with_resume()).unwrap_err());
-    assert!(e.contains("version is 7, this build reads 1"), "{e}");
+    assert!(e.contains("version is 7, this build reads 2"), "{e}");
     std::fs::remove_dir_all(&root).unwrap();
 }
 

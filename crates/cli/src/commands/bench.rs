@@ -212,6 +212,7 @@ fn ours_train(config: &ModelConfig, batch: usize, common: &Common) -> Result<Mea
     let total = steps_of(common)?;
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(config, &device, 1);
+    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
     let params = (trainer.model.num_params(), trainer.disc.as_ref().map_or(0, |d| d.num_params()));
     let mut rng = SplitMix64::new(2);
     let mut times = Vec::new();
@@ -237,6 +238,7 @@ fn ours_phases(config: &ModelConfig, batch: usize, common: &Common) -> Result<[f
     let total = steps_of(common)?;
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(config, &device, 1);
+    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
     let mut rng = SplitMix64::new(2);
     let mut phases: [Vec<f64>; 4] = Default::default();
     for i in 0..total {
@@ -287,7 +289,7 @@ fn ours_infer(config: &ModelConfig, batch: usize, common: &Common) -> Result<Mea
         let style = ints((0..batch).map(|_| rng.below(config.n_styles)).collect());
         let start = Instant::now();
         let out = model.forward(x_t, t, content, style);
-        let _ = out.eps.sum().into_scalar::<f32>();
+        let _ = out.pred.sum().into_scalar::<f32>();
         let elapsed = start.elapsed().as_secs_f64() * 1e3;
         if i >= common.warmup {
             times.push(elapsed);

@@ -8,7 +8,7 @@ use anyhow::{bail, Result};
 use burn::prelude::*;
 use clap::{Args, Subcommand};
 use stylemotion_generate::{denoise, Conditions, Method, Noise, Settings};
-use stylemotion_model::{backend, init_params, Model, ModelConfig, Schedule};
+use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
 
 use crate::commands::bench::BenchCommand;
 use crate::table::Table;
@@ -68,7 +68,7 @@ fn sample(args: &SampleBench) -> Result<()> {
     device.seed(0);
     let model = Model::new(&config, &device);
     init_params(&model);
-    let schedule = Schedule::new(&config.diffusion);
+    let diffusion = Diffusion::new(&config.diffusion);
     let (c, t) = (config.diffused_channels(), config.window);
     println!(
         "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
@@ -78,20 +78,20 @@ fn sample(args: &SampleBench) -> Result<()> {
     for &b in &args.batches {
         let cond = Conditions::repeat(0, one_hot(19, 0), b);
         // One untimed DDIM-2 run allocates the buffers for this batch size.
-        warm(&model, &schedule, &cond, c, t, &device);
+        warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
             let settings = Settings { method, guidance: args.guidance, clamp_x0: None };
             let mut noise = Noise::new(1, b);
             let x = noise.next(c, t, &device);
             let clock = Instant::now();
-            let out = denoise(&model, &schedule, x, schedule.steps() - 1, &cond, &settings, &mut noise, None);
+            let out = denoise(&model, &diffusion, x, diffusion.steps() - 1, &cond, &settings, &mut noise, None);
             let _ = out.x0.into_data();
             let s = clock.elapsed().as_secs_f64();
             let name = match method {
                 Method::Ddpm => "DDPM-1000".to_string(),
                 Method::Ddim { steps } => format!("DDIM-{steps}"),
             };
-            let forwards = method.timesteps(schedule.steps() - 1).len();
+            let forwards = method.timesteps(diffusion.steps() - 1).len();
             table.row([
                 name,
                 b.to_string(),
@@ -105,11 +105,11 @@ fn sample(args: &SampleBench) -> Result<()> {
     Ok(())
 }
 
-fn warm(model: &Model, schedule: &Schedule, cond: &Conditions, c: usize, t: usize, device: &Device) {
+fn warm(model: &Model, diffusion: &Diffusion, cond: &Conditions, c: usize, t: usize, device: &Device) {
     let mut noise = Noise::new(0, cond.batch());
     let x = noise.next(c, t, device);
     let settings = Settings { method: Method::Ddim { steps: 2 }, ..Settings::default() };
-    let _ = denoise(model, schedule, x, schedule.steps() - 1, cond, &settings, &mut noise, None).x0.into_data();
+    let _ = denoise(model, diffusion, x, diffusion.steps() - 1, cond, &settings, &mut noise, None).x0.into_data();
 }
 
 fn one_hot(styles: usize, i: usize) -> Vec<f32> {

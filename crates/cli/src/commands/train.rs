@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
-use stylemotion_train::options::{parse_baseline, parse_physical_form};
+use stylemotion_train::options::{parse_baseline, parse_choice, parse_physical_form};
 use stylemotion_train::{train, Ablation, RunPaths, TrainOptions};
 
 #[derive(Args)]
@@ -32,7 +32,7 @@ pub struct TrainArgs {
     /// Seed of the init, the batches, t, the noise and the condition dropout (default 0).
     #[arg(long)]
     seed: Option<u64>,
-    /// Loss terms to switch off, comma-separated: foot, root, physical, disc.
+    /// Loss terms to switch off, comma-separated: foot, root, physical, disc, geometric.
     #[arg(long)]
     ablate: Option<String>,
     /// Train a baseline of paper Table 2 instead: ddpm or findlay.
@@ -46,6 +46,17 @@ pub struct TrainArgs {
     /// config's; the presets' is true). `--alpha-bar-weighting` alone means true.
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     alpha_bar_weighting: Option<bool>,
+    /// What the network predicts: x0 (the presets'), eps (the paper's; with the noise skip and
+    /// uniform weighting) or v.
+    #[arg(long)]
+    prediction: Option<String>,
+    /// β schedule: linear (the paper's, the presets') or cosine.
+    #[arg(long)]
+    schedule: Option<String>,
+    /// Weighting of the denoising term over t: uniform, alpha-bar or min-snr (default: the
+    /// target's; min-snr with γ = 5 for x0 and v, uniform for eps).
+    #[arg(long)]
+    denoise_weighting: Option<String>,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
     #[arg(long, default_value = "flex")]
     device: String,
@@ -75,6 +86,17 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         baseline: args.baseline.as_deref().map(parse_baseline).transpose()?,
         physical_form: args.physical_form.as_deref().map(parse_physical_form).transpose()?,
         alpha_bar_weighting: args.alpha_bar_weighting,
+        prediction: args
+            .prediction
+            .as_deref()
+            .map(|p| parse_choice("prediction target", p, &["eps", "x0", "v"]))
+            .transpose()?,
+        schedule: args.schedule.as_deref().map(|s| parse_choice("schedule", s, &["linear", "cosine"])).transpose()?,
+        denoise_weighting: args
+            .denoise_weighting
+            .as_deref()
+            .map(|w| parse_choice("weighting", w, &["uniform", "alpha-bar", "min-snr"]))
+            .transpose()?,
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,

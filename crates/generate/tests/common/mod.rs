@@ -29,7 +29,7 @@ impl Denoiser for Toy {
         let shift: Vec<f32> =
             cond.content.iter().flat_map(|&k| std::iter::repeat_n(0.1 * (k as f32 + 1.0), c * f)).collect();
         let shift = Tensor::<3>::from_data(TensorData::new(shift, [b, c, f]), &x.device());
-        ModelOutput { eps: x * toy_k(t) as f32 + shift, root: None, contacts: None }
+        ModelOutput { pred: x * toy_k(t) as f32 + shift, root: None, contacts: None }
     }
     fn none_content(&self) -> usize {
         2
@@ -55,7 +55,10 @@ pub fn tiny_loaded(root: &Path) -> Loaded {
     let data = dataset(root);
     let (ds, _) = load_or_prepare(&data, &PrepareSettings::default(), &root.join("cache")).unwrap();
     let info = RunInfo::of(&ds);
-    let config = ModelConfig::tiny(ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
+    let mut config = ModelConfig::tiny(ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
+    // The presets' zero-initialised output predicts the data mean for any input and label; the
+    // older random output layer makes an untrained model whose predictions depend on both.
+    config.net.linear_output = false;
     let device = Device::flex();
     device.seed(3);
     let model = Model::new(&config, &device);

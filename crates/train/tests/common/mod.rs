@@ -34,6 +34,9 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
         baseline: None,
         physical_form: None,
         alpha_bar_weighting: None,
+        prediction: None,
+        schedule: None,
+        denoise_weighting: None,
         batch: Some(4),
         init_from: None,
         steps,
@@ -47,7 +50,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
 }
 
 /// The logged losses of a run folder, without the wall-clock seconds.
-pub fn losses(run: &Path) -> Vec<(u64, [f32; 8])> {
+pub fn losses(run: &Path) -> Vec<(u64, [f32; 11])> {
     stylemotion_train::metrics::read(&run.join("metrics.jsonl"))
         .unwrap()
         .iter()
