@@ -11,13 +11,13 @@ use stylemotion_data::{PreparedDataset, Window};
 use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::{transfer, Clip, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::SplitMix64;
-use stylemotion_motion::postprocess::{postprocess, PostProcess};
+use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
 
 use crate::fid::{frechet_distance, Gaussian};
 use crate::metrics::{
-    accuracy, diversity, edited_motion_metrics, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
-    MULTIMODALITY_PAIRS,
+    accuracy, diversity, dynamics_features, edited_motion_metrics, motion_metrics, multimodality, MeanCi,
+    DIVERSITY_PAIRS, MULTIMODALITY_PAIRS,
 };
 use crate::report::{PerStyle, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
 use crate::sampling::{one_hot_style, sample_labelled};
@@ -109,19 +109,31 @@ fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
     (s / n, j / n)
 }
 
-/// Mean foot-skating ratio and jitter of clips after the default post-processing.
-fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
+/// Mean foot-skating ratio and jitter of clips after the default post-processing (kept where it
+/// does not raise skating, as `sample` writes them), and the post-processed clips themselves.
+fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> ((f64, f64), Vec<Motion>) {
     let th = loaded.info.prepare.encode.contacts;
     let layout = FrameLayout { rotations: loaded.config.n_rot };
     let (mut s, mut j) = (0.0, 0.0);
+    let mut posts = Vec::with_capacity(clips.len());
     for (clip, raw) in clips.iter().zip(motions) {
-        let post = postprocess(raw, &loaded.rig.keys, &clip.contacts(&layout), &PostProcess::default());
+        let rig = &loaded.rig;
+        let contacts = clip.contacts(&layout);
+        let (post, ..) =
+            postprocess_no_worse(raw, &rig.keys, &contacts, &PostProcess::default(), rig.units_per_metre, th);
         let (a, b) = edited_motion_metrics(raw, &post, &loaded.rig, th);
         s += a;
         j += b;
+        posts.push(post);
     }
     let n = motions.len().max(1) as f64;
-    (s / n, j / n)
+    ((s / n, j / n), posts)
+}
+
+/// The Gaussian of the dynamics features of `motions`.
+fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded) -> Gaussian {
+    let features: Vec<f32> = motions.iter().flat_map(|m| dynamics_features(m, &loaded.rig)).collect();
+    Gaussian::of(&features, 3 * loaded.rig.skeleton.len())
 }
 
 /// The per-repeat figures of one set.
@@ -138,6 +150,9 @@ struct Collect {
     post_skating: Vec<f64>,
     post_jitter: Vec<f64>,
     fid_floor_matched: Vec<f64>,
+    fid_dynamics: Vec<f64>,
+    fid_dynamics_matched: Vec<f64>,
+    post_fid_dynamics: Vec<f64>,
 }
 
 impl Collect {
@@ -175,9 +190,13 @@ impl Collect {
             foot_skating: MeanCi::of(self.foot_skating),
             jitter: MeanCi::of(self.jitter),
             fid_floor_label_matched: (!self.fid_floor_matched.is_empty()).then(|| MeanCi::of(self.fid_floor_matched)),
+            fid_dynamics: (!self.fid_dynamics.is_empty()).then(|| MeanCi::of(self.fid_dynamics)),
+            fid_dynamics_label_matched: (!self.fid_dynamics_matched.is_empty())
+                .then(|| MeanCi::of(self.fid_dynamics_matched)),
             post_processed: (!self.post_skating.is_empty()).then(|| PostProcessedMetrics {
                 foot_skating: MeanCi::of(self.post_skating),
                 jitter: MeanCi::of(self.post_jitter),
+                fid_dynamics: (!self.post_fid_dynamics.is_empty()).then(|| MeanCi::of(self.post_fid_dynamics)),
             }),
         }
     }
@@ -231,6 +250,7 @@ pub fn evaluate(
     let rig = &loaded.rig;
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode(&rows_f64(ds.window_frames(w)), rig, Start::default(), fps);
+    let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
     let label_of = |w: Window| {
         let c = &ds.clips[w.clip as usize];
         (c.content, c.style)
@@ -271,6 +291,11 @@ pub fn evaluate(
             .collect();
         let matched = classify(&matched_windows);
         real.fid_floor_matched.push(frechet_distance(&Gaussian::of(&matched.content_features, d), &test_g));
+        let motions_of = |ws: &[Window]| ws.iter().map(|w| window_motion(*w)).collect::<Vec<_>>();
+        real.fid_dynamics
+            .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded), &test_dynamics));
+        real.fid_dynamics_matched
+            .push(frechet_distance(&dynamics_gaussian(&motions_of(&matched_windows), loaded), &test_dynamics));
         let real_fids = (
             frechet_distance(&Gaussian::of(&floor.content_features, d), &test_g),
             frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),
@@ -289,7 +314,9 @@ pub fn evaluate(
         let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
         gen.push(&gen_out, &labels, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
-        let (skating, jitter) = post_processed_means(&clips, &motions, loaded);
+        gen.fid_dynamics.push(frechet_distance(&dynamics_gaussian(&motions, loaded), &test_dynamics));
+        let ((skating, jitter), posts) = post_processed_means(&clips, &motions, loaded);
+        gen.post_fid_dynamics.push(frechet_distance(&dynamics_gaussian(&posts, loaded), &test_dynamics));
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
         gen_hits.add(&gen_out.style, &labels);

@@ -101,6 +101,33 @@ pub fn jitter(positions: &[Vec3], joints: usize, fps: f64) -> f64 {
     sum / ((frames - 3) * joints) as f64 * fps.powi(3)
 }
 
+/// Features that see motion dynamics, for a second FID beside the content classifier's (whose
+/// time-averaged features cannot see jitter or sliding): per joint, the log of the mean speed
+/// (m/s), acceleration (m/s²) and jerk (m/s³) of its world position, `3 × joints` values.
+pub fn dynamics_features(motion: &Motion, rig: &Rig) -> Vec<f32> {
+    let n = rig.skeleton.len();
+    let world = world_positions(motion);
+    let fps = motion.fps();
+    let frames = world.len() / n.max(1);
+    let p = |t: usize, k: usize| world[t * n + k] * (1.0 / rig.units_per_metre);
+    let mut out = Vec::with_capacity(3 * n);
+    for k in 0..n {
+        let mean = |order: usize| {
+            let count = frames.saturating_sub(order).max(1);
+            let sum: f64 = (0..frames.saturating_sub(order))
+                .map(|t| match order {
+                    1 => (p(t + 1, k) - p(t, k)).norm(),
+                    2 => (p(t + 2, k) - p(t + 1, k) * 2.0 + p(t, k)).norm(),
+                    _ => (p(t + 3, k) - p(t + 2, k) * 3.0 + p(t + 1, k) * 3.0 - p(t, k)).norm(),
+                })
+                .sum();
+            sum / count as f64 * fps.powi(order as i32)
+        };
+        out.extend([1, 2, 3].map(|order| (mean(order) + 1e-3).ln() as f32));
+    }
+    out
+}
+
 /// Foot-skating ratio and jitter (m/s³) of one clip on `rig`'s skeleton.
 pub fn motion_metrics(motion: &Motion, rig: &Rig, thresholds: ContactThresholds) -> (f64, f64) {
     let n = rig.skeleton.len();

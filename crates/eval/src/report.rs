@@ -32,6 +32,13 @@ pub struct SetMetrics {
     /// lacks, and so is inflated).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_floor_label_matched: Option<MeanCi>,
+    /// FID on [`crate::metrics::dynamics_features`] against all real test windows (real set: N
+    /// training windows, the floor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fid_dynamics: Option<MeanCi>,
+    /// Real set only: the dynamics FID floor with the test label mix.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fid_dynamics_label_matched: Option<MeanCi>,
     /// Foot skating and jitter of the same clips after the default post-processing (what
     /// `stylemotion sample` writes); generated clips only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -43,6 +50,9 @@ pub struct PostProcessedMetrics {
     /// On the floor levels of the clips before post-processing.
     pub foot_skating: MeanCi,
     pub jitter: MeanCi,
+    /// The dynamics FID of the post-processed clips.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fid_dynamics: Option<MeanCi>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -215,6 +225,20 @@ impl Report {
                 m.show(3)
             ));
         }
+        if let (Some(a), Some(b)) = (&g.fid_dynamics, &r.fid_dynamics) {
+            md.push_str(&format!(
+                "| FID on dynamics features ↓ (real: train windows vs test = floor) | {} | {} |\n",
+                a.show(3),
+                b.show(3)
+            ));
+        }
+        if let (Some(a), Some(b)) = (&g.fid_dynamics, &r.fid_dynamics_label_matched) {
+            md.push_str(&format!(
+                "| FID on dynamics features ↓ (real: matched floor) | {} | {} |\n",
+                a.show(3),
+                b.show(3)
+            ));
+        }
         if let Some(p) = &g.post_processed {
             md.push_str(&format!(
                 "| foot skating after post-processing ↓ | {} | {} |\n| jitter after post-processing (m/s³) → | {} | {} |\n",
@@ -223,6 +247,13 @@ impl Report {
                 p.jitter.show(2),
                 r.jitter.show(2)
             ));
+            if let (Some(a), Some(b)) = (&p.fid_dynamics, &r.fid_dynamics_label_matched) {
+                md.push_str(&format!(
+                    "| FID on dynamics features after post-processing ↓ (real: matched floor) | {} | {} |\n",
+                    a.show(3),
+                    b.show(3)
+                ));
+            }
         }
         if let Some(t) = &self.transfer {
             md.push_str(&format!(

@@ -2,6 +2,7 @@
 //! rotations, then foot clean-up — feet pinned during contact by two-bone IK on each leg, blended
 //! in and out over a few frames at the ends of every contact.
 
+use crate::contacts::{floor_levels, foot_skating_ratio_on_floors, ContactThresholds};
 use crate::filter::gaussian_kernel;
 use crate::geom::{Mat3, Quat, Vec3};
 use crate::kinematics::world_transforms;
@@ -34,6 +35,54 @@ pub fn postprocess(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], set
         out = clean_feet(&out, keys, contacts, settings.blend_frames);
     }
     out
+}
+
+/// Which clean-up [`postprocess_no_worse`] kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kept {
+    /// Smoothing and foot clean-up, as [`postprocess`].
+    Full,
+    /// Foot clean-up on the unsmoothed clip: smoothing had made the feet slide.
+    FeetOnly,
+    /// Nothing: both made the feet slide more than the raw clip.
+    Raw,
+}
+
+/// [`postprocess`], kept only where it does not raise the foot-skating ratio (on the raw clip's
+/// floor levels, with the data's contact thresholds): else the foot clean-up alone, else the
+/// raw clip. Smoothing turns a jittering foot into a sliding one outside the predicted
+/// contacts, and on long clips that can outweigh what the clean-up pins; this guarantees that
+/// the written clip skates no more than the network's output. Returns the clip, what was kept
+/// and the skating ratios (raw, written).
+pub fn postprocess_no_worse(
+    motion: &Motion,
+    keys: &KeyJoints,
+    contacts: &[[f64; 4]],
+    settings: &PostProcess,
+    units_per_metre: f64,
+    thresholds: ContactThresholds,
+) -> (Motion, Kept, f64, f64) {
+    let n = motion.skeleton.len();
+    let raw_positions = world_transforms(motion).1;
+    let floors = floor_levels(&raw_positions, n, &keys.feet);
+    let skating = |m: &Motion| {
+        let positions = world_transforms(m).1;
+        foot_skating_ratio_on_floors(&positions, n, &keys.feet, &floors, m.fps(), units_per_metre, thresholds)
+    };
+    let before = skating(motion);
+    let full = postprocess(motion, keys, contacts, settings);
+    let after = skating(&full);
+    if after <= before {
+        return (full, Kept::Full, before, after);
+    }
+    if settings.foot_cleanup {
+        let feet = clean_feet(motion, keys, contacts, settings.blend_frames);
+        let after = skating(&feet);
+        if after <= before {
+            return (feet, Kept::FeetOnly, before, after);
+        }
+    }
+    (motion.clone(), Kept::Raw, before, before)
 }
 
 /// Each joint's local rotation filtered in the 6-D form and re-orthonormalised; the translations
@@ -221,6 +270,36 @@ mod tests {
         // Smoothing moves a wavy clip, but only a little.
         let d = m.max_rotation_difference(&s);
         assert!(d > 1e-4 && d < 0.2, "{d}");
+    }
+
+    /// Whatever the clip and contacts, the kept clean-up skates no more than the raw clip, and
+    /// the ratios it reports are the ones measured on what it returns.
+    #[test]
+    fn postprocess_no_worse_never_raises_skating() {
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let keys = sk.key_joints().unwrap();
+        let th = ContactThresholds::default();
+        let mut kinds = Vec::new();
+        for seed in 0..6 {
+            let m = wavy_motion(&sk, 60, 30.0, seed);
+            let contacts: Vec<[f64; 4]> = (0..60)
+                .map(|f| {
+                    std::array::from_fn(|k| if (f / (4 + k + seed as usize)).is_multiple_of(2) { 0.9 } else { 0.1 })
+                })
+                .collect();
+            let (out, kept, before, after) =
+                postprocess_no_worse(&m, &keys, &contacts, &PostProcess::default(), 100.0, th);
+            assert!(after <= before, "seed {seed}: {before} → {after}");
+            let floors = floor_levels(&world_positions(&m), sk.len(), &keys.feet);
+            let measured =
+                foot_skating_ratio_on_floors(&world_positions(&out), sk.len(), &keys.feet, &floors, 30.0, 100.0, th);
+            assert_eq!(after, measured);
+            if kept == Kept::Raw {
+                assert_eq!(out.rotations, m.rotations);
+            }
+            kinds.push(kept);
+        }
+        assert!(kinds.contains(&Kept::Full), "{kinds:?}");
     }
 
     #[test]

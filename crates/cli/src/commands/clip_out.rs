@@ -8,7 +8,7 @@ use stylemotion_data::representation::FrameLayout;
 use stylemotion_generate::{Clip, Loaded};
 use stylemotion_motion::contacts::{floor_levels, foot_skating_ratio_on_floors};
 use stylemotion_motion::kinematics::world_positions;
-use stylemotion_motion::postprocess::{postprocess, PostProcess};
+use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
 use stylemotion_preview::{write_preview, Scene};
 
@@ -48,20 +48,22 @@ pub fn skating(loaded: &Loaded, motion: &Motion, reference: &Motion) -> f64 {
 pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview: bool) -> Result<Motion> {
     let raw = clip.decode(loaded);
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
-    let before = skating(loaded, &raw, &raw);
-    let motion =
-        if post { postprocess(&raw, &loaded.rig.keys, &contacts, &PostProcess::default()) } else { raw.clone() };
+    let (motion, skate) = if post {
+        let (rig, th) = (&loaded.rig, loaded.info.prepare.encode.contacts);
+        let (motion, kept, before, after) =
+            postprocess_no_worse(&raw, &rig.keys, &contacts, &PostProcess::default(), rig.units_per_metre, th);
+        let note = match kept {
+            Kept::Full => "",
+            Kept::FeetOnly => "; smoothing left out: it made the feet slide",
+            Kept::Raw => "; clean-up left out: it made the feet slide",
+        };
+        (motion, format!("foot skating {:.1} % → {:.1} % after post-processing{note}", 100.0 * before, 100.0 * after))
+    } else {
+        let before = skating(loaded, &raw, &raw);
+        (raw.clone(), format!("foot skating {:.1} % (no post-processing)", 100.0 * before))
+    };
     let bvh = with_suffix(stem, "bvh");
     write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
-    let skate = if post {
-        format!(
-            "foot skating {:.1} % → {:.1} % after post-processing",
-            100.0 * before,
-            100.0 * skating(loaded, &motion, &raw)
-        )
-    } else {
-        format!("foot skating {:.1} % (no post-processing)", 100.0 * before)
-    };
     println!("wrote {} ({} frames at {} fps; {skate})", bvh.display(), motion.frames(), motion.fps());
     if preview {
         let gif = with_suffix(stem, "gif");
