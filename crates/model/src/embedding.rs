@@ -60,6 +60,19 @@ impl Conditioning {
         self.combine(t, c, s)
     }
 
+    /// The same conditioning over another label vocabulary: new row `i` of each table is old row
+    /// `rows[i]` (the last entry is the new "none" row). Used to warm-start a model on a dataset
+    /// that gained (or lost) labels.
+    pub fn remap_labels(self, content_rows: &[usize], style_rows: &[usize]) -> Self {
+        let remap = |table: Embedding, rows: &[usize]| {
+            let device = table.weight.device();
+            let rows: Vec<i64> = rows.iter().map(|&r| r as i64).collect();
+            let weight = table.weight.val().select(0, Tensor::<1, Int>::from_ints(rows.as_slice(), &device)).detach();
+            Embedding { weight: burn::module::Param::from_tensor(weight) }
+        };
+        Self { content: remap(self.content, content_rows), style: remap(self.style, style_rows), ..self }
+    }
+
     fn combine(&self, t: Tensor<1, Int>, content: Tensor<2>, style: Tensor<2>) -> Tensor<2> {
         let time = timestep_features(t, self.time_embed_dim);
         let time = self.time_out.forward(silu(self.time_in.forward(time)));

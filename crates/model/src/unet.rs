@@ -160,6 +160,19 @@ impl Model {
         self.forward_cond(x_t, cond)
     }
 
+    /// The same network over another label vocabulary: new content `i` starts from old row
+    /// `content_rows[i]`, and likewise for styles; each list ends with the row the new "none"
+    /// takes (normally the old "none"). Everything but the two label tables is kept.
+    pub fn remap_labels(self, content_rows: &[usize], style_rows: &[usize]) -> Self {
+        assert!(!content_rows.is_empty() && !style_rows.is_empty(), "each vocabulary keeps its none row");
+        Self {
+            n_contents: content_rows.len() - 1,
+            n_styles: style_rows.len() - 1,
+            cond: self.cond.remap_labels(content_rows, style_rows),
+            ..self
+        }
+    }
+
     /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
     pub fn label_rows(&self) -> (usize, usize) {
         (self.n_contents + 1, self.n_styles + 1)

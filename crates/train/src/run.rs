@@ -127,7 +127,17 @@ fn start(
         let seed = opts.seed.unwrap_or(0);
         let mut trainer = Trainer::new(&build_config(opts, ds)?, device, seed);
         if let Some(from) = &opts.init_from {
-            crate::warm_start::init_from(&mut trainer, from, device)?;
+            let carry = crate::warm_start::init_from(&mut trainer, from, info, device)?;
+            for (what, labels) in [
+                ("new contents start from the none row", &carry.new_contents),
+                ("new styles start from the none row", &carry.new_styles),
+                ("contents of the file this run lacks, dropped", &carry.dropped_contents),
+                ("styles of the file this run lacks, dropped", &carry.dropped_styles),
+            ] {
+                if !labels.is_empty() {
+                    eprintln!("--init-from {}: {what}: {}", from.display(), labels.join(", "));
+                }
+            }
         }
         trainer.body = Some(body_of(info)?);
         return Ok((trainer, seed));

@@ -1,6 +1,9 @@
 //! `--init-from`: start a new run from another model file's weights (e.g. to change the losses
-//! after a first stage). The network must be the same; losses, terms and optimiser settings may
-//! differ. Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
+//! after a first stage, or to continue on a dataset that gained labels). The network must be the
+//! same apart from its label tables; losses, terms and optimiser settings may differ. Labels are
+//! matched by name: a label both runs know keeps its embedding row, a new label starts from the
+//! "none" row (the model's unconditional behaviour) and a label the new run lacks is dropped.
+//! Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
 
 use std::path::Path;
 
@@ -8,9 +11,23 @@ use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_model::{io, Ema, ModelConfig, Trainer};
 
+use crate::info::RunInfo;
+
+/// How the label tables were carried over by [`init_from`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LabelCarry {
+    /// Labels of the new run that start from the "none" row.
+    pub new_contents: Vec<String>,
+    pub new_styles: Vec<String>,
+    /// Labels of the file that the new run does not have.
+    pub dropped_contents: Vec<String>,
+    pub dropped_styles: Vec<String>,
+}
+
 /// Replaces the trainer's network (and its EMA) by the weights of `path` (a `model.smm`, whose
-/// averaged weights are loaded), refusing a file whose network differs from `trainer.config`'s.
-pub fn init_from(trainer: &mut Trainer, path: &Path, device: &Device) -> Result<()> {
+/// averaged weights are loaded), with its label rows matched by name to `info`'s vocabulary;
+/// refuses a file whose network differs otherwise from `trainer.config`'s.
+pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &Device) -> Result<LabelCarry> {
     let header = io::read_header(path).with_context(|| format!("--init-from {}", path.display()))?;
     let differences = network_differences(&trainer.config, &header.config);
     if !differences.is_empty() {
@@ -20,15 +37,37 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, device: &Device) -> Result<
             differences.join("\n  ")
         );
     }
+    let theirs: RunInfo = header
+        .extra
+        .get("info")
+        .cloned()
+        .map(serde_json::from_value)
+        .transpose()
+        .with_context(|| format!("--init-from {}: bad `info` in the header", path.display()))?
+        .with_context(|| format!("--init-from {}: the file has no label vocabulary", path.display()))?;
     let (model, _) =
         io::load_model(path, &header.kind, device).with_context(|| format!("loading {}", path.display()))?;
+    let (content_rows, new_contents, dropped_contents) = carry(&info.contents, &theirs.contents);
+    let (style_rows, new_styles, dropped_styles) = carry(&info.styles, &theirs.styles);
+    let model = model.remap_labels(&content_rows, &style_rows);
     trainer.ema = Ema::new(&model, trainer.config.train.ema_decay);
     trainer.model = model;
-    Ok(())
+    Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles })
+}
+
+/// For each of `ours` (then "none"), the row of `theirs` it starts from: the same name, else
+/// their "none" row. Also the labels that are new, and those of `theirs` that are dropped.
+fn carry(ours: &[String], theirs: &[String]) -> (Vec<usize>, Vec<String>, Vec<String>) {
+    let none = theirs.len();
+    let mut rows: Vec<usize> = ours.iter().map(|l| theirs.iter().position(|t| t == l).unwrap_or(none)).collect();
+    rows.push(none);
+    let new = ours.iter().filter(|l| !theirs.contains(l)).cloned().collect();
+    let dropped = theirs.iter().filter(|t| !ours.contains(t)).cloned().collect();
+    (rows, new, dropped)
 }
 
 /// The differences between two configs in what shapes the network and the diffusion process,
-/// ignoring the losses, terms and training settings.
+/// ignoring the losses, terms and training settings, and the label counts (carried by name).
 pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String> {
     let mut comparable = file.clone();
     comparable.weights = ours.weights.clone();
@@ -36,6 +75,8 @@ pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String
     comparable.physical_form = ours.physical_form;
     comparable.train = ours.train.clone();
     comparable.disc = ours.disc.clone();
+    comparable.n_contents = ours.n_contents;
+    comparable.n_styles = ours.n_styles;
     ours.diff(&comparable)
 }
 
@@ -44,15 +85,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn losses_may_differ_but_the_network_may_not() {
+    fn losses_and_label_counts_may_differ_but_the_network_may_not() {
         let a = ModelConfig::tiny(12, 3, 4);
         let mut b = a.clone();
         b.terms.disc = false;
         b.train.lr = 1e-3;
         b.physical_form = stylemotion_model::PhysicalForm::Matched;
+        b.n_contents = 5;
         assert!(network_differences(&a, &b).is_empty());
         b.net.base_channels = 32;
         let d = network_differences(&a, &b);
         assert!(d.iter().any(|line| line.contains("base_channels")), "{d:?}");
+    }
+
+    #[test]
+    fn labels_are_carried_by_name() {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let theirs = names(&["walk", "run", "kick"]);
+        let ours = names(&["run", "walk", "wave", "raise"]);
+        let (rows, new, dropped) = carry(&ours, &theirs);
+        // run ← 1, walk ← 0, wave and raise ← their none (3), our none ← their none.
+        assert_eq!(rows, vec![1, 0, 3, 3, 3]);
+        assert_eq!(new, names(&["wave", "raise"]));
+        assert_eq!(dropped, names(&["kick"]));
     }
 }

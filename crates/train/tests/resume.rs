@@ -155,3 +155,43 @@ fn a_warm_started_run_begins_at_the_other_runs_weights() {
     assert!(max_diff(&second("warm", true), &reference) < 2e-3);
     assert!(max_diff(&second("cold", false), &reference) > 0.05);
 }
+
+/// `--init-from` onto a dataset with one more content: the shared labels keep their embedding
+/// rows (matched by name, whatever their index), the new one starts from the "none" row, and the
+/// rest of the network is carried over.
+#[test]
+fn a_warm_start_grows_the_label_tables_by_name() {
+    let root = temp_dir("grow");
+    dataset(&root);
+    train(&options(&root, "first", 2, 2)).unwrap();
+    let grown = root.join("grown-data");
+    let labels =
+        [("walk", "proud"), ("walk", "old"), ("run", "old"), ("jump", "proud"), ("run", "proud"), ("jump", "old")];
+    stylemotion_motion::synthetic::write_labelled_folder(&grown, &labels, 80).unwrap();
+    let mut o = options(&root, "second", 1, 1);
+    o.data = grown;
+    o.init_from = Some(RunPaths::new(&root.join("first")).model);
+    o.ablate = vec![stylemotion_train::Ablation::Disc];
+    train(&o).unwrap();
+
+    let contents = |run: &str| -> Vec<String> {
+        let h = io::read_header(&RunPaths::new(&root.join(run)).model).unwrap();
+        h.extra["info"]["contents"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect()
+    };
+    let (old, new) = (contents("first"), contents("second"));
+    assert_eq!((old.len(), new.len()), (2, 3), "{old:?} {new:?}");
+    let (a, b) =
+        (weights(&RunPaths::new(&root.join("first")).model), weights(&RunPaths::new(&root.join("second")).model));
+    // Conditioning comes first: time_in (weight, bias), time_out (weight, bias), then the content table.
+    let dim = a[4].len() / (old.len() + 1);
+    let row = |w: &[f32], i: usize| w[i * dim..(i + 1) * dim].to_vec();
+    let close = |x: &[f32], y: &[f32]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 2e-3);
+    for (i, label) in new.iter().enumerate() {
+        let from = old.iter().position(|l| l == label).unwrap_or(old.len());
+        assert!(close(&row(&b[4], i), &row(&a[4], from)), "{label}: not carried from row {from}");
+    }
+    assert!(close(&row(&b[4], new.len()), &row(&a[4], old.len())), "the none row");
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).skip(6).all(|(x, y)| close(x, y)), "the rest of the network is carried over");
+    std::fs::remove_dir_all(&root).unwrap();
+}
