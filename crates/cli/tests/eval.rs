@@ -108,6 +108,20 @@ fn classifiers_and_eval_end_to_end() {
     assert_eq!(t["content_accuracy"], t["input_content_accuracy"]);
     assert_eq!(t["root_distance_m"]["mean"].as_f64().unwrap(), 0.0);
 
+    // A folder with fewer labels than the model and the classifiers: the shared ones are scored,
+    // the others named.
+    let walks: Vec<(&str, &str)> = [("walk", "proud"), ("walk", "old")].iter().cycle().take(10).copied().collect();
+    write_labelled_folder(&d.join("walks"), &walks, 64).unwrap();
+    let fewer = ok(&run(
+        &d,
+        &["eval", "--model", &model, "--data", &s("walks"), "--classifiers", &cls, "-n", "8", "--repeats", "1"],
+    ));
+    assert!(fewer.contains("left out: content run"), "{fewer}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("run/eval/report.json")).unwrap()).unwrap();
+    assert_eq!(report["labels_left_out"], serde_json::json!(["content run"]));
+    assert!(report["generated"]["content_accuracy"]["mean"].as_f64().unwrap().is_finite());
+
     let e = failed(&run(&d, &["eval", "--model", &model, "--data", &data, "--classifiers", &s("nowhere")]));
     assert!(e.contains("nowhere/classifiers.json"), "{e}");
     let e = failed(&run(&d, &["eval", "--model", &s("nowhere"), "--data", &data, "--classifiers", &cls]));

@@ -22,6 +22,7 @@ use crate::metrics::{
 use crate::report::{PerStyle, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
 use crate::sampling::{one_hot_style, sample_labelled};
 use crate::store::{Classifiers, Outputs};
+use crate::vocab::SharedLabels;
 
 /// What to evaluate and how much.
 #[derive(Clone, Debug)]
@@ -53,29 +54,26 @@ impl Default for EvalSettings {
     }
 }
 
-/// Refuses classifiers, model and dataset that do not share labels and representation.
-pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &PreparedDataset) -> Result<()> {
+/// The labels classifiers, model and dataset share (matched by name); refuses them when they
+/// share no label, or differ in representation.
+pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &PreparedDataset) -> Result<SharedLabels> {
     let m = &classifiers.meta;
     let (model, cls) = (loaded.path.display(), "the classifiers");
-    if loaded.info.contents != m.contents || loaded.info.styles != m.styles {
-        bail!(
-            "{model} and {cls} have different labels (model contents {:?}, styles {:?}; classifiers {:?}, {:?})",
-            loaded.info.contents,
-            loaded.info.styles,
-            m.contents,
-            m.styles
-        );
+    if ds.frame_layout != m.frame_layout {
+        bail!("{}: the dataset's skeleton differs from the one {cls} were trained on", ds.source.display());
     }
-    if ds.contents != m.contents || ds.styles != m.styles || ds.frame_layout != m.frame_layout {
-        bail!("{}: the dataset's labels or skeleton differ from those {cls} were trained on", ds.source.display());
-    }
+    let shared = SharedLabels::new(
+        (&ds.contents, &ds.styles),
+        (&loaded.info.contents, &loaded.info.styles),
+        (&m.contents, &m.styles),
+    )?;
     if loaded.config.n_rot != m.frame_layout.rotations {
         bail!("{model}: {} rotation channels, {cls} expect {}", loaded.config.n_rot, m.frame_layout.rotations);
     }
     if loaded.config.window != ds.settings.window {
         bail!("{model}: {}-frame windows, the dataset has {}", loaded.config.window, ds.settings.window);
     }
-    Ok(())
+    Ok(shared)
 }
 
 /// `n` distinct indices below `len` when `n ≤ len`, else `n` drawn with replacement.
@@ -231,12 +229,20 @@ pub fn evaluate(
     settings: &EvalSettings,
     log: &mut dyn FnMut(&str),
 ) -> Result<Report> {
-    check_compatible(loaded, classifiers, ds)?;
+    let shared = check_compatible(loaded, classifiers, ds)?;
+    if !shared.left_out().is_empty() {
+        log(&format!("scoring the labels all three share; left out: {}", shared.left_out().join(", ")));
+    }
     if settings.n < 2 || settings.repeats == 0 {
         bail!("--n must be at least 2 and --repeats at least 1");
     }
     let clock = Instant::now();
-    let (train, test) = (ds.train_windows(), ds.test_windows());
+    let label_of = |w: Window| {
+        let c = &ds.clips[w.clip as usize];
+        (c.content, c.style)
+    };
+    let kept = |ws: Vec<Window>| -> Vec<Window> { ws.into_iter().filter(|w| shared.keeps(label_of(*w))).collect() };
+    let (train, test) = (kept(ds.train_windows()), kept(ds.test_windows()));
     if train.len() < 2 || test.len() < 2 {
         bail!("{}: FID needs at least two training and two test windows", ds.source.display());
     }
@@ -251,15 +257,15 @@ pub fn evaluate(
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode(&rows_f64(ds.window_frames(w)), rig, Start::default(), fps);
     let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
-    let label_of = |w: Window| {
-        let c = &ds.clips[w.clip as usize];
-        (c.content, c.style)
-    };
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
     for w in &train {
         train_by_label.entry(label_of(*w)).or_default().push(*w);
     }
-    let n_styles = ds.styles.len();
+    let n_styles = classifiers.meta.styles.len();
+    let for_classifiers = |labels: &[(usize, usize)]| -> Vec<(usize, usize)> {
+        labels.iter().map(|l| shared.to_classifiers(*l)).collect()
+    };
+    let shared_styles = shared.styles();
     let (mut gen, mut real) = (Collect::default(), Collect::default());
     let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
@@ -269,6 +275,8 @@ pub fn evaluate(
         let mut rng = SplitMix64::new(settings.seed.wrapping_mul(1_000_003).wrapping_add(r as u64));
         let picked: Vec<Window> = draw(test.len(), settings.n, &mut rng).into_iter().map(|i| test[i]).collect();
         let labels: Vec<(usize, usize)> = picked.iter().map(|w| label_of(*w)).collect();
+        let scored = for_classifiers(&labels);
+        let model_labels: Vec<(usize, usize)> = labels.iter().map(|l| shared.to_model(*l)).collect();
 
         // Real: the drawn test windows, against all training windows; the floor of FID_test is
         // N drawn training windows against all test windows.
@@ -301,25 +309,25 @@ pub fn evaluate(
             frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),
         );
         let real_motions: Vec<Motion> = picked.iter().map(|w| window_motion(*w)).collect();
-        real.push(&real_out, &labels, n_styles, real_fids, motion_means(&real_motions, loaded), &mut rng);
-        real_hits.add(&real_out.style, &labels);
+        real.push(&real_out, &scored, n_styles, real_fids, motion_means(&real_motions, loaded), &mut rng);
+        real_hits.add(&real_out.style, &scored);
 
         // Generated with the same labels.
         let t = Instant::now();
         let seed = settings.seed.wrapping_mul(7919).wrapping_add(1000 * r as u64);
-        let clips = sample_labelled(loaded, &labels, &settings.sampler, seed, settings.batch)?;
+        let clips = sample_labelled(loaded, &model_labels, &settings.sampler, seed, settings.batch)?;
         sampling_s += t.elapsed().as_secs_f64();
         let gen_out = classifiers.classify(&clips.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
         let g = Gaussian::of(&gen_out.content_features, d);
         let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
-        gen.push(&gen_out, &labels, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
+        gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
         gen.fid_dynamics.push(frechet_distance(&dynamics_gaussian(&motions, loaded), &test_dynamics));
         let ((skating, jitter), posts) = post_processed_means(&clips, &motions, loaded);
         gen.post_fid_dynamics.push(frechet_distance(&dynamics_gaussian(&posts, loaded), &test_dynamics));
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
-        gen_hits.add(&gen_out.style, &labels);
+        gen_hits.add(&gen_out.style, &scored);
         log(&format!(
             "repeat {}/{}: FID test {:.3} (real floor {:.3}), content acc {:.3}, style acc {:.3}",
             r + 1,
@@ -331,7 +339,7 @@ pub fn evaluate(
         ));
 
         // Style transfer: random test windows to a random other style.
-        if settings.transfer_pairs > 0 && n_styles > 1 {
+        if settings.transfer_pairs > 0 && shared_styles.len() > 1 {
             let t = Instant::now();
             let mut pairs = Vec::new();
             let mut outs = Vec::new();
@@ -339,7 +347,8 @@ pub fn evaluate(
             for k in 0..settings.transfer_pairs {
                 let w = test[rng.below(test.len())];
                 let (content, style) = label_of(w);
-                let target = (style + 1 + rng.below(n_styles - 1)) % n_styles;
+                let others: Vec<usize> = shared_styles.iter().copied().filter(|&s| s != style).collect();
+                let target = others[rng.below(others.len())];
                 let motion = window_motion(w);
                 let input = Input {
                     motion: motion.clone(),
@@ -349,7 +358,7 @@ pub fn evaluate(
                 };
                 let req = TransferRequest {
                     content: loaded.config.n_contents,
-                    style_weights: one_hot_style(target, n_styles),
+                    style_weights: one_hot_style(shared.to_model((content, target)).1, loaded.config.n_styles),
                     strength: settings.strength,
                     method: TransferMethod::Sdedit,
                     settings: settings.sampler,
@@ -364,26 +373,27 @@ pub fn evaluate(
                 pairs.push((w, content, style, target));
             }
             let out = classifiers.classify(&outs.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
-            let targets: Vec<usize> = pairs.iter().map(|p| p.3).collect();
-            let contents: Vec<usize> = pairs.iter().map(|p| p.1).collect();
+            let targets: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.3)).1).collect();
+            let contents: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.2)).0).collect();
+            let sources: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.2)).1).collect();
             transfer_sets.0.push(accuracy(&out.style, &targets));
             transfer_sets.1.push(accuracy(&out.content, &contents));
             transfer_sets.2.push(distances.iter().sum::<f64>() / distances.len() as f64);
             let inputs = classify(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
-            input_sets.0.push(accuracy(&inputs.style, &pairs.iter().map(|p| p.2).collect::<Vec<_>>()));
+            input_sets.0.push(accuracy(&inputs.style, &sources));
             input_sets.1.push(accuracy(&inputs.content, &contents));
             transfer_s += t.elapsed().as_secs_f64();
         }
     }
     let per_style = (0..n_styles)
         .map(|s| PerStyle {
-            style: ds.styles[s].clone(),
+            style: classifiers.meta.styles[s].clone(),
             samples: gen_hits.total[s],
             generated: gen_hits.rate(s),
             real: real_hits.rate(s),
         })
         .collect();
-    let transfer = (settings.transfer_pairs > 0 && n_styles > 1).then(|| TransferMetrics {
+    let transfer = (settings.transfer_pairs > 0 && shared_styles.len() > 1).then(|| TransferMetrics {
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
         style_accuracy: MeanCi::of(transfer_sets.0),
@@ -392,7 +402,7 @@ pub fn evaluate(
         input_style_accuracy: MeanCi::of(input_sets.0),
         input_content_accuracy: MeanCi::of(input_sets.1),
     });
-    Ok(Report::new(
+    let mut report = Report::new(
         loaded,
         classifiers,
         ds,
@@ -402,5 +412,7 @@ pub fn evaluate(
         transfer,
         per_style,
         (sampling_s, transfer_s, clock.elapsed().as_secs_f64()),
-    ))
+    );
+    report.labels_left_out = shared.left_out();
+    Ok(report)
 }

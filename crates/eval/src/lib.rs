@@ -19,6 +19,7 @@ pub mod report;
 pub mod sampling;
 pub mod store;
 pub mod training;
+pub mod vocab;
 
 pub use eval::{evaluate, EvalSettings};
 pub use report::Report;

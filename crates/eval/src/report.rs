@@ -119,6 +119,9 @@ pub struct Report {
     pub transfer: Option<TransferMetrics>,
     pub per_style_accuracy: Vec<PerStyle>,
     pub timings: Timings,
+    /// Labels that the dataset, the model or the classifiers lack, and so were not scored.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub labels_left_out: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,6 +176,7 @@ impl Report {
             transfer,
             per_style_accuracy,
             timings: Timings { sampling_s, transfer_s, total_s },
+            labels_left_out: Vec::new(),
         }
     }
 
@@ -203,6 +207,12 @@ impl Report {
             s.diversity_pairs,
             s.multimodality_pairs_per_class,
         );
+        if !self.labels_left_out.is_empty() {
+            md.push_str(&format!(
+                "Scored the labels the dataset, the model and the classifiers share; left out: {}.\n\n",
+                self.labels_left_out.join(", ")
+            ));
+        }
         md.push_str("| metric | generated | real |\n|---|---|---|\n");
         let (g, r) = (&self.generated, &self.real);
         let rows: [(&str, &MeanCi, &MeanCi, usize); 8] = [
