@@ -94,7 +94,7 @@ fn the_built_in_model_samples_from_anywhere() {
     assert!(printed.contains("foot skating"), "{printed}");
     let bvh = out.join("walk_angry_seed0_000.bvh");
     let motion = stylemotion_motion::read_bvh(&bvh).unwrap();
-    assert_eq!(motion.frames, 32);
+    assert_eq!(motion.frames, 96, "three windows by default");
     assert!(out.join("walk_angry_seed0_000.gif").exists());
     let err = failed(&run(&d, &["sample", "--content", "walk", "--style", "sleepy"]));
     assert!(err.contains("sleepy") && err.contains("angry"), "{err}");

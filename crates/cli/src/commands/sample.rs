@@ -27,7 +27,8 @@ pub struct SampleArgs {
     /// Number of samples (one batch).
     #[arg(short = 'n', long, default_value_t = 1)]
     n: usize,
-    /// Frames per clip (default: the model's window); longer clips are stitched from windows.
+    /// Frames per clip (default: three of the model's windows, 96 frames = 3.2 s for the built-in
+    /// model); clips longer than a window are stitched from inpainted windows.
     #[arg(long)]
     frames: Option<usize>,
     /// Frames each later window inpaints from the previous one (default: a quarter window).
@@ -46,6 +47,10 @@ pub struct SampleArgs {
     flags: ClipFlags,
 }
 
+/// A default clip of a few seconds: what a user expects to look at, now that the output is smooth
+/// enough to stitch (docs/sampling.md).
+const DEFAULT_WINDOWS: usize = 3;
+
 pub fn run(args: &SampleArgs) -> Result<()> {
     if args.n == 0 {
         anyhow::bail!("-n must be at least 1");
@@ -63,7 +68,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         content,
         style_weights,
         n: args.n,
-        frames: args.frames.unwrap_or(window),
+        frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
         overlap: args.overlap.unwrap_or(window / 4),
         settings: Settings { method, guidance: args.flags.guidance, clamp_x0: None },
         seed: args.flags.seed,
