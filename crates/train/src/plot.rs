@@ -10,7 +10,7 @@ use crate::metrics::Record;
 const W: usize = 900;
 const H: usize = 500;
 const LEFT: usize = 70;
-const RIGHT: usize = 200;
+const RIGHT: usize = 215;
 const TOP: usize = 20;
 const BOTTOM: usize = 40;
 
@@ -82,7 +82,7 @@ pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
         for d in 0..3 {
             canvas.line((x, legend_y + 6 + d), (x + 20, legend_y + 6 + d), colour);
         }
-        canvas.text(x + 28, legend_y, name, 2, dark);
+        canvas.text(x + 28, legend_y, &name.replace('_', " "), 2, dark);
         legend_y += 22;
     }
     canvas.png("the loss plot")
