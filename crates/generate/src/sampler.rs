@@ -82,6 +82,10 @@ impl Default for Settings {
 pub struct Known {
     pub values: Tensor<3>,
     pub mask: Tensor<3>,
+    /// Whether the result holds the known values exactly on the known frames (inpainting), or the
+    /// model's own last prediction there (for callers that blend it in themselves, as long clips
+    /// cross-fade their window overlaps).
+    pub exact: bool,
 }
 
 impl Known {
@@ -183,7 +187,7 @@ pub fn denoise<D: Denoiser>(
             Method::Ddim { .. } => diffusion.ddim_step(x0, eps, ts.get(i + 1).copied()),
         };
     }
-    if let Some(k) = known {
+    if let Some(k) = known.filter(|k| k.exact) {
         x = k.blend(k.values.clone(), x);
     }
     Denoised { x0: x, root: heads.0, contacts: heads.1 }

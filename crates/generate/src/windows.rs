@@ -1,7 +1,10 @@
 //! Clips of any length from a model trained on fixed windows: windows of the model's length
 //! overlap, and each new window inpaints the frames already made (its overlap) from the previous
-//! ones at every step, so it continues them instead of starting afresh. The root channels of the
-//! new frames are appended, so integrating them runs across window borders.
+//! ones at every step, so it continues them instead of starting afresh. Over the overlap the
+//! result cross-fades linearly from the previous window's frames to the new window's own
+//! prediction (rotations, root channels and contacts alike), so no frame switches from one window
+//! to the other at once: with smooth output, a hard switch shows as a velocity jump at every
+//! border. The root channels are per-frame velocities, so integrating them runs across borders.
 
 use anyhow::{bail, Result};
 use burn::prelude::*;
@@ -52,12 +55,22 @@ fn frames(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
     t.clone().slice([0..b, 0..c, from..to])
 }
 
-fn append(acc: Option<Tensor<3>>, part: Option<Tensor<3>>) -> Option<Tensor<3>> {
-    match (acc, part) {
-        (Some(a), Some(p)) => Some(Tensor::cat(vec![a, p], 2)),
-        (None, p) => p,
-        (a, None) => a,
+/// `acc` (frames made so far) continued by window `part`, which starts at frame `s` and
+/// overlaps the last `overlap` frames of `acc`: over the overlap, frame i of it weighs the new
+/// window by (i + 1) / (overlap + 1).
+fn cross_fade(acc: Option<Tensor<3>>, part: &Tensor<3>, s: usize, overlap: usize) -> Tensor<3> {
+    let [b, c, w] = part.dims();
+    let Some(acc) = acc else { return part.clone() };
+    if overlap == 0 {
+        return Tensor::cat(vec![acc, part.clone()], 2);
     }
+    let device = part.device();
+    let ramp: Vec<f32> = (0..overlap).map(|i| (i + 1) as f32 / (overlap + 1) as f32).collect();
+    let alpha = Tensor::<1>::from_floats(ramp.as_slice(), &device).reshape([1, 1, overlap]).expand([b, c, overlap]);
+    let old = frames(&acc, s, s + overlap);
+    let new = frames(part, 0, overlap);
+    let faded = old.clone() + (new - old) * alpha;
+    Tensor::cat(vec![frames(&acc, 0, s), faded, frames(part, overlap, w)], 2)
 }
 
 /// Runs the plan: `start(frame, noise)` gives each window's initial x and its timestep (pure noise
@@ -83,16 +96,16 @@ pub fn run<D: Denoiser>(
             let k = made - s;
             let values = Tensor::cat(vec![frames(acc, s, made), Tensor::zeros([b, c, w - k], &device)], 2);
             let mask = Tensor::cat(vec![Tensor::ones([b, 1, k], &device), Tensor::zeros([b, 1, w - k], &device)], 2);
-            Known { values, mask }
+            Known { values, mask, exact: false }
         });
         let out = denoise(model, diffusion, x_init, t0, cond, settings, noise, known.as_ref());
-        let new_from = made.saturating_sub(s);
+        let overlap = made.saturating_sub(s);
         if made > 0 {
             borders.push(made);
         }
-        x_acc = append(x_acc, Some(frames(&out.x0, new_from, w)));
-        root_acc = append(root_acc, out.root.map(|r| frames(&r, new_from, w)));
-        contacts_acc = append(contacts_acc, out.contacts.map(|p| frames(&p, new_from, w)));
+        x_acc = Some(cross_fade(x_acc, &out.x0, s, overlap));
+        root_acc = out.root.map(|r| cross_fade(root_acc, &r, s, overlap));
+        contacts_acc = out.contacts.map(|p| cross_fade(contacts_acc, &p, s, overlap));
         made = s + w;
     }
     let cut = |t: Tensor<3>| if made > plan.frames { frames(&t, 0, plan.frames) } else { t };
@@ -107,6 +120,16 @@ pub fn run<D: Denoiser>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_overlap_cross_fades_from_the_old_frames_to_the_new() {
+        let d = Device::flex();
+        let acc = Tensor::<3>::from_data(TensorData::new(vec![1.0f32; 6], [1, 1, 6]), &d);
+        let part = Tensor::<3>::from_data(TensorData::new(vec![4.0f32; 5], [1, 1, 5]), &d);
+        // The new window starts at frame 3: frames 3..6 are the overlap, weights 1/4, 2/4, 3/4.
+        let out = cross_fade(Some(acc), &part, 3, 3).into_data().try_into_vec::<f32>().unwrap();
+        assert_eq!(out, vec![1.0, 1.0, 1.0, 1.75, 2.5, 3.25, 4.0, 4.0]);
+    }
 
     #[test]
     fn plans_cover_the_clip() {

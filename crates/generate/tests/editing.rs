@@ -20,7 +20,7 @@ fn inpainting_keeps_the_known_frames() {
     let (c, d) = (loaded.config.n_rot, &loaded.device);
     let values = Noise::new(1, 1).next(c, 32, d) * 0.5;
     let mask = Tensor::cat(vec![Tensor::<3>::ones([1, 1, 8], d), Tensor::zeros([1, 1, 24], d)], 2);
-    let known = Known { values: values.clone(), mask };
+    let known = Known { values: values.clone(), mask, exact: true };
     let cond = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
     let settings = Settings { method: Method::Ddim { steps: 20 }, ..Settings::default() };
     let x = Noise::new(2, 1).next(c, 32, d);
