@@ -34,22 +34,24 @@ CLASSIFIERS="${CLASSIFIERS:-models/default/classifiers}"
 # name|extra train flags, every loss setting explicit so that the rows do not depend on the presets'
 # defaults. The first ablations and the baselines use the paper's form of the physical loss, as
 # written; the `-abar` ablations repeat them with the ᾱ_t weighting of the adversarial and physical
-# terms.
+# terms. Every row is the paper's ε-prediction (PAPER_FORM below) without stylemotion's geometric
+# terms, so the table stays the paper's even though the presets now predict x0.
+PAPER_FORM="--prediction eps"
 RUNS=(
-  "full|--physical-form literal --alpha-bar-weighting false"
-  "full-matched|--physical-form matched --alpha-bar-weighting false"
-  "full-abar|--physical-form literal --alpha-bar-weighting true"
-  "full-matched-abar|--physical-form matched --alpha-bar-weighting true"
-  "no-foot|--ablate foot --physical-form literal --alpha-bar-weighting false"
-  "no-root|--ablate root --physical-form literal --alpha-bar-weighting false"
-  "no-physical|--ablate physical --physical-form literal --alpha-bar-weighting false"
-  "no-disc|--ablate disc --physical-form literal --alpha-bar-weighting false"
+  "full|--ablate geometric --physical-form literal --alpha-bar-weighting false"
+  "full-matched|--ablate geometric --physical-form matched --alpha-bar-weighting false"
+  "full-abar|--ablate geometric --physical-form literal --alpha-bar-weighting true"
+  "full-matched-abar|--ablate geometric --physical-form matched --alpha-bar-weighting true"
+  "no-foot|--ablate foot,geometric --physical-form literal --alpha-bar-weighting false"
+  "no-root|--ablate root,geometric --physical-form literal --alpha-bar-weighting false"
+  "no-physical|--ablate physical,geometric --physical-form literal --alpha-bar-weighting false"
+  "no-disc|--ablate disc,geometric --physical-form literal --alpha-bar-weighting false"
   "ddpm|--baseline ddpm --physical-form literal --alpha-bar-weighting false"
   "findlay|--baseline findlay --physical-form literal --alpha-bar-weighting false"
-  "no-foot-abar|--ablate foot --physical-form literal --alpha-bar-weighting true"
-  "no-root-abar|--ablate root --physical-form literal --alpha-bar-weighting true"
-  "no-physical-abar|--ablate physical --physical-form literal --alpha-bar-weighting true"
-  "no-disc-abar|--ablate disc --physical-form literal --alpha-bar-weighting true"
+  "no-foot-abar|--ablate foot,geometric --physical-form literal --alpha-bar-weighting true"
+  "no-root-abar|--ablate root,geometric --physical-form literal --alpha-bar-weighting true"
+  "no-physical-abar|--ablate physical,geometric --physical-form literal --alpha-bar-weighting true"
+  "no-disc-abar|--ablate disc,geometric --physical-form literal --alpha-bar-weighting true"
   "findlay-abar|--baseline findlay --physical-form matched --alpha-bar-weighting true"
 )
 
@@ -69,7 +71,7 @@ train_all() {
     start=$(date +%s)
     # shellcheck disable=SC2086 # flags are word lists by design
     "$BIN" train --data "$DATA" --preset "$PRESET" --batch "$BATCH" --seed "$SEED" --steps "$STEPS" \
-      --checkpoint-every 500 --out "$dir" "${resume[@]}" $flags
+      --checkpoint-every 500 --out "$dir" "${resume[@]}" $PAPER_FORM $flags
     echo "$name: $(( $(date +%s) - start )) s" >> "$OUT/train-times.txt"
   done
 }
