@@ -32,6 +32,12 @@ pub struct ClipFlags {
     pub device: String,
 }
 
+/// DDIM steps when `--steps` is not given to `sample` or `transfer` (`None` for ddpm, which takes
+/// every step): 20, chosen by the sampler table of docs/sampling.md.
+pub fn default_ddim_steps(sampler: &str) -> Option<usize> {
+    (sampler == "ddim").then_some(20)
+}
+
 /// Foot-skating ratio of `motion` on the model's skeleton, with the training thresholds, on the
 /// floor levels of `reference` (the clip before post-processing), so that before and after are
 /// measured with the same yardstick.

@@ -35,9 +35,9 @@ pub struct SampleArgs {
     #[arg(long)]
     overlap: Option<usize>,
     /// ddpm (1000 ancestral steps, paper eq. 3) or ddim.
-    #[arg(long, default_value = "ddpm")]
+    #[arg(long, default_value = "ddim")]
     sampler: String,
-    /// DDIM steps (default 50).
+    /// DDIM steps (default 20: within noise of 1000 DDPM steps for the x0 model, docs/sampling.md).
     #[arg(long)]
     steps: Option<usize>,
     /// Output folder.
@@ -58,7 +58,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     if !args.flags.guidance.is_finite() {
         anyhow::bail!("--guidance must be a finite number");
     }
-    let method = Method::parse(&args.sampler, args.steps)?;
+    let method = Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;

@@ -34,9 +34,9 @@ pub struct TransferArgs {
     #[arg(long)]
     content: Option<String>,
     /// Reverse process for SDEdit: ddpm or ddim (inversion always uses DDIM).
-    #[arg(long, default_value = "ddpm")]
+    #[arg(long, default_value = "ddim")]
     sampler: String,
-    /// DDIM steps over the whole schedule's span up to t0 (default 50).
+    /// DDIM steps over the whole schedule's span up to t0 (default 20: within noise of 1000 DDPM steps for the x0 model, docs/sampling.md).
     #[arg(long)]
     steps: Option<usize>,
     /// Frames each later window shares with the previous one, for inputs longer than a window.
@@ -53,7 +53,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     // Refuse a bad strength before loading anything.
     noising_steps(args.strength, 1)?;
     let method = TransferMethod::parse(&args.method)?;
-    let sampler = Method::parse(&args.sampler, args.steps)?;
+    let sampler = Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = match &args.content {
