@@ -58,7 +58,8 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     if !args.flags.guidance.is_finite() {
         anyhow::bail!("--guidance must be a finite number");
     }
-    let method = Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
+    let method =
+        Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;

@@ -53,7 +53,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     // Refuse a bad strength before loading anything.
     noising_steps(args.strength, 1)?;
     let method = TransferMethod::parse(&args.method)?;
-    let sampler = Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
+    let sampler =
+        Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = match &args.content {
