@@ -46,9 +46,10 @@
 //!
 //! With Bandai-Namco sizes (126 rotation channels, 10 contents, 17 styles), parameters of the
 //! denoiser / discriminator: `tiny` 40,182 / 14,417; `cpu` 3,646,982 / 149,825; `paper`
-//! 21,436,934 / 545,409. One full training step at batch 64 of the `cpu` preset takes ~0.9 s on
-//! the project's 2-core machine (release build); the first level is as wide as the rotations it
-//! carries, and every preset adds the noise skip (`NetConfig::noise_skip`, docs/training.md).
+//! 21,436,934 / 545,409. One full training step at batch 64 of the `cpu` preset took ~0.9 s on
+//! the project's 2-core machine (release build, before the geometric terms); the first level is as
+//! wide as the rotations it carries. The presets predict x0 (docs/training.md, "What the network
+//! predicts"); ε-models add the noise skip in the diffusion (`DiffusionConfig::noise_skip`).
 //!
 //! ## Choices made here (where the paper and the design notes are silent)
 //!

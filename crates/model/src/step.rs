@@ -2,9 +2,10 @@
 //! generator step, each with its own Adam.
 //!
 //! Order within a step ([`Trainer::step`]): condition dropout → noise the clean clip → one
-//! generator forward, read by the diffusion as its target and as x̂0 ([`Trainer::predict`]) → if the discriminator is on, D learns real
-//! vs the *detached* fake and takes its Adam step ([`Trainer::disc_step`]) → the generator's
-//! terms, L_adv scored by the updated D, one backward of the weighted sum of which only the
+//! generator forward, read by the diffusion as its target and as x̂0 ([`Trainer::predict`]) → if
+//! the discriminator is on, D learns real vs the *detached* fake and takes its Adam step
+//! ([`Trainer::disc_step`]) → the generator's terms, L_adv scored by the updated D, the geometric
+//! terms through forward kinematics, one backward of the weighted sum of which only the
 //! generator's gradients are applied, EMA update ([`Trainer::generator_step`]).
 
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
