@@ -16,8 +16,8 @@ use stylemotion_motion::Motion;
 
 use crate::fid::{frechet_distance, Gaussian};
 use crate::metrics::{
-    accuracy, diversity, dynamics_features, edited_motion_metrics, motion_metrics, multimodality, MeanCi,
-    DIVERSITY_PAIRS, MULTIMODALITY_PAIRS,
+    accuracy, diversity, dynamics_features, motion_jitter, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
+    MULTIMODALITY_PAIRS,
 };
 use crate::report::{PerStyle, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
 use crate::sampling::{one_hot_style, sample_labelled};
@@ -117,11 +117,12 @@ fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> 
     for (clip, raw) in clips.iter().zip(motions) {
         let rig = &loaded.rig;
         let contacts = clip.contacts(&layout);
-        let (post, ..) =
+        // Its skating ratio is measured on the raw clip's floor levels, so the edit does not move
+        // the yardstick.
+        let (post, _, _, skating) =
             postprocess_no_worse(raw, &rig.keys, &contacts, &PostProcess::default(), rig.units_per_metre, th);
-        let (a, b) = edited_motion_metrics(raw, &post, &loaded.rig, th);
-        s += a;
-        j += b;
+        s += skating;
+        j += motion_jitter(&post, rig);
         posts.push(post);
     }
     let n = motions.len().max(1) as f64;

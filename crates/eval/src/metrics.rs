@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use stylemotion_data::rig::Rig;
 use stylemotion_model::SplitMix64;
-use stylemotion_motion::contacts::{floor_levels, foot_skating_ratio, foot_skating_ratio_on_floors, ContactThresholds};
+use stylemotion_motion::contacts::{foot_skating_ratio, ContactThresholds};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::{Motion, Vec3};
 
@@ -138,24 +138,10 @@ pub fn motion_metrics(motion: &Motion, rig: &Rig, thresholds: ContactThresholds)
     (skating, jitter(&metres, n, fps))
 }
 
-/// [`motion_metrics`] of `edited` (e.g. post-processed), with the foot-skating ratio measured on
-/// the floor levels of `original`, so that the edit does not move the yardstick (see
-/// `foot_skating_ratio_on_floors`).
-pub fn edited_motion_metrics(
-    original: &Motion,
-    edited: &Motion,
-    rig: &Rig,
-    thresholds: ContactThresholds,
-) -> (f64, f64) {
-    let n = rig.skeleton.len();
-    let reference = world_positions(original);
-    let floors = floor_levels(&reference, n, &rig.keys.feet);
-    let world = world_positions(edited);
-    let fps = edited.fps();
-    let skating =
-        foot_skating_ratio_on_floors(&world, n, &rig.keys.feet, &floors, fps, rig.units_per_metre, thresholds);
-    let metres: Vec<Vec3> = world.iter().map(|p| *p * (1.0 / rig.units_per_metre)).collect();
-    (skating, jitter(&metres, n, fps))
+/// Jitter (m/s³) of one clip on `rig`'s skeleton, as [`motion_metrics`] measures it.
+pub fn motion_jitter(motion: &Motion, rig: &Rig) -> f64 {
+    let metres: Vec<Vec3> = world_positions(motion).iter().map(|p| *p * (1.0 / rig.units_per_metre)).collect();
+    jitter(&metres, rig.skeleton.len(), motion.fps())
 }
 
 /// Mean ± 1.96·σ/√R over R repeats (σ with denominator R, as the action-to-motion code).
