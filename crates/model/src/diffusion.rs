@@ -171,6 +171,11 @@ impl Diffusion {
     /// (x̂0, ε̂) from the network's raw output at x_t.
     pub fn interpret(&self, x_t: Tensor<3>, raw: Tensor<3>, t: &[usize]) -> (Tensor<3>, Tensor<3>) {
         let pred = self.predicted_target(&x_t, raw, t);
+        self.from_target(x_t, pred, t)
+    }
+
+    /// (x̂0, ε̂) from a prediction already read as the target ([`Diffusion::predicted_target`]).
+    pub fn from_target(&self, x_t: Tensor<3>, pred: Tensor<3>, t: &[usize]) -> (Tensor<3>, Tensor<3>) {
         match self.prediction {
             PredictionTarget::Eps => (self.x0_from_eps(x_t, pred.clone(), t), pred),
             PredictionTarget::X0 => (pred.clone(), self.eps_from_x0(x_t, pred, t)),

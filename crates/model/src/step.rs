@@ -189,7 +189,7 @@ impl Trainer {
         let output = self.model.forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
         let target_hat = self.diffusion.predicted_target(&x_t, output.pred.clone(), &batch.t);
         let target = self.diffusion.target(clean, batch.eps.clone(), &batch.t);
-        let (x0_hat, _) = self.diffusion.interpret(x_t, output.pred.clone(), &batch.t);
+        let (x0_hat, _) = self.diffusion.from_target(x_t, target_hat.clone(), &batch.t);
         let fake = match (&output.root, &output.contacts) {
             (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
             // Baselines: the diffused tensor already holds root and ±1 contacts.
