@@ -91,6 +91,23 @@ enum DataCommand {
         #[command(flatten)]
         prep: PrepArgs,
     },
+    /// Reference values of the motion metrics on real data (foot skating, jitter, foot sliding,
+    /// penetration, float, and what one real clip keeps of another of its content), per subset
+    /// and split, as a Markdown table (docs/evaluation.md, "Real-data reference").
+    Reference {
+        dir: PathBuf,
+        /// Windows (or window pairs) per set and draw.
+        #[arg(short = 'n', long, default_value_t = 1000)]
+        n: usize,
+        /// Draws with different seeds; figures are mean ± 1.96·σ/√R.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[command(flatten)]
+        prep: PrepArgs,
+    },
 }
 
 /// Settings shared by the verbs that prepare a dataset.
@@ -126,6 +143,9 @@ fn main() -> ExitCode {
         }
         Command::Data(DataCommand::Export { dir, clip, out, prep }) => {
             commands::data::export(&dir, &clip, &out, prep.cache.clone(), &prep.settings())
+        }
+        Command::Data(DataCommand::Reference { dir, n, repeats, json, prep }) => {
+            commands::data::reference(&dir, prep.cache.clone(), &prep.settings(), n, repeats, json.as_deref())
         }
         Command::Train(args) => commands::train::run(&args),
         Command::Sample(args) => commands::sample::run(&args),

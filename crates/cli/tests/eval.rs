@@ -96,6 +96,20 @@ fn classifiers_and_eval_end_to_end() {
     let md = std::fs::read_to_string(d.join("e1/report.md")).unwrap();
     assert!(md.contains("| FID vs test") && md.contains("## Style transfer"), "{md}");
     assert!(md.contains("jitter after post-processing"), "{md}");
+    // Foot sliding for real, generated and post-processed clips, and what transfer keeps beside
+    // its "another clip of the same content" reference, one value per repeat.
+    for feet in [&gen["feet"], &report["real"]["feet"], &gen["post_processed"]["feet"], &report["transfer"]["feet"]] {
+        for m in ["sliding_cm_per_contact", "sliding_contacts", "penetration_cm", "float_cm"] {
+            let values = feet[m]["values"].as_array().unwrap_or_else(|| panic!("{m} missing from {feet}"));
+            assert_eq!(values.len(), 2, "{m}");
+            assert!(values.iter().all(|v| v.as_f64().unwrap() >= 0.0), "{m}: {values:?}");
+        }
+    }
+    for kept in ["kept", "same_content_reference"] {
+        let a = report["transfer"][kept]["contact_agreement"]["mean"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&a), "{kept}: {a}");
+    }
+    assert!(md.contains("| motion kept |") && md.contains("foot sliding per contact"), "{md}");
 
     // Same seed, same report figures; strength 0 returns the inputs, so the restyled clips are
     // classified exactly as the inputs are.
@@ -107,6 +121,9 @@ fn classifiers_and_eval_end_to_end() {
     let t = &zero["transfer"];
     assert_eq!(t["content_accuracy"], t["input_content_accuracy"]);
     assert_eq!(t["root_distance_m"]["mean"].as_f64().unwrap(), 0.0);
+    // ... and keep all of their inputs: the near end of the motion-kept scale.
+    assert_eq!(t["kept"]["contact_agreement"]["mean"].as_f64().unwrap(), 1.0);
+    assert_eq!(t["kept"]["joint_distance_cm"]["mean"].as_f64().unwrap(), 0.0);
 
     // A folder with fewer labels than the model and the classifiers: the shared ones are scored,
     // the others named.

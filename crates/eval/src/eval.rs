@@ -14,7 +14,9 @@ use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
 
+use crate::feet::{row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
+use crate::kept::{kept_between, KeptRepeats};
 use crate::metrics::{
     accuracy, diversity, dynamics_features, motion_jitter, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
     MULTIMODALITY_PAIRS,
@@ -36,6 +38,9 @@ pub struct EvalSettings {
     pub transfer_pairs: usize,
     /// SDEdit strength of the transfer.
     pub strength: f64,
+    /// Condition the restyling on the input's content label (else on `none`, as `transfer`
+    /// does when `--content` is not given).
+    pub transfer_content: bool,
     /// Samples per sampler batch.
     pub batch: usize,
 }
@@ -49,6 +54,7 @@ impl Default for EvalSettings {
             seed: 0,
             transfer_pairs: 100,
             strength: 0.5,
+            transfer_content: false,
             batch: 250,
         }
     }
@@ -152,6 +158,8 @@ struct Collect {
     fid_dynamics: Vec<f64>,
     fid_dynamics_matched: Vec<f64>,
     post_fid_dynamics: Vec<f64>,
+    feet: FootRepeats,
+    post_feet: FootRepeats,
 }
 
 impl Collect {
@@ -190,12 +198,14 @@ impl Collect {
             jitter: MeanCi::of(self.jitter),
             fid_floor_label_matched: (!self.fid_floor_matched.is_empty()).then(|| MeanCi::of(self.fid_floor_matched)),
             fid_dynamics: (!self.fid_dynamics.is_empty()).then(|| MeanCi::of(self.fid_dynamics)),
+            feet: (!self.feet.is_empty()).then(|| self.feet.finish()),
             fid_dynamics_label_matched: (!self.fid_dynamics_matched.is_empty())
                 .then(|| MeanCi::of(self.fid_dynamics_matched)),
             post_processed: (!self.post_skating.is_empty()).then(|| PostProcessedMetrics {
                 foot_skating: MeanCi::of(self.post_skating),
                 jitter: MeanCi::of(self.post_jitter),
                 fid_dynamics: (!self.post_fid_dynamics.is_empty()).then(|| MeanCi::of(self.post_fid_dynamics)),
+                feet: (!self.post_feet.is_empty()).then(|| self.post_feet.finish()),
             }),
         }
     }
@@ -258,6 +268,12 @@ pub fn evaluate(
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode(&rows_f64(ds.window_frames(w)), rig, Start::default(), fps);
     let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
+    let planted = training_planted_heights(ds, rig)?;
+    let layout = ds.frame_layout;
+    let mut test_by_content: std::collections::HashMap<usize, Vec<Window>> = Default::default();
+    for w in &test {
+        test_by_content.entry(label_of(*w).0).or_default().push(*w);
+    }
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
     for w in &train {
         train_by_label.entry(label_of(*w)).or_default().push(*w);
@@ -270,6 +286,8 @@ pub fn evaluate(
     let (mut gen, mut real) = (Collect::default(), Collect::default());
     let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
+    let (mut kept, mut kept_reference, mut transfer_feet) =
+        (KeptRepeats::default(), KeptRepeats::default(), FootRepeats::default());
     let mut input_sets = (Vec::new(), Vec::new());
     let (mut sampling_s, mut transfer_s) = (0.0, 0.0);
     for r in 0..settings.repeats {
@@ -311,6 +329,13 @@ pub fn evaluate(
         );
         let real_motions: Vec<Motion> = picked.iter().map(|w| window_motion(*w)).collect();
         real.push(&real_out, &scored, n_styles, real_fids, motion_means(&real_motions, loaded), &mut rng);
+        let real_contacts: Vec<Vec<[f64; 4]>> =
+            picked.iter().map(|w| row_contacts(ds.window_frames(*w), &layout)).collect();
+        real.feet.push(FootFigures::of(
+            real_motions.iter().zip(real_contacts.iter().map(Vec::as_slice)),
+            rig,
+            &planted,
+        ));
         real_hits.add(&real_out.style, &scored);
 
         // Generated with the same labels.
@@ -325,6 +350,9 @@ pub fn evaluate(
         gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
         gen.fid_dynamics.push(frechet_distance(&dynamics_gaussian(&motions, loaded), &test_dynamics));
         let ((skating, jitter), posts) = post_processed_means(&clips, &motions, loaded);
+        let predicted: Vec<Vec<[f64; 4]>> = clips.iter().map(|c| c.contacts(&layout)).collect();
+        gen.feet.push(FootFigures::of(motions.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
+        gen.post_feet.push(FootFigures::of(posts.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         gen.post_fid_dynamics.push(frechet_distance(&dynamics_gaussian(&posts, loaded), &test_dynamics));
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
@@ -345,6 +373,14 @@ pub fn evaluate(
             let mut pairs = Vec::new();
             let mut outs = Vec::new();
             let mut distances = Vec::new();
+            let th = loaded.info.prepare.encode.contacts;
+            // The "any clip of the same content" end of the scale; its own generator, so that the
+            // pairs drawn are those of reports made before it was added.
+            let mut reference_rng =
+                SplitMix64::new(settings.seed.wrapping_mul(1_000_037).wrapping_add(0x616e_7963 + r as u64));
+            kept.start_repeat();
+            kept_reference.start_repeat();
+            let mut restyled_feet = Vec::new();
             for k in 0..settings.transfer_pairs {
                 let w = test[rng.below(test.len())];
                 let (content, style) = label_of(w);
@@ -357,9 +393,10 @@ pub fn evaluate(
                     frames: ds.settings.window,
                     start: Start::default(),
                 };
+                let model_labels = shared.to_model((content, target));
                 let req = TransferRequest {
-                    content: loaded.config.n_contents,
-                    style_weights: one_hot_style(shared.to_model((content, target)).1, loaded.config.n_styles),
+                    content: if settings.transfer_content { model_labels.0 } else { loaded.config.n_contents },
+                    style_weights: one_hot_style(model_labels.1, loaded.config.n_styles),
                     strength: settings.strength,
                     method: TransferMethod::Sdedit,
                     settings: settings.sampler,
@@ -368,8 +405,16 @@ pub fn evaluate(
                     seed: (seed ^ 0x7472_616E_7366_6572).wrapping_add(k as u64),
                 };
                 let clip = transfer(loaded, &input, &req)?;
-                distances
-                    .push(root_path_distance(&clip.decode(loaded), &motion, rig.keys.pelvis) / rig.units_per_metre);
+                let restyled = clip.decode(loaded);
+                distances.push(root_path_distance(&restyled, &motion, rig.keys.pelvis) / rig.units_per_metre);
+                kept.push(kept_between(&motion, &restyled, rig, th));
+                let others: Vec<Window> =
+                    test_by_content[&content].iter().copied().filter(|o| o.clip != w.clip).collect();
+                if !others.is_empty() {
+                    let other = window_motion(others[reference_rng.below(others.len())]);
+                    kept_reference.push(kept_between(&motion, &other, rig, th));
+                }
+                restyled_feet.push((restyled, clip.contacts(&layout)));
                 outs.push(clip);
                 pairs.push((w, content, style, target));
             }
@@ -383,6 +428,7 @@ pub fn evaluate(
             let inputs = classify(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
             input_sets.0.push(accuracy(&inputs.style, &sources));
             input_sets.1.push(accuracy(&inputs.content, &contents));
+            transfer_feet.push(FootFigures::of(restyled_feet.iter().map(|(m, c)| (m, c.as_slice())), rig, &planted));
             transfer_s += t.elapsed().as_secs_f64();
         }
     }
@@ -397,11 +443,16 @@ pub fn evaluate(
     let transfer = (settings.transfer_pairs > 0 && shared_styles.len() > 1).then(|| TransferMetrics {
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
+        content_conditioned: settings.transfer_content,
+        guidance: settings.sampler.guidance,
         style_accuracy: MeanCi::of(transfer_sets.0),
         content_accuracy: MeanCi::of(transfer_sets.1),
         root_distance_m: MeanCi::of(transfer_sets.2),
         input_style_accuracy: MeanCi::of(input_sets.0),
         input_content_accuracy: MeanCi::of(input_sets.1),
+        kept: Some(kept.finish()),
+        same_content_reference: Some(kept_reference.finish()),
+        feet: Some(transfer_feet.finish()),
     });
     let mut report = Report::new(
         loaded,

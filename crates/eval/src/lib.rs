@@ -5,16 +5,21 @@
 //! - [`fid`]: feature statistics and the Fréchet distance (symmetric eigen-decomposition).
 //! - [`classifier`]: the 1-D conv content and style classifiers; [`input`]: what they see;
 //!   [`training`]: how they are trained; [`store`]: the frozen classifiers on disk or in memory.
-//! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI.
+//! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI;
+//!   [`feet`]: foot sliding, penetration and float of a set; [`kept`]: what restyled clips keep;
+//!   [`reference`]: all of these on real data, per subset and split.
 //! - [`eval`]: the protocol ([`evaluate`]); [`sampling`]: label-per-sample generation;
 //!   [`report`]: `report.json` / `report.md`; [`figure`]: `per_style_accuracy.png`.
 
 pub mod classifier;
 pub mod eval;
+pub mod feet;
 pub mod fid;
 pub mod figure;
 pub mod input;
+pub mod kept;
 pub mod metrics;
+pub mod reference;
 pub mod report;
 pub mod sampling;
 pub mod store;

@@ -9,6 +9,8 @@ use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, Method};
 
 use crate::eval::EvalSettings;
+use crate::feet::FootMetrics;
+use crate::kept::KeptMetrics;
 use crate::metrics::MeanCi;
 use crate::store::Classifiers;
 
@@ -39,6 +41,10 @@ pub struct SetMetrics {
     /// Real set only: the dynamics FID floor with the test label mix.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_dynamics_label_matched: Option<MeanCi>,
+    /// Foot sliding, penetration and float ([`crate::feet`]): contacts from the data's rule for
+    /// real windows, from the contact head for generated clips.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feet: Option<FootMetrics>,
     /// Foot skating and jitter of the same clips after the default post-processing (what
     /// `stylemotion sample` writes); generated clips only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -53,12 +59,19 @@ pub struct PostProcessedMetrics {
     /// The dynamics FID of the post-processed clips.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_dynamics: Option<MeanCi>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feet: Option<FootMetrics>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TransferMetrics {
     pub pairs_per_repeat: usize,
     pub strength: f64,
+    /// Whether the restyling was conditioned on the input's content (else on `none`).
+    #[serde(default)]
+    pub content_conditioned: bool,
+    #[serde(default = "one")]
+    pub guidance: f32,
     /// The style classifier's agreement with the target style.
     pub style_accuracy: MeanCi,
     /// The content classifier's agreement with the input's content.
@@ -68,6 +81,20 @@ pub struct TransferMetrics {
     /// The same classifiers on the unchanged inputs (their own style and content).
     pub input_style_accuracy: MeanCi,
     pub input_content_accuracy: MeanCi,
+    /// What the restyled clips keep of their inputs ([`crate::kept`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept: Option<KeptMetrics>,
+    /// The same between each input and a random other real test clip of its content: the "any
+    /// clip of this content" end of the scale (the input itself is the other end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub same_content_reference: Option<KeptMetrics>,
+    /// Foot figures of the restyled clips (contacts from the contact head).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feet: Option<FootMetrics>,
+}
+
+fn one() -> f32 {
+    1.0
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -128,6 +155,52 @@ pub struct Report {
 pub struct ClassifierAccuracy {
     pub content: f64,
     pub style: f64,
+}
+
+/// Rows of the foot figures, generated (or restyled) beside real.
+fn foot_rows(when: &str, a: &FootMetrics, b: &FootMetrics) -> String {
+    format!(
+        "| foot sliding per contact{when} (cm) ↓ | {} | {} |\n\
+         | contacts sliding > 2.5 cm{when} ↓ | {} | {} |\n\
+         | planted-foot speed{when} (cm/s) ↓ | {} | {} |\n\
+         | foot penetration{when} (cm) ↓ | {} | {} |\n\
+         | planted-foot float{when} (cm) ↓ | {} | {} |\n",
+        a.sliding_cm_per_contact.show(2),
+        b.sliding_cm_per_contact.show(2),
+        a.sliding_contacts.show(3),
+        b.sliding_contacts.show(3),
+        a.sliding_cm_per_s.show(2),
+        b.sliding_cm_per_s.show(2),
+        a.penetration_cm.show(2),
+        b.penetration_cm.show(2),
+        a.float_cm.show(2),
+        b.float_cm.show(2),
+    )
+}
+
+/// What the restyled clips keep of their inputs, between the two ends of the scale.
+fn kept_table(k: &KeptMetrics, other: &KeptMetrics) -> String {
+    let mut md = String::from(
+        "\n| motion kept | restyled | input itself | another real clip of the same content |\n|---|---|---|---|\n",
+    );
+    let rows: [(&str, &MeanCi, &MeanCi, &str, usize); 7] = [
+        ("foot-contact agreement ↑", &k.contact_agreement, &other.contact_agreement, "1", 3),
+        ("gait correlation ↑", &k.gait_correlation, &other.gait_correlation, "1", 3),
+        ("gait lag (frames) ↓", &k.gait_lag_frames, &other.gait_lag_frames, "0", 2),
+        ("root-aligned joint distance (cm) ↓", &k.joint_distance_cm, &other.joint_distance_cm, "0", 2),
+        ("… legs (cm)", &k.legs_cm, &other.legs_cm, "0", 2),
+        ("… arms (cm)", &k.arms_cm, &other.arms_cm, "0", 2),
+        ("… torso and head (cm)", &k.torso_cm, &other.torso_cm, "0", 2),
+    ];
+    for (name, a, b, itself, digits) in rows {
+        md.push_str(&format!("| {name} | {} | {itself} | {} |\n", a.show(digits), b.show(digits)));
+    }
+    md.push_str(&format!(
+        "\nGait figures over the pairs whose clips both alternate their feet: {:.0} % (restyled), {:.0} % (other clip).\n",
+        100.0 * k.gait_pairs,
+        100.0 * other.gait_pairs
+    ));
+    md
 }
 
 impl Report {
@@ -265,15 +338,23 @@ impl Report {
                 ));
             }
         }
+        if let (Some(a), Some(b)) = (&g.feet, &r.feet) {
+            md.push_str(&foot_rows("", a, b));
+        }
+        if let (Some(a), Some(b)) = (g.post_processed.as_ref().and_then(|p| p.feet.as_ref()), &r.feet) {
+            md.push_str(&foot_rows(" after post-processing", a, b));
+        }
         if let Some(t) = &self.transfer {
             md.push_str(&format!(
-                "\n## Style transfer\n\nSDEdit at strength {}, {} real test windows per repeat, \
-                 each to a random other style.\n\n\
+                "\n## Style transfer\n\nSDEdit at strength {}, guidance {}, content {}, {} real test windows \
+                 per repeat, each to a random other style.\n\n\
                  | metric | restyled | input (unchanged) |\n|---|---|---|\n\
                  | style accuracy (vs target; input: vs own style) | {} | {} |\n\
                  | content accuracy (vs input content) | {} | {} |\n\
                  | root path distance to input (m) | {} | 0 |\n",
                 t.strength,
+                t.guidance,
+                if t.content_conditioned { "the input's" } else { "none" },
                 t.pairs_per_repeat,
                 t.style_accuracy.show(3),
                 t.input_style_accuracy.show(3),
@@ -281,6 +362,13 @@ impl Report {
                 t.input_content_accuracy.show(3),
                 t.root_distance_m.show(4),
             ));
+            if let (Some(k), Some(other)) = (&t.kept, &t.same_content_reference) {
+                md.push_str(&kept_table(k, other));
+            }
+            if let (Some(f), Some(real)) = (&t.feet, &r.feet) {
+                md.push_str("\n| foot figure of the restyled clips | restyled | real test windows |\n|---|---|---|\n");
+                md.push_str(&foot_rows("", f, real));
+            }
         }
         md.push_str("\n## Style accuracy per style (all repeats)\n\n");
         md.push_str("| style | samples | generated | real |\n|---|---|---|---|\n");

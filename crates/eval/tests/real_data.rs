@@ -1,7 +1,7 @@
 //! On the real Bandai-Namco data under `$STYLEMOTION_DATA` (skipped, with a message, when unset):
 //! the classifiers trained for one epoch already recognise the real test windows far above
 //! chance, their features are finite, and the real train-vs-test FID floor is finite and far
-//! below the FID of noise windows.
+//! below the FID of noise windows; the foot and motion-kept yardsticks read as real capture should.
 
 use std::path::PathBuf;
 
@@ -46,4 +46,29 @@ fn one_epoch_classifiers_recognise_real_test_windows() {
     let far = fid(&still_out.content_features, &test_out.content_features, test_out.d);
     eprintln!("FID floor {floor:.3}, still windows {far:.3}");
     assert!(floor.is_finite() && floor < far, "{floor} vs {far}");
+}
+
+/// The yardsticks calibrated on real capture: planted feet barely slide (docs/evaluation.md,
+/// "Real-data reference"), and another real clip of the same content keeps far less of a clip
+/// than the clip itself does.
+#[test]
+fn real_feet_barely_slide_and_another_clip_is_the_far_end_of_the_kept_scale() {
+    use stylemotion_eval::reference::{real_reference, ReferenceSettings};
+    let Some(dir) = data_dir("bandai-namco") else { return };
+    let (ds, _) = load_or_prepare(&dir, &PrepareSettings::default(), &default_cache_dir()).unwrap();
+    let reference = real_reference(&ds, &ReferenceSettings { n: 300, repeats: 1, seed: 0 }).unwrap();
+    let all = reference.groups.iter().find(|g| g.group == "all").expect("an `all` row beside the subsets");
+    assert!(reference.groups.iter().any(|g| g.group == "dataset-2"), "{:?}", reference.groups);
+    for split in [&all.train, &all.test] {
+        let feet = &split.as_ref().unwrap().feet;
+        eprintln!("{feet:?}");
+        // Measured: 1.2–1.3 cm per contact (a walk's stance lasts ~0.8 s), 11–13 % over 2.5 cm.
+        assert!(feet.sliding_cm_per_contact.mean < 2.0, "{feet:?}");
+        assert!(feet.sliding_contacts.mean < 0.2, "{feet:?}");
+        assert!(feet.penetration_cm.mean < 0.5 && feet.float_cm.mean < 1.0, "{feet:?}");
+    }
+    let other = all.test_vs_test.as_ref().unwrap();
+    eprintln!("{other:?}");
+    assert!(other.contact_agreement.mean < 0.85 && other.joint_distance_cm.mean > 5.0, "{other:?}");
+    assert!(other.gait_correlation.mean.abs() < 0.3, "{other:?}");
 }

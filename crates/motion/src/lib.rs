@@ -4,11 +4,13 @@
 pub mod bvh;
 pub mod contacts;
 pub mod filter;
+pub mod foot_sliding;
 pub mod geom;
 pub mod kinematics;
 pub mod linalg;
 pub mod mirror;
 pub mod motion;
+pub mod motion_kept;
 pub mod postprocess;
 pub mod resample;
 pub mod skeleton;

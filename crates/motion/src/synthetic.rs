@@ -93,6 +93,26 @@ pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> M
     m
 }
 
+/// A pendulum walk on [`humanoid`] at 30 fps: the root moves along +Z at 1.6 m/s while the
+/// legs swing in opposite phase (0.3 rad, one stride per second), so that each foot is slow
+/// near the middle of its stance and fast in its swing: contacts alternate between the feet.
+pub fn walking_clip(frames: usize) -> Motion {
+    let skeleton = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let n = skeleton.len();
+    let leg = |name: &str| skeleton.joints.iter().position(|j| j.name == name).expect("humanoid leg");
+    let (left, right) = (leg("LeftUpLeg"), leg("RightUpLeg"));
+    let fps = 30.0;
+    let mut m = Motion::rest(&skeleton, frames, 1.0 / fps);
+    for f in 0..frames {
+        let t = f as f64 / fps;
+        let swing = 0.3 * (std::f64::consts::TAU * t).sin();
+        m.rotations[f * n + left] = Quat::from_axis_angle(Vec3::X, swing);
+        m.rotations[f * n + right] = Quat::from_axis_angle(Vec3::X, -swing);
+        m.translations[f * n] = Vec3::new(0.0, 90.0, 160.0 * t);
+    }
+    m
+}
+
 /// Writes a labelled dataset folder into `dir`: one wavy clip of `frames` frames at 30 fps per
 /// (content, style) pair, named `clip{i}.bvh`, and the `labels.csv` that lists them.
 pub fn write_labelled_folder(dir: &Path, labels: &[(&str, &str)], frames: usize) -> std::io::Result<()> {

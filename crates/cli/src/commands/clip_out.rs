@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_generate::{Clip, Loaded};
 use stylemotion_motion::contacts::{floor_levels, foot_skating_ratio_on_floors};
+use stylemotion_motion::foot_sliding::{foot_sliding, FootSliding};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
@@ -50,6 +51,28 @@ pub fn skating(loaded: &Loaded, motion: &Motion, reference: &Motion) -> f64 {
     foot_skating_ratio_on_floors(&world_positions(motion), n, feet, &floors, motion.fps(), rig.units_per_metre, th)
 }
 
+/// Sliding of `motion`'s planted feet, with the contact head's contacts.
+fn sliding(loaded: &Loaded, motion: &Motion, contacts: &[[f64; 4]]) -> FootSliding {
+    let rig = &loaded.rig;
+    foot_sliding(
+        &world_positions(motion),
+        rig.skeleton.len(),
+        &rig.keys.feet,
+        contacts,
+        motion.fps(),
+        rig.units_per_metre,
+    )
+}
+
+fn show_sliding(s: &FootSliding) -> String {
+    format!(
+        "{:.1} cm per contact, {} of {} contacts slide > 2.5 cm",
+        s.cm_per_contact(),
+        s.sliding_contacts,
+        s.contacts
+    )
+}
+
 /// Writes `stem.bvh` (and `stem.gif` unless `preview` is false); returns the written motion.
 pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview: bool) -> Result<Motion> {
     let raw = clip.decode(loaded);
@@ -71,6 +94,13 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
     let bvh = with_suffix(stem, "bvh");
     write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
     println!("wrote {} ({} frames at {} fps; {skate})", bvh.display(), motion.frames(), motion.fps());
+    let raw_sliding = show_sliding(&sliding(loaded, &raw, &contacts));
+    if post {
+        let written = show_sliding(&sliding(loaded, &motion, &contacts));
+        println!("  planted feet: {raw_sliding}; after post-processing {written}");
+    } else {
+        println!("  planted feet: {raw_sliding}");
+    }
     if preview {
         let gif = with_suffix(stem, "gif");
         let flags = contacts.iter().map(|c| c.iter().map(|&p| p > 0.5).collect()).collect();

@@ -1,4 +1,4 @@
-//! `stylemotion data inspect`, `data check` and `data export`.
+//! `stylemotion data inspect`, `data check`, `data export` and `data reference`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -269,5 +269,26 @@ pub fn check(dir: &Path, settings: &PrepareSettings, max_error_mm: f64, all: boo
         bail!("{} of {} clips failed the check", failures.len(), list.clips.len() + list.problems.len());
     }
     println!("All {} clips pass.", ok.len());
+    Ok(())
+}
+
+/// Prints the real-data reference of the motion metrics ([`stylemotion_eval::reference`]).
+pub fn reference(
+    dir: &Path,
+    cache: Option<PathBuf>,
+    settings: &PrepareSettings,
+    n: usize,
+    repeats: usize,
+    json: Option<&Path>,
+) -> Result<()> {
+    use stylemotion_eval::reference::{real_reference, ReferenceSettings};
+    let (ds, _) =
+        load_or_prepare(dir, settings, &cache.unwrap_or_else(default_cache_dir)).map_err(anyhow::Error::msg)?;
+    let reference = real_reference(&ds, &ReferenceSettings { n, repeats, ..ReferenceSettings::default() })?;
+    print!("{}", reference.markdown());
+    if let Some(path) = json {
+        std::fs::write(path, serde_json::to_vec_pretty(&reference)?)
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+    }
     Ok(())
 }

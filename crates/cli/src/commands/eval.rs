@@ -47,6 +47,10 @@ pub struct EvalArgs {
     /// SDEdit strength of the style transfer.
     #[arg(long, default_value_t = EvalSettings::default().strength)]
     strength: f64,
+    /// Condition the style transfer on each input's content label (default: content `none`, as
+    /// `transfer` without `--content`).
+    #[arg(long)]
+    transfer_content: bool,
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -79,6 +83,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         seed: args.seed,
         transfer_pairs: args.transfer,
         strength: args.strength,
+        transfer_content: args.transfer_content,
         ..EvalSettings::default()
     };
     let out = args.out.clone().unwrap_or_else(|| match &args.model {

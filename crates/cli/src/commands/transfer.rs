@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
 use stylemotion_generate::{transfer, Input, Method, Settings, TransferMethod, TransferRequest};
@@ -91,5 +92,19 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
+    let kept = kept_between(&input.motion, &motion, &loaded.rig, loaded.info.prepare.encode.contacts);
+    let gait = match (kept.gait_correlation, kept.gait_lag_frames) {
+        (Some(r), Some(lag)) => format!("gait correlation {r:.2} (best lag {lag} frames)"),
+        _ => "no alternating gait in both clips".into(),
+    };
+    println!(
+        "kept of the input: foot contacts agree in {:.0} % of frames, {gait}, root-aligned joint distance {:.1} cm \
+         (legs {:.1}, arms {:.1}, torso {:.1})",
+        100.0 * kept.contact_agreement,
+        100.0 * kept.joint_distance_m,
+        100.0 * kept.part_distance_m[0],
+        100.0 * kept.part_distance_m[1],
+        100.0 * kept.part_distance_m[2]
+    );
     Ok(())
 }
