@@ -38,6 +38,8 @@ pub struct EvalSettings {
     pub transfer_pairs: usize,
     /// SDEdit strength of the transfer.
     pub strength: f64,
+    /// SDEdit, or DDIB inversion under each input's own labels (from the dataset).
+    pub transfer_method: TransferMethod,
     /// Condition the restyling on the input's content label (else on `none`, as `transfer`
     /// does when `--content` is not given).
     pub transfer_content: bool,
@@ -50,10 +52,16 @@ impl Default for EvalSettings {
         Self {
             n: 1000,
             repeats: 5,
-            sampler: Settings { method: Method::Ddim { steps: 50 }, guidance: 1.0, clamp_x0: None },
+            sampler: Settings {
+                method: Method::Ddim { steps: 50 },
+                guidance: 1.0,
+                style_guidance: None,
+                clamp_x0: None,
+            },
             seed: 0,
             transfer_pairs: 100,
             strength: 0.5,
+            transfer_method: TransferMethod::Sdedit,
             transfer_content: false,
             batch: 250,
         }
@@ -398,7 +406,11 @@ pub fn evaluate(
                     content: if settings.transfer_content { model_labels.0 } else { loaded.config.n_contents },
                     style_weights: one_hot_style(model_labels.1, loaded.config.n_styles),
                     strength: settings.strength,
-                    method: TransferMethod::Sdedit,
+                    method: settings.transfer_method,
+                    source: (settings.transfer_method == TransferMethod::Inversion).then(|| {
+                        let own = shared.to_model((content, style));
+                        (own.0, one_hot_style(own.1, loaded.config.n_styles))
+                    }),
                     settings: settings.sampler,
                     overlap: ds.settings.window / 4,
                     // A stream family of its own, apart from the generation noise of this repeat.
@@ -444,7 +456,12 @@ pub fn evaluate(
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
         content_conditioned: settings.transfer_content,
+        method: match settings.transfer_method {
+            TransferMethod::Sdedit => "sdedit".into(),
+            TransferMethod::Inversion => "inversion".into(),
+        },
         guidance: settings.sampler.guidance,
+        style_guidance: settings.sampler.style_guidance,
         style_accuracy: MeanCi::of(transfer_sets.0),
         content_accuracy: MeanCi::of(transfer_sets.1),
         root_distance_m: MeanCi::of(transfer_sets.2),

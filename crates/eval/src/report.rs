@@ -67,11 +67,17 @@ pub struct PostProcessedMetrics {
 pub struct TransferMetrics {
     pub pairs_per_repeat: usize,
     pub strength: f64,
+    /// `sdedit`, or `inversion` (DDIB, under each input's own labels).
+    #[serde(default = "sdedit")]
+    pub method: String,
     /// Whether the restyling was conditioned on the input's content (else on `none`).
     #[serde(default)]
     pub content_conditioned: bool,
     #[serde(default = "one")]
     pub guidance: f32,
+    /// Separated guidance's style weight, when one was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub style_guidance: Option<f32>,
     /// The style classifier's agreement with the target style.
     pub style_accuracy: MeanCi,
     /// The content classifier's agreement with the input's content.
@@ -97,6 +103,10 @@ fn one() -> f32 {
     1.0
 }
 
+fn sdedit() -> String {
+    "sdedit".into()
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerStyle {
     pub style: String,
@@ -113,6 +123,8 @@ pub struct Settings {
     pub sampler: String,
     pub ddim_steps: Option<usize>,
     pub guidance: f32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub style_guidance: Option<f32>,
     pub seed: u64,
     pub diversity_pairs: usize,
     pub multimodality_pairs_per_class: usize,
@@ -239,6 +251,7 @@ impl Report {
                 sampler: sampler.into(),
                 ddim_steps,
                 guidance: settings.sampler.guidance,
+                style_guidance: settings.sampler.style_guidance,
                 seed: settings.seed,
                 diversity_pairs: crate::metrics::DIVERSITY_PAIRS,
                 multimodality_pairs_per_class: crate::metrics::MULTIMODALITY_PAIRS,
@@ -261,7 +274,7 @@ impl Report {
             "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers {} \
              (test accuracy: content {:.1} %, style {:.1} %).\n\n\
              N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, \
-             guidance {}, seed {}. \
+             guidance {}{}, seed {}. \
              Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
              multimodality over {} pairs per (content, style) class.\n\n",
             self.model,
@@ -275,6 +288,7 @@ impl Report {
             s.repeats,
             s.sampler,
             s.guidance,
+            s.style_guidance.map(|w| format!(" (style {w})")).unwrap_or_default(),
             s.seed,
             s.feature_dim,
             s.diversity_pairs,
@@ -346,14 +360,16 @@ impl Report {
         }
         if let Some(t) = &self.transfer {
             md.push_str(&format!(
-                "\n## Style transfer\n\nSDEdit at strength {}, guidance {}, content {}, {} real test windows \
+                "\n## Style transfer\n\n{} at strength {}, guidance {}{}, content {}, {} real test windows \
                  per repeat, each to a random other style.\n\n\
                  | metric | restyled | input (unchanged) |\n|---|---|---|\n\
                  | style accuracy (vs target; input: vs own style) | {} | {} |\n\
                  | content accuracy (vs input content) | {} | {} |\n\
                  | root path distance to input (m) | {} | 0 |\n",
+                if t.method == "inversion" { "DDIB (inversion under the input's labels)" } else { "SDEdit" },
                 t.strength,
                 t.guidance,
+                t.style_guidance.map(|w| format!(" (style {w})")).unwrap_or_default(),
                 if t.content_conditioned { "the input's" } else { "none" },
                 t.pairs_per_repeat,
                 t.style_accuracy.show(3),

@@ -32,6 +32,18 @@ impl Conditions {
         Self::repeat(none_content, none_style, self.batch())
     }
 
+    /// The same contents with style "none": the content-only branch of separated guidance.
+    pub fn without_style(&self) -> Self {
+        let mut out = self.clone();
+        for row in &mut out.style_weights {
+            row.iter_mut().for_each(|w| *w = 0.0);
+            if let Some(last) = row.last_mut() {
+                *last = 1.0;
+            }
+        }
+        out
+    }
+
     /// `self` then `other`, as one batch.
     pub fn concat(&self, other: &Self) -> Self {
         let mut out = self.clone();

@@ -66,14 +66,18 @@ pub fn ddim_timesteps(start: usize, k: usize) -> Vec<usize> {
 pub struct Settings {
     pub method: Method,
     /// Classifier-free guidance scale w: ε = ε_uncond + w (ε_cond − ε_uncond); 1 is the plain model.
+    /// With `style_guidance`, the weight of the content term instead (see [`guided_separately`]).
     pub guidance: f32,
+    /// Separated guidance's style weight w_s: style guided against (content, none), content
+    /// against (none, none) with `guidance`. `None` (or equal to `guidance`) is plain guidance.
+    pub style_guidance: Option<f32>,
     /// Clamp x̂0 to ±this at every step (off by default, as in the design).
     pub clamp_x0: Option<f32>,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { method: Method::Ddpm, guidance: 1.0, clamp_x0: None }
+        Self { method: Method::Ddpm, guidance: 1.0, style_guidance: None, clamp_x0: None }
     }
 }
 
@@ -134,6 +138,50 @@ pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions,
     ModelOutput { pred: pred_u.clone() + (pred_c - pred_u) * w, root: first(out.root), contacts: first(out.contacts) }
 }
 
+/// Separated guidance: u + w_c (c − u) + w_s (f − c), with u the (none, none) prediction, c the
+/// (content, none) one and f the full (content, style) one, from one forward pass of three times
+/// the batch. Content is guided against nothing, style against the content alone, each with its
+/// own weight; at w_c = w_s = w it is [`guided`] with w, and at (1, 1) the plain conditional
+/// model. With content "none", c is u and only the style term acts.
+pub fn guided_separately<D: Denoiser>(
+    model: &D,
+    x: Tensor<3>,
+    t: usize,
+    cond: &Conditions,
+    content_weight: f32,
+    style_weight: f32,
+) -> ModelOutput {
+    let b = cond.batch();
+    let all = cond.concat(&cond.without_style()).concat(&cond.unconditional(model.none_content()));
+    let out = model.predict(Tensor::cat(vec![x.clone(), x.clone(), x], 0), t, &all);
+    let [_, c, frames] = out.pred.dims();
+    let part = |k: usize| out.pred.clone().slice([k * b..(k + 1) * b, 0..c, 0..frames]);
+    let (full, content_only, none) = (part(0), part(1), part(2));
+    let first = |h: Option<Tensor<3>>| {
+        h.map(|h| {
+            let [_, c, f] = h.dims();
+            h.slice([0..b, 0..c, 0..f])
+        })
+    };
+    let pred = none.clone() + (content_only.clone() - none) * content_weight + (full - content_only) * style_weight;
+    ModelOutput { pred, root: first(out.root), contacts: first(out.contacts) }
+}
+
+/// The prediction under `settings`' guidance: [`guided_separately`] when it has a style weight
+/// other than the content weight, else [`guided`].
+pub fn guided_by<D: Denoiser>(
+    model: &D,
+    x: Tensor<3>,
+    t: usize,
+    cond: &Conditions,
+    settings: &Settings,
+) -> ModelOutput {
+    match settings.style_guidance {
+        Some(ws) if ws != settings.guidance => guided_separately(model, x, t, cond, settings.guidance, ws),
+        _ => guided(model, x, t, cond, settings.guidance),
+    }
+}
+
 /// (x̂0, ε̂) at x_t from the (guided) prediction, with x̂0 clamped to ±`clamp` when asked (ε̂
 /// then follows the clamped x̂0).
 fn estimate(
@@ -176,7 +224,7 @@ pub fn denoise<D: Denoiser>(
         if let Some(k) = known {
             x = k.impose(x, diffusion, t, noise);
         }
-        let out = guided(model, x.clone(), t, cond, settings.guidance);
+        let out = guided_by(model, x.clone(), t, cond, settings);
         heads = (out.root, out.contacts);
         let (x0, eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
         x = match settings.method {

@@ -1,6 +1,7 @@
 //! Style transfer of an input clip: SDEdit (noise the clip to t0 = strength·T, denoise with the
-//! target style) or DDIM inversion (run DDIM forwards to t0 under the unconditional style, then
-//! back under the target style). The input's root channels replace the result's, so the result
+//! target style) or DDIM inversion (run DDIM forwards to t0 under the input's own labels when they
+//! are known — DDIB, Su et al. 2023 — else under (none, none), then back under the target labels,
+//! with guidance on the way back only). The input's root channels replace the result's, so the result
 //! follows the input's path. Long inputs go through the same overlapping windows as sampling.
 
 use anyhow::{bail, Result};
@@ -39,6 +40,9 @@ pub struct TransferRequest {
     /// In [0, 1]: t0 = round(strength · T) noising steps; 0 returns the input.
     pub strength: f64,
     pub method: TransferMethod,
+    /// The input's own (content, style weights), which inversion runs under (DDIB); `None`
+    /// inverts under (none, none). SDEdit does not use it.
+    pub source: Option<(usize, Vec<f32>)>,
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
     pub settings: Settings,
     pub overlap: usize,
@@ -76,7 +80,10 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
     if req.method == TransferMethod::Inversion {
         settings.method = Method::Ddim { steps: ddim_steps };
     }
-    let source = cond.unconditional(model_none(loaded));
+    let source = match &req.source {
+        Some((content, style)) => Conditions::repeat(*content, style.clone(), 1),
+        None => cond.unconditional(model_none(loaded)),
+    };
     let out = run(model, diffusion, &plan, &cond, &settings, &mut noise, |s, noise| {
         let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
         let x = match req.method {

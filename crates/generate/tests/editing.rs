@@ -45,7 +45,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
         n: 2,
         frames: 90,
         overlap: 8,
-        settings: Settings { method: Method::Ddim { steps: 10 }, guidance: 1.5, clamp_x0: None },
+        settings: Settings { method: Method::Ddim { steps: 10 }, guidance: 1.5, style_guidance: None, clamp_x0: None },
         seed: 7,
     };
     let out = sample(&loaded, &req).unwrap();
@@ -73,6 +73,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         style_weights: style_weights(&loaded.info.styles, "old").unwrap(),
         strength: 0.0,
         method: TransferMethod::Sdedit,
+        source: None,
         settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
         overlap: 8,
         seed: 1,

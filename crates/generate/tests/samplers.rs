@@ -4,7 +4,7 @@ mod common;
 
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
-use stylemotion_generate::sampler::{ddim_timesteps, guided};
+use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert};
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, Settings};
 use stylemotion_model::config::DiffusionConfig;
 use stylemotion_model::Diffusion;
@@ -81,12 +81,61 @@ fn guidance_scale_one_is_the_conditional_model_and_zero_the_unconditional() {
 }
 
 #[test]
+fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
+    // DDIB's premise on the toy model (its prediction depends on the content label): DDIM run
+    // forwards under the input's own labels and back under the same labels returns the input;
+    // inverted under other labels (here "none") and decoded under the input's, it does not.
+    let s = paper();
+    let d = Device::flex();
+    let x0 = Noise::new(3, 1).next(3, 8, &d) * 0.5;
+    let own = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
+    let none = own.unconditional(Toy.none_content());
+    let settings = Settings { method: Method::Ddim { steps: 200 }, ..Settings::default() };
+    let back = |inverted_under: &Conditions| {
+        let x_t = invert(&Toy, &s, x0.clone(), 600, 200, inverted_under);
+        floats(denoise(&Toy, &s, x_t, 600, &own, &settings, &mut Noise::new(1, 1), None).x0)
+    };
+    let input = floats(x0.clone());
+    let err = |v: &[f32]| v.iter().zip(&input).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let (same, other) = (err(&back(&own)), err(&back(&none)));
+    assert!(same < 0.01, "same labels: {same}");
+    assert!(other > 10.0 * same, "other labels {other} vs same {same}");
+}
+
+#[test]
+fn separated_guidance_weighs_content_and_style_on_their_own() {
+    let dir = temp_dir("separated");
+    let loaded = tiny_loaded(&dir);
+    let m = &loaded.model;
+    let x = Noise::new(5, 2).next(loaded.config.n_rot, 32, &loaded.device);
+    let cond = Conditions { content: vec![0, 1], style_weights: vec![vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.0]] };
+    let pred = |c: &Conditions| floats(m.predict(x.clone(), 400, c).pred);
+    let (full, content_only, none) =
+        (pred(&cond), pred(&cond.without_style()), pred(&cond.unconditional(m.none_content())));
+    let close = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    let separated = |wc: f32, ws: f32| floats(guided_separately(m, x.clone(), 400, &cond, wc, ws).pred);
+    // Weights (1, 1): the plain conditional model; (1, 0): the content alone; (0, 0): nothing.
+    assert!(close(&separated(1.0, 1.0), &full) < 1e-5);
+    assert!(close(&separated(1.0, 0.0), &content_only) < 1e-5);
+    assert!(close(&separated(0.0, 0.0), &none) < 1e-5);
+    // Equal weights are plain guidance with that weight.
+    assert!(close(&separated(2.5, 2.5), &floats(guided(m, x.clone(), 400, &cond, 2.5).pred)) < 1e-4);
+    // Each weight by hand.
+    let by_hand: Vec<f32> = (0..full.len())
+        .map(|i| none[i] + 1.5 * (content_only[i] - none[i]) + 4.0 * (full[i] - content_only[i]))
+        .collect();
+    assert!(close(&separated(1.5, 4.0), &by_hand) < 1e-4);
+    assert!(close(&full, &content_only) > 1e-4, "the style changes the prediction");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn same_seed_same_samples_other_seed_other_samples() {
     let dir = temp_dir("seed");
     let loaded = tiny_loaded(&dir);
     let run = |method: Method, seed: u64| {
         let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
-        let settings = Settings { method, guidance: 2.0, clamp_x0: None };
+        let settings = Settings { method, guidance: 2.0, style_guidance: None, clamp_x0: None };
         let x = Noise::new(seed, 2).next(loaded.config.n_rot, 32, &loaded.device);
         let out =
             denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);

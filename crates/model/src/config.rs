@@ -192,6 +192,13 @@ pub struct TrainConfig {
     /// Probability that content, and independently style, is replaced by "none" (for
     /// classifier-free guidance). An extension of the paper.
     pub cond_dropout: f64,
+    /// Probability that both are replaced together, drawn before the independent drops: the
+    /// unconditional branch of guidance, which independent drops alone reach in p² of the
+    /// samples (1 % at p = 0.1). With 0.1 and `cond_dropout` 0.1 the (none, none), (content,
+    /// none) and (none, style) branches see 10.9, 8.1 and 8.1 % of the samples (separated
+    /// guidance, docs/sampling.md). 0 (files written before it) draws as before.
+    #[serde(default)]
+    pub both_dropout: f64,
     /// Weight each sample's adversarial and physical terms by ᾱ_t: x̂0 at large t is mostly
     /// noise, so its realism says little. On by default, chosen by the comparison table
     /// (docs/results.md: FID 26 against 192 without it on the tiny preset); the paper has no such
@@ -365,6 +372,7 @@ impl ModelConfig {
                 batch_size: 128,
                 ema_decay: 0.9999,
                 cond_dropout: 0.1,
+                both_dropout: 0.1,
                 alpha_bar_weighting: true,
                 denoise_weighting: DenoiseWeighting::MinSnr,
                 min_snr_gamma: default_min_snr_gamma(),
@@ -472,6 +480,9 @@ impl ModelConfig {
         }
         if !(0.0..1.0).contains(&self.train.cond_dropout) {
             return bad(format!("cond_dropout must be in [0, 1), got {}", self.train.cond_dropout));
+        }
+        if !(0.0..1.0).contains(&self.train.both_dropout) {
+            return bad(format!("both_dropout must be in [0, 1), got {}", self.train.both_dropout));
         }
         Ok(())
     }

@@ -418,14 +418,31 @@ fn condition_dropout_rate() {
     let _rng = rng_lock();
     let config = tiny();
     let labels = vec![1usize; 20_000];
-    let (c, s) = drop_conditions(&config, &labels, &labels, &mut SplitMix64::new(3));
-    let dropped_c = c.iter().filter(|&&x| x == N_CONTENTS).count();
-    let dropped_s = s.iter().filter(|&&x| x == N_STYLES).count();
-    assert!((1_800..2_200).contains(&dropped_c), "{dropped_c}");
-    assert!((1_800..2_200).contains(&dropped_s), "{dropped_s}");
-    assert!(c.iter().all(|&x| x == 1 || x == N_CONTENTS));
+    let branches = |config: &ModelConfig| {
+        let (c, s) = drop_conditions(config, &labels, &labels, &mut SplitMix64::new(3));
+        assert!(c.iter().all(|&x| x == 1 || x == N_CONTENTS));
+        let count = |cn: bool, sn: bool| {
+            c.iter().zip(&s).filter(|(&a, &b)| (a == N_CONTENTS) == cn && (b == N_STYLES) == sn).count()
+        };
+        // (none, none), (content, none), (none, style), per 20 000.
+        [count(true, true), count(false, true), count(true, false)]
+    };
+    // Independent drops at 0.1 only: 1 % unconditional, 9 % each one-sided.
+    let mut independent = config.clone();
+    independent.train.both_dropout = 0.0;
+    let [both, content_only, style_only] = branches(&independent);
+    assert!((120..280).contains(&both) && (1_600..2_000).contains(&content_only), "{both} {content_only}");
+    assert!((1_600..2_000).contains(&style_only), "{style_only}");
+    // The presets also drop both together at 0.1: 10.9 %, 8.1 %, 8.1 %.
+    assert_eq!(config.train.both_dropout, 0.1);
+    let [both, content_only, style_only] = branches(&config);
+    assert!((1_980..2_380).contains(&both), "{both}");
+    assert!(
+        (1_420..1_820).contains(&content_only) && (1_420..1_820).contains(&style_only),
+        "{content_only} {style_only}"
+    );
     let mut off = config.clone();
-    off.train.cond_dropout = 0.0;
+    (off.train.cond_dropout, off.train.both_dropout) = (0.0, 0.0);
     let (c, _) = drop_conditions(&off, &labels, &labels, &mut SplitMix64::new(3));
     assert_eq!(c, labels);
 }

@@ -345,20 +345,23 @@ pub struct Prediction {
     pub fake: Tensor<3>,
 }
 
-/// Replaces each content and, independently, each style label by "none" (the extra table
-/// row) with probability `cond_dropout`.
+/// Replaces both labels of a sample by "none" (the extra table row) with probability
+/// `both_dropout`, then each content and, independently, each style label with probability
+/// `cond_dropout`. With `both_dropout` 0 no draw is made for it, so older runs draw as before.
 pub fn drop_conditions(
     config: &ModelConfig,
     content: &[usize],
     style: &[usize],
     rng: &mut SplitMix64,
 ) -> (Vec<usize>, Vec<usize>) {
-    let p = config.train.cond_dropout;
+    let (p, both) = (config.train.cond_dropout, config.train.both_dropout);
+    let (none_c, none_s) = (config.n_contents, config.n_styles);
+    let together: Vec<bool> = content.iter().map(|_| both > 0.0 && rng.uniform() < both).collect();
     let mut drop = |labels: &[usize], none: usize| -> Vec<usize> {
-        labels.iter().map(|&l| if rng.uniform() < p { none } else { l }).collect()
+        labels.iter().zip(&together).map(|(&l, &t)| if t || rng.uniform() < p { none } else { l }).collect()
     };
-    let content = drop(content, config.n_contents);
-    let style = drop(style, config.n_styles);
+    let content = drop(content, none_c);
+    let style = drop(style, none_s);
     (content, style)
 }
 

@@ -80,7 +80,7 @@ fn sample(args: &SampleBench) -> Result<()> {
         // One untimed DDIM-2 run allocates the buffers for this batch size.
         warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
-            let settings = Settings { method, guidance: args.guidance, clamp_x0: None };
+            let settings = Settings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None };
             let mut noise = Noise::new(1, b);
             let x = noise.next(c, t, &device);
             let clock = Instant::now();

@@ -16,9 +16,14 @@ use stylemotion_preview::{write_preview, Scene};
 /// The flags `sample` and `transfer` share: guidance, seed, what is written, and the device.
 #[derive(clap::Args)]
 pub struct ClipFlags {
-    /// Classifier-free guidance scale; 1 is the plain conditional model.
+    /// Classifier-free guidance scale; 1 is the plain conditional model. With --style-guidance,
+    /// the weight of the content term (content against nothing).
     #[arg(long, default_value_t = 1.0)]
     pub guidance: f32,
+    /// Separated guidance: the style term's own weight (style against the content alone;
+    /// docs/sampling.md). Default: plain guidance.
+    #[arg(long)]
+    pub style_guidance: Option<f32>,
     /// Seed of the sampler's noise: the same seed gives byte-identical files.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -31,6 +36,27 @@ pub struct ClipFlags {
     /// Backend: flex (CPU), or wgpu / cuda when built with them.
     #[arg(long, default_value = "flex")]
     pub device: String,
+}
+
+impl ClipFlags {
+    /// Refuses guidance weights that are not finite numbers.
+    pub fn check(&self) -> Result<()> {
+        if !self.guidance.is_finite() {
+            anyhow::bail!("--guidance must be a finite number");
+        }
+        if self.style_guidance.is_some_and(|w| !w.is_finite()) {
+            anyhow::bail!("--style-guidance must be a finite number");
+        }
+        Ok(())
+    }
+
+    /// How the guidance is described in printouts.
+    pub fn describe_guidance(&self) -> String {
+        match self.style_guidance {
+            Some(ws) if ws != self.guidance => format!("guidance: content {}, style {ws}", self.guidance),
+            _ => format!("guidance {}", self.guidance),
+        }
+    }
 }
 
 /// DDIM steps when `--steps` is not given to `sample` or `transfer` (`None` for ddpm, which takes

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
-use stylemotion_generate::{Method, Settings};
+use stylemotion_generate::{Method, Settings, TransferMethod};
 
 use crate::commands::model_source::{load_classifiers, load_model};
 use stylemotion_model::backend;
@@ -37,16 +37,23 @@ pub struct EvalArgs {
     /// DDIM steps (default 50).
     #[arg(long)]
     steps: Option<usize>,
+    /// Classifier-free guidance (with --style-guidance: the content term's weight).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
+    /// Separated guidance's style weight (style against the content alone).
+    #[arg(long)]
+    style_guidance: Option<f32>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Real test windows restyled per repeat (0 skips style transfer).
     #[arg(long, default_value_t = EvalSettings::default().transfer_pairs)]
     transfer: usize,
-    /// SDEdit strength of the style transfer.
+    /// SDEdit strength of the style transfer (for inversion: how far it inverts).
     #[arg(long, default_value_t = EvalSettings::default().strength)]
     strength: f64,
+    /// Style-transfer method: sdedit, or inversion (DDIB, under each input's own labels).
+    #[arg(long, default_value = "sdedit")]
+    transfer_method: String,
     /// Condition the style transfer on each input's content label (default: content `none`, as
     /// `transfer` without `--content`).
     #[arg(long)]
@@ -79,7 +86,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let settings = EvalSettings {
         n: args.n,
         repeats: args.repeats,
-        sampler: Settings { method, guidance: args.guidance, clamp_x0: None },
+        sampler: Settings { method, guidance: args.guidance, style_guidance: args.style_guidance, clamp_x0: None },
+        transfer_method: TransferMethod::parse(&args.transfer_method)?,
         seed: args.seed,
         transfer_pairs: args.transfer,
         strength: args.strength,

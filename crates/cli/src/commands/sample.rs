@@ -55,9 +55,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     if args.n == 0 {
         anyhow::bail!("-n must be at least 1");
     }
-    if !args.flags.guidance.is_finite() {
-        anyhow::bail!("--guidance must be a finite number");
-    }
+    args.flags.check()?;
     let method =
         Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
@@ -71,17 +69,22 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         n: args.n,
         frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
         overlap: args.overlap.unwrap_or(window / 4),
-        settings: Settings { method, guidance: args.flags.guidance, clamp_x0: None },
+        settings: Settings {
+            method,
+            guidance: args.flags.guidance,
+            style_guidance: args.flags.style_guidance,
+            clamp_x0: None,
+        },
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
     let samples = sample(&loaded, &req)?;
     println!(
-        "sampled {} clip(s) of {} frames with {:?} (guidance {}) in {:.1} s",
+        "sampled {} clip(s) of {} frames with {:?} ({}) in {:.1} s",
         args.n,
         req.frames,
         method,
-        args.flags.guidance,
+        args.flags.describe_guidance(),
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;

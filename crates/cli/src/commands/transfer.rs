@@ -8,12 +8,12 @@ use clap::Args;
 use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
-use stylemotion_generate::{transfer, Input, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
-use crate::commands::model_source::load_model;
+use crate::commands::model_source::{load_classifiers, load_model};
 
 #[derive(Args)]
 pub struct TransferArgs {
@@ -28,12 +28,21 @@ pub struct TransferArgs {
     /// How much to change, 0..1: the input is noised to t0 = strength·T.
     #[arg(long, default_value_t = 0.5)]
     strength: f64,
-    /// sdedit or inversion (DDIM inversion under the unconditional style, then DDIM back).
+    /// sdedit or inversion (DDIB: DDIM inversion under the input's own labels, then DDIM back
+    /// under the target's).
     #[arg(long, default_value = "sdedit")]
     method: String,
     /// Content label to condition on (default: none, so the input itself carries its content).
     #[arg(long)]
     content: Option<String>,
+    /// The input's own content label, which inversion runs under (default: estimated by the
+    /// built-in content classifier).
+    #[arg(long)]
+    source_content: Option<String>,
+    /// The input's own style, which inversion runs under (default: estimated by the built-in
+    /// style classifier).
+    #[arg(long)]
+    source_style: Option<String>,
     /// Reverse process for SDEdit: ddpm or ddim (inversion always uses DDIM).
     #[arg(long, default_value = "ddim")]
     sampler: String,
@@ -53,6 +62,7 @@ pub struct TransferArgs {
 pub fn run(args: &TransferArgs) -> Result<()> {
     // Refuse a bad strength before loading anything.
     noising_steps(args.strength, 1)?;
+    args.flags.check()?;
     let method = TransferMethod::parse(&args.method)?;
     let sampler =
         Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
@@ -68,22 +78,33 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         anyhow::bail!("{}: a clip needs at least 2 frames", args.input.display());
     }
     let input = Input::encode(&loaded, &Motion::from_bvh(&bvh)).with_context(|| format!("{}", args.input.display()))?;
+    let source = match method {
+        TransferMethod::Inversion => Some(source_labels(args, &loaded, &input)?),
+        TransferMethod::Sdedit => None,
+    };
     let req = TransferRequest {
         content,
         style_weights,
         strength: args.strength,
         method,
-        settings: Settings { method: sampler, guidance: args.flags.guidance, clamp_x0: None },
+        source,
+        settings: Settings {
+            method: sampler,
+            guidance: args.flags.guidance,
+            style_guidance: args.flags.style_guidance,
+            clamp_x0: None,
+        },
         overlap: args.overlap.unwrap_or(loaded.config.window / 4),
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
     let clip = transfer(&loaded, &input, &req)?;
     println!(
-        "restyled {} frames with {:?} at strength {} in {:.1} s",
+        "restyled {} frames with {:?} at strength {} ({}) in {:.1} s",
         input.frames,
         method,
         args.strength,
+        args.flags.describe_guidance(),
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -94,7 +115,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
     let kept = kept_between(&input.motion, &motion, &loaded.rig, loaded.info.prepare.encode.contacts);
     let gait = match (kept.gait_correlation, kept.gait_lag_frames) {
-        (Some(r), Some(lag)) => format!("gait correlation {r:.2} (best lag {lag} frames)"),
+        (Some(r), Some(lag)) => {
+            format!("gait correlation {r:.2} (best lag {lag} frame{})", if lag == 1 { "" } else { "s" })
+        }
         _ => "no alternating gait in both clips".into(),
     };
     println!(
@@ -107,4 +130,45 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         100.0 * kept.part_distance_m[2]
     );
     Ok(())
+}
+
+/// The input's (content, style weights) for inversion: from `--source-content` /
+/// `--source-style`, else the built-in classifiers' reading of the whole input (said which).
+fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input) -> Result<(usize, Vec<f32>)> {
+    let info = &loaded.info;
+    let estimated = if args.source_content.is_none() || args.source_style.is_none() {
+        let classifiers = load_classifiers(None, &burn::prelude::Device::flex())?;
+        let out = classifiers.classify(&[input.rows.as_slice()]);
+        let m = &classifiers.meta;
+        Some((m.contents[out.content[0]].clone(), m.styles[out.style[0]].clone()))
+    } else {
+        None
+    };
+    let (content, content_from) = match (&args.source_content, &estimated) {
+        (Some(c), _) => (c.clone(), "--source-content"),
+        (None, Some((c, _))) => (c.clone(), "estimated by the built-in content classifier"),
+        (None, None) => unreachable!("estimated when a flag is missing"),
+    };
+    let (style, style_from) = match (&args.source_style, &estimated) {
+        (Some(s), _) => (s.clone(), "--source-style"),
+        (None, Some((_, s))) => (s.clone(), "estimated by the built-in style classifier"),
+        (None, None) => unreachable!("estimated when a flag is missing"),
+    };
+    // A label the classifiers know but the model does not is inverted under "none".
+    let content_index = match content_index(&info.contents, &content) {
+        Ok(i) => i,
+        Err(_) if args.source_content.is_none() => loaded.config.n_contents,
+        Err(e) => return Err(e),
+    };
+    let weights = match style_weights(&info.styles, &style) {
+        Ok(w) => w,
+        Err(_) if args.source_style.is_none() => {
+            let mut w = vec![0.0; loaded.config.n_styles + 1];
+            w[loaded.config.n_styles] = 1.0;
+            w
+        }
+        Err(e) => return Err(e),
+    };
+    println!("inverting under the input's content {content} ({content_from}) and style {style} ({style_from})");
+    Ok((content_index, weights))
 }
