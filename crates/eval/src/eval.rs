@@ -40,6 +40,8 @@ pub struct EvalSettings {
     pub strength: f64,
     /// SDEdit, or DDIB inversion under each input's own labels (from the dataset).
     pub transfer_method: TransferMethod,
+    /// Keep the model's predicted root for the restyled clips (else the input's path).
+    pub free_root: bool,
     /// Condition the restyling on the input's content label (else on `none`, as `transfer`
     /// does when `--content` is not given).
     pub transfer_content: bool,
@@ -62,6 +64,7 @@ impl Default for EvalSettings {
             transfer_pairs: 100,
             strength: 0.5,
             transfer_method: TransferMethod::Sdedit,
+            free_root: false,
             transfer_content: false,
             batch: 250,
         }
@@ -411,6 +414,7 @@ pub fn evaluate(
                         let own = shared.to_model((content, style));
                         (own.0, one_hot_style(own.1, loaded.config.n_styles))
                     }),
+                    free_root: settings.free_root,
                     settings: settings.sampler,
                     overlap: ds.settings.window / 4,
                     // A stream family of its own, apart from the generation noise of this repeat.
@@ -456,6 +460,7 @@ pub fn evaluate(
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
         content_conditioned: settings.transfer_content,
+        free_root: settings.free_root,
         method: match settings.transfer_method {
             TransferMethod::Sdedit => "sdedit".into(),
             TransferMethod::Inversion => "inversion".into(),

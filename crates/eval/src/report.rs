@@ -70,6 +70,9 @@ pub struct TransferMetrics {
     /// `sdedit`, or `inversion` (DDIB, under each input's own labels).
     #[serde(default = "sdedit")]
     pub method: String,
+    /// Whether the restyled clips keep the model's predicted root (else the input's path).
+    #[serde(default)]
+    pub free_root: bool,
     /// Whether the restyling was conditioned on the input's content (else on `none`).
     #[serde(default)]
     pub content_conditioned: bool,
@@ -361,7 +364,7 @@ impl Report {
         if let Some(t) = &self.transfer {
             md.push_str(&format!(
                 "\n## Style transfer\n\n{} at strength {}, guidance {}{}, content {}, {} real test windows \
-                 per repeat, each to a random other style.\n\n\
+                 per repeat, each to a random other style; root: {}.\n\n\
                  | metric | restyled | input (unchanged) |\n|---|---|---|\n\
                  | style accuracy (vs target; input: vs own style) | {} | {} |\n\
                  | content accuracy (vs input content) | {} | {} |\n\
@@ -372,6 +375,7 @@ impl Report {
                 t.style_guidance.map(|w| format!(" (style {w})")).unwrap_or_default(),
                 if t.content_conditioned { "the input's" } else { "none" },
                 t.pairs_per_repeat,
+                if t.free_root { "the model's own (free)" } else { "the input's path" },
                 t.style_accuracy.show(3),
                 t.input_style_accuracy.show(3),
                 t.content_accuracy.show(3),

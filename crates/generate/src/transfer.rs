@@ -43,6 +43,9 @@ pub struct TransferRequest {
     /// The input's own (content, style weights), which inversion runs under (DDIB); `None`
     /// inverts under (none, none). SDEdit does not use it.
     pub source: Option<(usize, Vec<f32>)>,
+    /// Keep the root the model predicts for the restyled motion (its root head) instead of the
+    /// input's: the path and speed may change (an elderly walk is slower), and the legs match it.
+    pub free_root: bool,
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
     pub settings: Settings,
     pub overlap: usize,
@@ -93,6 +96,9 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         (x, t0)
     });
     let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
+    if req.free_root {
+        return Ok(Clip { start: input.start, ..made });
+    }
     // Keep the input's root channels (raw rows), so the result walks the input's path.
     let w = made.rows.len() / made.frames;
     let n_rot = loaded.config.n_rot;

@@ -74,6 +74,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         strength: 0.0,
         method: TransferMethod::Sdedit,
         source: None,
+        free_root: false,
         settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
         overlap: 8,
         seed: 1,
@@ -92,6 +93,13 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
             assert_eq!(out.rows[r..r + 4], input.rows[r..r + 4], "{method:?}: root of frame {f}");
         }
     }
+    // With a free root the model's own root head decides the path.
+    req.free_root = true;
+    let free = transfer(&loaded, &input, &req).unwrap();
+    let root = |rows: &[f32], f: usize| rows[f * w + loaded.config.n_rot..f * w + loaded.config.n_rot + 4].to_vec();
+    assert!((0..45).any(|f| root(&free.rows, f) != root(&input.rows, f)), "the root is the model's");
+    assert_eq!(free.start, input.start);
+    req.free_root = false;
     req.strength = 1.5;
     let e = transfer(&loaded, &input, &req).unwrap_err().to_string();
     assert!(e.contains("between 0 and 1"), "{e}");

@@ -51,6 +51,9 @@ pub struct EvalArgs {
     /// SDEdit strength of the style transfer (for inversion: how far it inverts).
     #[arg(long, default_value_t = EvalSettings::default().strength)]
     strength: f64,
+    /// Let the restyled clips keep the model's own root (speed and path) instead of the input's.
+    #[arg(long)]
+    free_root: bool,
     /// Style-transfer method: sdedit, or inversion (DDIB, under each input's own labels).
     #[arg(long, default_value = "sdedit")]
     transfer_method: String,
@@ -92,6 +95,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         transfer_pairs: args.transfer,
         strength: args.strength,
         transfer_content: args.transfer_content,
+        free_root: args.free_root,
         ..EvalSettings::default()
     };
     let out = args.out.clone().unwrap_or_else(|| match &args.model {

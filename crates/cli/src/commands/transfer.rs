@@ -52,6 +52,10 @@ pub struct TransferArgs {
     /// Frames each later window shares with the previous one, for inputs longer than a window.
     #[arg(long)]
     overlap: Option<usize>,
+    /// Let the model choose the root's speed and path for the new style (its root head) instead
+    /// of keeping the input's.
+    #[arg(long)]
+    free_root: bool,
     /// Output folder.
     #[arg(long, default_value = "transfer")]
     out: PathBuf,
@@ -88,6 +92,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         strength: args.strength,
         method,
         source,
+        free_root: args.free_root,
         settings: Settings {
             method: sampler,
             guidance: args.flags.guidance,
