@@ -49,6 +49,9 @@ enum Command {
     TrainClassifiers(Box<commands::train_classifiers::TrainClassifiersArgs>),
     /// Score a model against real data: FID, recognition accuracy, diversity, multimodality, skating, jitter.
     Eval(Box<commands::eval::EvalArgs>),
+    /// Style transfer over a grid of settings (method, strength, guidance, content), every
+    /// setting on the same pairs: target style reached against content and motion kept.
+    EvalTransfer(Box<commands::eval_transfer::EvalTransferArgs>),
     /// Time training steps, inference and sampling, next to the same network in PyTorch.
     #[command(subcommand)]
     Bench(commands::bench_sample::BenchVerbs),
@@ -154,6 +157,7 @@ fn main() -> ExitCode {
         Command::Bench(command) => commands::bench_sample::run(command),
         Command::TrainClassifiers(args) => commands::train_classifiers::run(&args),
         Command::Eval(args) => commands::eval::run(&args),
+        Command::EvalTransfer(args) => commands::eval_transfer::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

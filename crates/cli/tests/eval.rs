@@ -125,6 +125,46 @@ fn classifiers_and_eval_end_to_end() {
     assert_eq!(t["kept"]["contact_agreement"]["mean"].as_f64().unwrap(), 1.0);
     assert_eq!(t["kept"]["joint_distance_cm"]["mean"].as_f64().unwrap(), 0.0);
 
+    // The transfer curve: every setting on the same pairs, so strength 0 is the inputs exactly.
+    let curve_dir = s("curve");
+    let grid = [
+        "eval-transfer",
+        "--model",
+        &model,
+        "--data",
+        &data,
+        "--classifiers",
+        &cls,
+        "--pairs",
+        "6",
+        "--steps",
+        "3",
+        "--strengths",
+        "0,0.6",
+        "--guidance",
+        "1",
+        "--style-guidance",
+        "1,2",
+        "--content",
+        "none",
+        "--min-target-clips",
+        "0",
+        "--out",
+        &curve_dir,
+    ];
+    ok(&run(&d, &grid));
+    let curve: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("curve/transfer_curve.json")).unwrap()).unwrap();
+    let points = curve["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2 * 2 * 2, "methods × style weights × strengths");
+    for p in points.iter().filter(|p| p["strength"].as_f64() == Some(0.0)) {
+        assert_eq!(p["content_accuracy"], curve["input_content_accuracy"], "{p}");
+        assert_eq!(p["contact_agreement"].as_f64(), Some(1.0), "{p}");
+    }
+    assert!(d.join("curve/transfer_curve.png").exists() && d.join("curve/transfer_curve.md").exists());
+    let e = failed(&run(&d, &[&grid[..11], &["--strengths", "1.5"]].concat()));
+    assert!(e.contains("between 0 and 1"), "{e}");
+
     // A folder with fewer labels than the model and the classifiers: the shared ones are scored,
     // the others named.
     let walks: Vec<(&str, &str)> = [("walk", "proud"), ("walk", "old")].iter().cycle().take(10).copied().collect();

@@ -8,22 +8,22 @@ use anyhow::{bail, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::representation::{decode, Start};
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::{transfer, Clip, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{Clip, Loaded, Method, Settings, TransferMethod};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
 
 use crate::feet::{row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
-use crate::kept::{kept_between, KeptRepeats};
+use crate::kept::KeptRepeats;
 use crate::metrics::{
     accuracy, diversity, dynamics_features, motion_jitter, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
     MULTIMODALITY_PAIRS,
 };
-use crate::report::{PerStyle, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
-use crate::sampling::{one_hot_style, sample_labelled};
+use crate::report::{PerStyle, PerTarget, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
+use crate::sampling::sample_labelled;
 use crate::store::{Classifiers, Outputs};
+use crate::transfer_set::{TransferData, TransferSettings};
 use crate::vocab::SharedLabels;
 
 /// What to evaluate and how much.
@@ -42,6 +42,9 @@ pub struct EvalSettings {
     pub transfer_method: TransferMethod,
     /// Keep the model's predicted root for the restyled clips (else the input's path).
     pub free_root: bool,
+    /// Transfer targets need this many training clips of the input's content in that style
+    /// (`transfer_set`; 0 draws among all other styles, the protocol before the rule).
+    pub min_target_clips: usize,
     /// Condition the restyling on the input's content label (else on `none`, as `transfer`
     /// does when `--content` is not given).
     pub transfer_content: bool,
@@ -65,6 +68,7 @@ impl Default for EvalSettings {
             strength: 0.5,
             transfer_method: TransferMethod::Sdedit,
             free_root: false,
+            min_target_clips: 3,
             transfer_content: false,
             batch: 250,
         }
@@ -281,10 +285,6 @@ pub fn evaluate(
     let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
-    let mut test_by_content: std::collections::HashMap<usize, Vec<Window>> = Default::default();
-    for w in &test {
-        test_by_content.entry(label_of(*w).0).or_default().push(*w);
-    }
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
     for w in &train {
         train_by_label.entry(label_of(*w)).or_default().push(*w);
@@ -299,6 +299,19 @@ pub fn evaluate(
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
     let (mut kept, mut kept_reference, mut transfer_feet) =
         (KeptRepeats::default(), KeptRepeats::default(), FootRepeats::default());
+    let mut target_hits: std::collections::BTreeMap<usize, (usize, usize, usize)> = Default::default();
+    let transfer_settings = TransferSettings {
+        pairs: settings.transfer_pairs,
+        strength: settings.strength,
+        method: settings.transfer_method,
+        content_known: settings.transfer_content,
+        free_root: settings.free_root,
+        sampler: settings.sampler,
+        min_target_clips: settings.min_target_clips,
+    };
+    let transfer_data = (settings.transfer_pairs > 0 && shared_styles.len() > 1)
+        .then(|| TransferData::new(loaded, classifiers, ds, &shared, &test, planted, settings.min_target_clips))
+        .filter(|d| !d.is_empty());
     let mut input_sets = (Vec::new(), Vec::new());
     let (mut sampling_s, mut transfer_s) = (0.0, 0.0);
     for r in 0..settings.repeats {
@@ -378,73 +391,28 @@ pub fn evaluate(
             gen.style_accuracy[r]
         ));
 
-        // Style transfer: random test windows to a random other style.
-        if settings.transfer_pairs > 0 && shared_styles.len() > 1 {
+        // Style transfer: random test windows to another style.
+        if let Some(data) = &transfer_data {
             let t = Instant::now();
-            let mut pairs = Vec::new();
-            let mut outs = Vec::new();
-            let mut distances = Vec::new();
-            let th = loaded.info.prepare.encode.contacts;
             // The "any clip of the same content" end of the scale; its own generator, so that the
             // pairs drawn are those of reports made before it was added.
             let mut reference_rng =
                 SplitMix64::new(settings.seed.wrapping_mul(1_000_037).wrapping_add(0x616e_7963 + r as u64));
+            let scores = data.run(&transfer_settings, &mut rng, &mut reference_rng, seed)?;
+            transfer_sets.0.push(scores.style_accuracy);
+            transfer_sets.1.push(scores.content_accuracy);
+            transfer_sets.2.push(scores.root_distance);
+            input_sets.0.push(scores.input_style_accuracy);
+            input_sets.1.push(scores.input_content_accuracy);
             kept.start_repeat();
+            scores.kept.iter().for_each(|k| kept.push(*k));
             kept_reference.start_repeat();
-            let mut restyled_feet = Vec::new();
-            for k in 0..settings.transfer_pairs {
-                let w = test[rng.below(test.len())];
-                let (content, style) = label_of(w);
-                let others: Vec<usize> = shared_styles.iter().copied().filter(|&s| s != style).collect();
-                let target = others[rng.below(others.len())];
-                let motion = window_motion(w);
-                let input = Input {
-                    motion: motion.clone(),
-                    rows: ds.window_frames(w).to_vec(),
-                    frames: ds.settings.window,
-                    start: Start::default(),
-                };
-                let model_labels = shared.to_model((content, target));
-                let req = TransferRequest {
-                    content: if settings.transfer_content { model_labels.0 } else { loaded.config.n_contents },
-                    style_weights: one_hot_style(model_labels.1, loaded.config.n_styles),
-                    strength: settings.strength,
-                    method: settings.transfer_method,
-                    source: (settings.transfer_method == TransferMethod::Inversion).then(|| {
-                        let own = shared.to_model((content, style));
-                        (own.0, one_hot_style(own.1, loaded.config.n_styles))
-                    }),
-                    free_root: settings.free_root,
-                    settings: settings.sampler,
-                    overlap: ds.settings.window / 4,
-                    // A stream family of its own, apart from the generation noise of this repeat.
-                    seed: (seed ^ 0x7472_616E_7366_6572).wrapping_add(k as u64),
-                };
-                let clip = transfer(loaded, &input, &req)?;
-                let restyled = clip.decode(loaded);
-                distances.push(root_path_distance(&restyled, &motion, rig.keys.pelvis) / rig.units_per_metre);
-                kept.push(kept_between(&motion, &restyled, rig, th));
-                let others: Vec<Window> =
-                    test_by_content[&content].iter().copied().filter(|o| o.clip != w.clip).collect();
-                if !others.is_empty() {
-                    let other = window_motion(others[reference_rng.below(others.len())]);
-                    kept_reference.push(kept_between(&motion, &other, rig, th));
-                }
-                restyled_feet.push((restyled, clip.contacts(&layout)));
-                outs.push(clip);
-                pairs.push((w, content, style, target));
+            scores.reference.iter().for_each(|k| kept_reference.push(*k));
+            transfer_feet.push(scores.feet);
+            for (target, style_hit, content_hit) in scores.hits {
+                let row = target_hits.entry(target).or_insert((0, 0, 0));
+                *row = (row.0 + 1, row.1 + usize::from(style_hit), row.2 + usize::from(content_hit));
             }
-            let out = classifiers.classify(&outs.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
-            let targets: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.3)).1).collect();
-            let contents: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.2)).0).collect();
-            let sources: Vec<usize> = pairs.iter().map(|p| shared.to_classifiers((p.1, p.2)).1).collect();
-            transfer_sets.0.push(accuracy(&out.style, &targets));
-            transfer_sets.1.push(accuracy(&out.content, &contents));
-            transfer_sets.2.push(distances.iter().sum::<f64>() / distances.len() as f64);
-            let inputs = classify(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
-            input_sets.0.push(accuracy(&inputs.style, &sources));
-            input_sets.1.push(accuracy(&inputs.content, &contents));
-            transfer_feet.push(FootFigures::of(restyled_feet.iter().map(|(m, c)| (m, c.as_slice())), rig, &planted));
             transfer_s += t.elapsed().as_secs_f64();
         }
     }
@@ -456,7 +424,7 @@ pub fn evaluate(
             real: real_hits.rate(s),
         })
         .collect();
-    let transfer = (settings.transfer_pairs > 0 && shared_styles.len() > 1).then(|| TransferMetrics {
+    let transfer = transfer_data.as_ref().map(|_| TransferMetrics {
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
         content_conditioned: settings.transfer_content,
@@ -475,6 +443,16 @@ pub fn evaluate(
         kept: Some(kept.finish()),
         same_content_reference: Some(kept_reference.finish()),
         feet: Some(transfer_feet.finish()),
+        min_target_clips: settings.min_target_clips,
+        per_target: target_hits
+            .iter()
+            .map(|(&target, &(pairs, style, content))| PerTarget {
+                style: ds.styles[target].clone(),
+                pairs,
+                style_accuracy: style as f64 / pairs as f64,
+                content_accuracy: content as f64 / pairs as f64,
+            })
+            .collect(),
     });
     let mut report = Report::new(
         loaded,

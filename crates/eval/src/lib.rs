@@ -24,6 +24,8 @@ pub mod report;
 pub mod sampling;
 pub mod store;
 pub mod training;
+pub mod transfer_curve;
+pub mod transfer_set;
 pub mod vocab;
 
 pub use eval::{evaluate, EvalSettings};

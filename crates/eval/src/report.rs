@@ -100,6 +100,21 @@ pub struct TransferMetrics {
     /// Foot figures of the restyled clips (contacts from the contact head).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feet: Option<FootMetrics>,
+    /// Training clips a target needs of the input's content (0: any other style).
+    #[serde(default)]
+    pub min_target_clips: usize,
+    /// Per target style, summed over repeats.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_target: Vec<PerTarget>,
+}
+
+/// Transfer figures of one target style.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerTarget {
+    pub style: String,
+    pub pairs: usize,
+    pub style_accuracy: f64,
+    pub content_accuracy: f64,
 }
 
 fn one() -> f32 {
@@ -388,6 +403,22 @@ impl Report {
             if let (Some(f), Some(real)) = (&t.feet, &r.feet) {
                 md.push_str("\n| foot figure of the restyled clips | restyled | real test windows |\n|---|---|---|\n");
                 md.push_str(&foot_rows("", f, real));
+            }
+            if !t.per_target.is_empty() {
+                md.push_str(&format!(
+                    "\nPer target style (all repeats; targets with at least {} training clips of the input's content):\n\n\
+                     | target | pairs | style reached | content kept |\n|---|---|---|---|\n",
+                    t.min_target_clips
+                ));
+                for p in &t.per_target {
+                    md.push_str(&format!(
+                        "| {} | {} | {:.1} % | {:.1} % |\n",
+                        p.style,
+                        p.pairs,
+                        100.0 * p.style_accuracy,
+                        100.0 * p.content_accuracy
+                    ));
+                }
             }
         }
         md.push_str("\n## Style accuracy per style (all repeats)\n\n");

@@ -54,6 +54,10 @@ pub struct EvalArgs {
     /// Let the restyled clips keep the model's own root (speed and path) instead of the input's.
     #[arg(long)]
     free_root: bool,
+    /// Transfer targets need this many training clips of the input's content in that style (0:
+    /// any other style, the protocol before this rule).
+    #[arg(long, default_value_t = EvalSettings::default().min_target_clips)]
+    min_target_clips: usize,
     /// Style-transfer method: sdedit, or inversion (DDIB, under each input's own labels).
     #[arg(long, default_value = "sdedit")]
     transfer_method: String,
@@ -96,6 +100,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         strength: args.strength,
         transfer_content: args.transfer_content,
         free_root: args.free_root,
+        min_target_clips: args.min_target_clips,
         ..EvalSettings::default()
     };
     let out = args.out.clone().unwrap_or_else(|| match &args.model {

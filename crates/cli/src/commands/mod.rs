@@ -5,6 +5,7 @@ pub mod bench_sample;
 mod clip_out;
 pub mod data;
 pub mod eval;
+pub mod eval_transfer;
 mod model_source;
 pub mod sample;
 mod torch_ref;

@@ -1,0 +1,130 @@
+//! `stylemotion eval-transfer`: style transfer over a grid of settings, every setting on the same
+//! pairs, written as transfer_curve.json/.md/.png (docs/sampling.md, "Choosing the transfer
+//! settings").
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use stylemotion_data::{default_cache_dir, load_or_prepare};
+use stylemotion_eval::transfer_curve::transfer_curve;
+use stylemotion_eval::transfer_set::TransferSettings;
+use stylemotion_generate::{Method, Settings, TransferMethod};
+use stylemotion_model::backend;
+
+use crate::commands::model_source::{load_classifiers, load_model};
+
+#[derive(Args)]
+pub struct EvalTransferArgs {
+    /// A run folder (or its model.smm); default: the built-in model.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// The dataset folder the model and the classifiers were trained on.
+    #[arg(long)]
+    data: PathBuf,
+    /// Classifiers folder; default: the built-in classifiers.
+    #[arg(long)]
+    classifiers: Option<PathBuf>,
+    /// Methods, comma-separated: sdedit, inversion.
+    #[arg(long, default_value = "sdedit,inversion")]
+    methods: String,
+    /// Strengths, comma-separated, each in 0..1.
+    #[arg(long, default_value = "0.3,0.5,0.8")]
+    strengths: String,
+    /// Guidance weights, comma-separated (with --style-guidance: the content term's).
+    #[arg(long, default_value = "1,3")]
+    guidance: String,
+    /// Separated guidance's style weights, comma-separated (default: plain guidance).
+    #[arg(long)]
+    style_guidance: Option<String>,
+    /// Content conditioning, comma-separated: none, input.
+    #[arg(long, default_value = "none,input")]
+    content: String,
+    /// Let the model choose the root (speed and path) instead of keeping the input's.
+    #[arg(long)]
+    free_root: bool,
+    /// Pairs of test window and target style, the same for every setting.
+    #[arg(long, default_value_t = 100)]
+    pairs: usize,
+    /// DDIM steps.
+    #[arg(long, default_value_t = 20)]
+    steps: usize,
+    /// Training clips a target needs of the input's content.
+    #[arg(long, default_value_t = 3)]
+    min_target_clips: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "eval-transfer")]
+    out: PathBuf,
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    #[arg(long, default_value = "flex")]
+    device: String,
+}
+
+fn list<T>(flag: &str, text: &str, parse: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
+    let items: Vec<T> = text.split(',').map(|s| parse(s.trim())).collect::<Result<_>>()?;
+    if items.is_empty() {
+        bail!("--{flag} needs at least one value");
+    }
+    Ok(items)
+}
+
+fn number<T: std::str::FromStr>(flag: &'static str) -> impl Fn(&str) -> Result<T> {
+    move |s| s.parse().map_err(|_| anyhow::anyhow!("--{flag}: `{s}` is not a number"))
+}
+
+pub fn run(args: &EvalTransferArgs) -> Result<()> {
+    let methods = list("methods", &args.methods, TransferMethod::parse)?;
+    let strengths = list("strengths", &args.strengths, number::<f64>("strengths"))?;
+    if let Some(s) = strengths.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+        bail!("--strengths must be between 0 and 1 (got {s})");
+    }
+    let guidance = list("guidance", &args.guidance, number::<f32>("guidance"))?;
+    let style_guidance: Vec<Option<f32>> = match &args.style_guidance {
+        Some(text) => list("style-guidance", text, number::<f32>("style-guidance"))?.into_iter().map(Some).collect(),
+        None => vec![None],
+    };
+    if guidance.iter().chain(style_guidance.iter().flatten()).any(|w| !w.is_finite()) {
+        bail!("guidance weights must be finite numbers");
+    }
+    let contents = list("content", &args.content, |s| match s {
+        "none" => Ok(false),
+        "input" => Ok(true),
+        other => bail!("--content: unknown `{other}` (known: none, input)"),
+    })?;
+    let method = Method::parse("ddim", Some(args.steps))?;
+    let mut grid = Vec::new();
+    for &m in &methods {
+        for &content_known in &contents {
+            for &w in &guidance {
+                for &ws in &style_guidance {
+                    for &strength in &strengths {
+                        grid.push(TransferSettings {
+                            pairs: args.pairs,
+                            strength,
+                            method: m,
+                            content_known,
+                            free_root: args.free_root,
+                            sampler: Settings { method, guidance: w, style_guidance: ws, clamp_x0: None },
+                            min_target_clips: args.min_target_clips,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let device = backend::device(&args.device)?;
+    let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
+    let loaded = load_model(args.model.as_deref(), &device)?;
+    let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
+    let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("preparing {}", args.data.display()))?;
+    println!("{} settings × {} pairs", grid.len(), args.pairs);
+    let curve = transfer_curve(&loaded, &classifiers, &ds, &grid, args.seed, &mut |line| println!("{line}"))?;
+    curve.write(&args.out)?;
+    println!("wrote {}/transfer_curve.json, .md and .png", args.out.display());
+    Ok(())
+}
