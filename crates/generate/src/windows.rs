@@ -39,6 +39,11 @@ impl Plan {
         }
         Ok(Self { frames, window, starts })
     }
+
+    /// The frames where each later window's new part begins (where [`run`] joins windows).
+    pub fn borders(&self) -> Vec<usize> {
+        self.starts.windows(2).map(|w| w[0] + self.window).collect()
+    }
 }
 
 /// The stitched result, `[B, C, frames]`, with the frames where each later window's new part begins.

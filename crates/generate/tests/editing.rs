@@ -50,6 +50,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
     };
     let out = sample(&loaded, &req).unwrap();
     assert_eq!(out.borders, vec![32, 56, 80]);
+    assert_eq!(stylemotion_generate::windows::Plan::new(90, 32, 8).unwrap().borders(), out.borders);
     assert_eq!(out.clips.len(), 2);
     let again = sample(&loaded, &req).unwrap();
     for (a, b) in out.clips.iter().zip(&again.clips) {

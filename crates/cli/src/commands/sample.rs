@@ -99,7 +99,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
 
 /// For clips stitched from windows: how visible the borders are in the decoded (not yet
 /// post-processed) motion, against the clip's own median velocity change.
-fn report_borders(loaded: &stylemotion_generate::Loaded, clip: &stylemotion_generate::Clip, borders: &[usize]) {
+pub fn report_borders(loaded: &stylemotion_generate::Loaded, clip: &stylemotion_generate::Clip, borders: &[usize]) {
     let raw = clip.decode(loaded);
     let positions = stylemotion_motion::kinematics::world_positions(&raw);
     if let Some(j) = border_jump(&positions, raw.skeleton.len(), borders) {

@@ -8,6 +8,7 @@ use clap::Args;
 use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
+use stylemotion_generate::windows::Plan;
 use stylemotion_generate::{transfer, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
@@ -118,6 +119,11 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
+    let plan = Plan::new(input.frames, loaded.config.window, req.overlap)?;
+    let borders = plan.borders();
+    if !borders.is_empty() {
+        crate::commands::sample::report_borders(&loaded, &clip, &borders);
+    }
     let kept = kept_between(&input.motion, &motion, &loaded.rig, loaded.info.prepare.encode.contacts);
     let gait = match (kept.gait_correlation, kept.gait_lag_frames) {
         (Some(r), Some(lag)) => {
