@@ -63,8 +63,19 @@ fn sample_labels_and_transfer() {
     let done = ok(&run(&d, &[&t[..], &["--strength", "0.4", "--out", &s("t"), "--no-preview"]].concat()));
     assert!(done.contains("root path distance to the input"), "{done}");
     assert!(d.join("t/clip1_to_proud.bvh").exists());
+    // The restyling is conditioned on the input's own content by default; the built-in
+    // classifiers read another skeleton than this model's, so without flags it is "none".
+    assert!(
+        done.contains("the input's labels: content none (the built-in classifiers read another skeleton"),
+        "{done}"
+    );
     let done = ok(&run(&d, &[&t[..], &["--method", "inversion", "--out", &s("t"), "--no-preview"]].concat()));
     assert!(done.contains("Inversion"), "{done}");
+    let given = ["--source-content", "walk", "--source-style", "old", "--out", &s("t"), "--no-preview"];
+    let done = ok(&run(&d, &[&t[..], &["--method", "inversion"], &given[..]].concat()));
+    assert!(done.contains("content walk (--source-content), style old (--source-style)"), "{done}");
+    let e = failed(&run(&d, &[&t[..], &["--source-style", "sleepy"]].concat()));
+    assert!(e.contains("sleepy"), "{e}");
 
     let mut other = humanoid([Axis::Z, Axis::X, Axis::Y]);
     other.joints[2].name = "Tail".into();

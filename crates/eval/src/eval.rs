@@ -45,8 +45,8 @@ pub struct EvalSettings {
     /// Transfer targets need this many training clips of the input's content in that style
     /// (`transfer_set`; 0 draws among all other styles, the protocol before the rule).
     pub min_target_clips: usize,
-    /// Condition the restyling on the input's content label (else on `none`, as `transfer`
-    /// does when `--content` is not given).
+    /// Condition the restyling on the input's content label (as `transfer` does by default),
+    /// else on `none`.
     pub transfer_content: bool,
     /// Samples per sampler batch.
     pub batch: usize,
@@ -69,7 +69,7 @@ impl Default for EvalSettings {
             transfer_method: TransferMethod::Sdedit,
             free_root: false,
             min_target_clips: 3,
-            transfer_content: false,
+            transfer_content: true,
             batch: 250,
         }
     }

@@ -61,10 +61,10 @@ pub struct EvalArgs {
     /// Style-transfer method: sdedit, or inversion (DDIB, under each input's own labels).
     #[arg(long, default_value = "sdedit")]
     transfer_method: String,
-    /// Condition the style transfer on each input's content label (default: content `none`, as
-    /// `transfer` without `--content`).
-    #[arg(long)]
-    transfer_content: bool,
+    /// What the style transfer is conditioned on for content: `input` (each input's own label,
+    /// as `transfer` does by default) or `none`.
+    #[arg(long, default_value = "input")]
+    transfer_content: String,
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -98,7 +98,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         seed: args.seed,
         transfer_pairs: args.transfer,
         strength: args.strength,
-        transfer_content: args.transfer_content,
+        transfer_content: match args.transfer_content.as_str() {
+            "input" => true,
+            "none" => false,
+            other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
+        },
         free_root: args.free_root,
         min_target_clips: args.min_target_clips,
         ..EvalSettings::default()

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use stylemotion_data::representation::FrameLayout;
 use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
@@ -33,11 +34,13 @@ pub struct TransferArgs {
     /// under the target's).
     #[arg(long, default_value = "sdedit")]
     method: String,
-    /// Content label to condition on (default: none, so the input itself carries its content).
+    /// Content label to condition on, or `none` to let the input alone carry its content
+    /// (default: the input's own content, from --source-content or the built-in classifier:
+    /// chosen by the transfer curve of docs/sampling.md).
     #[arg(long)]
     content: Option<String>,
-    /// The input's own content label, which inversion runs under (default: estimated by the
-    /// built-in content classifier).
+    /// The input's own content label: the default --content, and what inversion runs under
+    /// (default: estimated by the built-in content classifier).
     #[arg(long)]
     source_content: Option<String>,
     /// The input's own style, which inversion runs under (default: estimated by the built-in
@@ -73,20 +76,23 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
     let device = backend::device(&args.flags.device)?;
     let loaded = load_model(args.model.as_deref(), &device)?;
-    let content = match &args.content {
-        Some(c) => content_index(&loaded.info.contents, c)?,
-        None => loaded.config.n_contents,
-    };
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
     let bvh = read_bvh(&args.input)?;
     if bvh.frames < 2 {
         anyhow::bail!("{}: a clip needs at least 2 frames", args.input.display());
     }
     let input = Input::encode(&loaded, &Motion::from_bvh(&bvh)).with_context(|| format!("{}", args.input.display()))?;
-    let source = match method {
-        TransferMethod::Inversion => Some(source_labels(args, &loaded, &input)?),
-        TransferMethod::Sdedit => None,
+    // The input's own labels: what inversion runs under, and the content the restyling is
+    // conditioned on unless --content says otherwise.
+    let own = (method == TransferMethod::Inversion || args.content.is_none())
+        .then(|| source_labels(args, &loaded, &input))
+        .transpose()?;
+    let content = match args.content.as_deref() {
+        Some("none") => loaded.config.n_contents,
+        Some(c) => content_index(&loaded.info.contents, c)?,
+        None => own.as_ref().expect("the input's labels").0,
     };
+    let source = own.filter(|_| method == TransferMethod::Inversion);
     let req = TransferRequest {
         content,
         style_weights,
@@ -143,43 +149,47 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     Ok(())
 }
 
-/// The input's (content, style weights) for inversion: from `--source-content` /
-/// `--source-style`, else the built-in classifiers' reading of the whole input (said which).
+/// The input's own (content, style weights): from `--source-content` / `--source-style`, else the
+/// built-in classifiers' reading of the whole input (said which). A label the model does not
+/// know, or an input the classifiers cannot read (another representation), gives "none".
 fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input) -> Result<(usize, Vec<f32>)> {
     let info = &loaded.info;
-    let estimated = if args.source_content.is_none() || args.source_style.is_none() {
+    let none_content = loaded.config.n_contents;
+    let mut none_style = vec![0.0; loaded.config.n_styles + 1];
+    none_style[loaded.config.n_styles] = 1.0;
+    let mut estimated: Option<(String, String)> = None;
+    let mut unreadable = false;
+    if args.source_content.is_none() || args.source_style.is_none() {
         let classifiers = load_classifiers(None, &burn::prelude::Device::flex())?;
-        let out = classifiers.classify(&[input.rows.as_slice()]);
         let m = &classifiers.meta;
-        Some((m.contents[out.content[0]].clone(), m.styles[out.style[0]].clone()))
-    } else {
-        None
-    };
-    let (content, content_from) = match (&args.source_content, &estimated) {
-        (Some(c), _) => (c.clone(), "--source-content"),
-        (None, Some((c, _))) => (c.clone(), "estimated by the built-in content classifier"),
-        (None, None) => unreachable!("estimated when a flag is missing"),
-    };
-    let (style, style_from) = match (&args.source_style, &estimated) {
-        (Some(s), _) => (s.clone(), "--source-style"),
-        (None, Some((_, s))) => (s.clone(), "estimated by the built-in style classifier"),
-        (None, None) => unreachable!("estimated when a flag is missing"),
-    };
-    // A label the classifiers know but the model does not is inverted under "none".
-    let content_index = match content_index(&info.contents, &content) {
-        Ok(i) => i,
-        Err(_) if args.source_content.is_none() => loaded.config.n_contents,
-        Err(e) => return Err(e),
-    };
-    let weights = match style_weights(&info.styles, &style) {
-        Ok(w) => w,
-        Err(_) if args.source_style.is_none() => {
-            let mut w = vec![0.0; loaded.config.n_styles + 1];
-            w[loaded.config.n_styles] = 1.0;
-            w
+        if m.frame_layout == (FrameLayout { rotations: loaded.config.n_rot }) {
+            let out = classifiers.classify(&[input.rows.as_slice()]);
+            estimated = Some((m.contents[out.content[0]].clone(), m.styles[out.style[0]].clone()));
+        } else {
+            unreadable = true;
         }
-        Err(e) => return Err(e),
+    }
+    let from_classifier = if unreadable {
+        "the built-in classifiers read another skeleton; --source-content and --source-style give the labels"
+    } else {
+        "estimated by the built-in classifiers"
     };
-    println!("inverting under the input's content {content} ({content_from}) and style {style} ({style_from})");
-    Ok((content_index, weights))
+    let content = match (&args.source_content, &estimated) {
+        (Some(c), _) => (content_index(&info.contents, c)?, format!("{c} (--source-content)")),
+        (None, Some((c, _))) => match content_index(&info.contents, c) {
+            Ok(i) => (i, format!("{c} ({from_classifier})")),
+            Err(_) => (none_content, format!("none ({c}, estimated, is not the model's)")),
+        },
+        (None, None) => (none_content, format!("none ({from_classifier})")),
+    };
+    let style = match (&args.source_style, &estimated) {
+        (Some(s), _) => (style_weights(&info.styles, s)?, format!("{s} (--source-style)")),
+        (None, Some((_, s))) => match style_weights(&info.styles, s) {
+            Ok(w) => (w, format!("{s} ({from_classifier})")),
+            Err(_) => (none_style.clone(), format!("none ({s}, estimated, is not the model's)")),
+        },
+        (None, None) => (none_style.clone(), format!("none ({from_classifier})")),
+    };
+    println!("the input's labels: content {}, style {}", content.1, style.1);
+    Ok((content.0, style.0))
 }
