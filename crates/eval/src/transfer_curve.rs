@@ -34,6 +34,8 @@ pub struct CurvePoint {
     pub contact_agreement: f64,
     pub gait_correlation: f64,
     pub joint_distance_cm: f64,
+    /// Mean planar pelvis distance to the input (0 when the path is kept).
+    pub root_distance_cm: f64,
     pub sliding_cm_per_contact: f64,
     pub seconds: f64,
 }
@@ -110,6 +112,7 @@ pub fn transfer_curve(
             contact_agreement: kept.contact_agreement.mean,
             gait_correlation: kept.gait_correlation.mean,
             joint_distance_cm: kept.joint_distance_cm.mean,
+            root_distance_cm: 100.0 * scores.root_distance,
             sliding_cm_per_contact: scores.feet.sliding.cm_per_contact(),
             seconds: clock.elapsed().as_secs_f64(),
         };
@@ -129,7 +132,7 @@ pub fn transfer_curve(
 
 fn row(p: &CurvePoint) -> String {
     format!(
-        "| {} | {} | {}{} | {} | {} | {:.1} % | {:.1} % | {:.3} | {:.2} | {:.2} | {:.2} |",
+        "| {} | {} | {}{} | {} | {} | {:.1} % | {:.1} % | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
         p.method,
         p.strength,
         p.guidance,
@@ -141,6 +144,7 @@ fn row(p: &CurvePoint) -> String {
         p.contact_agreement,
         p.gait_correlation,
         p.joint_distance_cm,
+        p.root_distance_cm,
         p.sliding_cm_per_contact,
     )
 }
@@ -152,8 +156,8 @@ impl Curve {
              row (targets with at least {} training clips of the input's content). Unchanged inputs: content \
              {:.1} %; another real clip of the same content: contact agreement {:.3}, joint distance {:.2} cm.\n\n\
              | method | strength | guidance | content | root | style reached ↑ | content kept ↑ | contact agreement ↑ | \
-             gait correlation ↑ | joint distance (cm) ↓ | foot sliding (cm/contact) ↓ |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|\n",
+             gait correlation ↑ | joint distance (cm) ↓ | root path distance (cm) | foot sliding (cm/contact) ↓ |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
             self.model,
             self.pairs,
             self.min_target_clips,
