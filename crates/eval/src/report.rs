@@ -436,14 +436,24 @@ impl Report {
 
     /// Writes `report.json`, `report.md` and `per_style_accuracy.png` into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.join(name);
-            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
-        };
-        write("report.md", self.markdown().as_bytes())?;
-        write("per_style_accuracy.png", &crate::figure::per_style_png(&self.per_style_accuracy)?)?;
-        // Last, so that its presence means the evaluation finished.
-        write("report.json", &serde_json::to_vec_pretty(self)?)
+        // report.json last, so that its presence means the evaluation finished.
+        write_files(
+            dir,
+            &[
+                ("report.md", self.markdown().into_bytes()),
+                ("per_style_accuracy.png", crate::figure::per_style_png(&self.per_style_accuracy)?),
+                ("report.json", serde_json::to_vec_pretty(self)?),
+            ],
+        )
     }
+}
+
+/// Creates `dir` and writes `files` into it in order, naming the file that failed.
+pub fn write_files(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for (name, bytes) in files {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
 }

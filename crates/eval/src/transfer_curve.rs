@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, TransferMethod};
@@ -17,6 +17,7 @@ use stylemotion_train::font::ADVANCE;
 use crate::eval::check_compatible;
 use crate::feet::training_planted_heights;
 use crate::kept::KeptRepeats;
+use crate::report::write_files;
 use crate::store::Classifiers;
 use crate::transfer_set::{TransferData, TransferSettings};
 
@@ -218,13 +219,13 @@ impl Curve {
 
     /// Writes `transfer_curve.json`, `.md` and `.png` into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.join(name);
-            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
-        };
-        write("transfer_curve.md", self.markdown().as_bytes())?;
-        write("transfer_curve.png", &self.png()?)?;
-        write("transfer_curve.json", &serde_json::to_vec_pretty(self)?)
+        write_files(
+            dir,
+            &[
+                ("transfer_curve.md", self.markdown().into_bytes()),
+                ("transfer_curve.png", self.png()?),
+                ("transfer_curve.json", serde_json::to_vec_pretty(self)?),
+            ],
+        )
     }
 }
