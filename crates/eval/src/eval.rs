@@ -26,6 +26,11 @@ use crate::store::{Classifiers, Outputs};
 use crate::transfer_set::{TransferData, TransferSettings};
 use crate::vocab::SharedLabels;
 
+/// The style weight of `transfer`'s separated guidance by default (content weight 1), chosen
+/// by the transfer curve (docs/sampling.md): the target style at 100 % of 100 pairs against 92 %
+/// without it, at a small cost in what is kept of the input's motion.
+pub const TRANSFER_STYLE_GUIDANCE: f32 = 2.0;
+
 /// What to evaluate and how much.
 #[derive(Clone, Debug)]
 pub struct EvalSettings {
@@ -42,6 +47,9 @@ pub struct EvalSettings {
     pub transfer_method: TransferMethod,
     /// Keep the model's predicted root for the restyled clips (else the input's path).
     pub free_root: bool,
+    /// Separated guidance's style weight for the transfer only (`transfer`'s default, 2; `None`
+    /// restyles with the sampler's own guidance).
+    pub transfer_style_guidance: Option<f32>,
     /// Transfer targets need this many training clips of the input's content in that style
     /// (`transfer_set`; 0 draws among all other styles, the protocol before the rule).
     pub min_target_clips: usize,
@@ -69,6 +77,7 @@ impl Default for EvalSettings {
             transfer_method: TransferMethod::Sdedit,
             free_root: false,
             min_target_clips: 3,
+            transfer_style_guidance: Some(TRANSFER_STYLE_GUIDANCE),
             transfer_content: true,
             batch: 250,
         }
@@ -306,7 +315,7 @@ pub fn evaluate(
         method: settings.transfer_method,
         content_known: settings.transfer_content,
         free_root: settings.free_root,
-        sampler: settings.sampler,
+        sampler: Settings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
     };
     let transfer_data = (settings.transfer_pairs > 0 && shared_styles.len() > 1)
@@ -434,7 +443,7 @@ pub fn evaluate(
             TransferMethod::Inversion => "inversion".into(),
         },
         guidance: settings.sampler.guidance,
-        style_guidance: settings.sampler.style_guidance,
+        style_guidance: settings.transfer_style_guidance,
         style_accuracy: MeanCi::of(transfer_sets.0),
         content_accuracy: MeanCi::of(transfer_sets.1),
         root_distance_m: MeanCi::of(transfer_sets.2),

@@ -21,7 +21,7 @@ pub struct ClipFlags {
     #[arg(long, default_value_t = 1.0)]
     pub guidance: f32,
     /// Separated guidance: the style term's own weight (style against the content alone;
-    /// docs/sampling.md). Default: plain guidance.
+    /// docs/sampling.md). Default: plain guidance for `sample`, 2 for `transfer`.
     #[arg(long)]
     pub style_guidance: Option<f32>,
     /// Seed of the sampler's noise: the same seed gives byte-identical files.
@@ -49,13 +49,13 @@ impl ClipFlags {
         }
         Ok(())
     }
+}
 
-    /// How the guidance is described in printouts.
-    pub fn describe_guidance(&self) -> String {
-        match self.style_guidance {
-            Some(ws) if ws != self.guidance => format!("guidance: content {}, style {ws}", self.guidance),
-            _ => format!("guidance {}", self.guidance),
-        }
+/// How the guidance of `settings` is described in printouts.
+pub fn describe_guidance(settings: &stylemotion_generate::Settings) -> String {
+    match settings.style_guidance {
+        Some(ws) if ws != settings.guidance => format!("guidance: content {}, style {ws}", settings.guidance),
+        _ => format!("guidance {}", settings.guidance),
     }
 }
 

@@ -40,9 +40,13 @@ pub struct EvalArgs {
     /// Classifier-free guidance (with --style-guidance: the content term's weight).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
-    /// Separated guidance's style weight (style against the content alone).
+    /// Separated guidance's style weight for generation (style against the content alone).
     #[arg(long)]
     style_guidance: Option<f32>,
+    /// Separated guidance's style weight for the style transfer (default: transfer's, 2; `none`
+    /// for the sampler's own guidance).
+    #[arg(long, default_value = "2")]
+    transfer_style_guidance: String,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Real test windows restyled per repeat (0 skips style transfer).
@@ -90,23 +94,30 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("preparing {}", args.data.display()))?;
-    let settings = EvalSettings {
-        n: args.n,
-        repeats: args.repeats,
-        sampler: Settings { method, guidance: args.guidance, style_guidance: args.style_guidance, clamp_x0: None },
-        transfer_method: TransferMethod::parse(&args.transfer_method)?,
-        seed: args.seed,
-        transfer_pairs: args.transfer,
-        strength: args.strength,
-        transfer_content: match args.transfer_content.as_str() {
-            "input" => true,
-            "none" => false,
-            other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
-        },
-        free_root: args.free_root,
-        min_target_clips: args.min_target_clips,
-        ..EvalSettings::default()
-    };
+    let settings =
+        EvalSettings {
+            n: args.n,
+            repeats: args.repeats,
+            sampler: Settings { method, guidance: args.guidance, style_guidance: args.style_guidance, clamp_x0: None },
+            transfer_method: TransferMethod::parse(&args.transfer_method)?,
+            seed: args.seed,
+            transfer_pairs: args.transfer,
+            strength: args.strength,
+            transfer_content: match args.transfer_content.as_str() {
+                "input" => true,
+                "none" => false,
+                other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
+            },
+            free_root: args.free_root,
+            min_target_clips: args.min_target_clips,
+            transfer_style_guidance: match args.transfer_style_guidance.as_str() {
+                "none" => None,
+                w => Some(w.parse().ok().filter(|w: &f32| w.is_finite()).ok_or_else(|| {
+                    anyhow::anyhow!("--transfer-style-guidance: `{w}` is neither a number nor `none`")
+                })?),
+            },
+            ..EvalSettings::default()
+        };
     let out = args.out.clone().unwrap_or_else(|| match &args.model {
         Some(run) if run.is_dir() => run.join("eval"),
         _ => PathBuf::from("eval"),

@@ -103,7 +103,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         settings: Settings {
             method: sampler,
             guidance: args.flags.guidance,
-            style_guidance: args.flags.style_guidance,
+            // Transfer guides style on its own by default (docs/sampling.md, the transfer curve).
+            style_guidance: Some(args.flags.style_guidance.unwrap_or(stylemotion_eval::eval::TRANSFER_STYLE_GUIDANCE)),
             clamp_x0: None,
         },
         overlap: args.overlap.unwrap_or(loaded.config.window / 4),
@@ -116,7 +117,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         input.frames,
         method,
         args.strength,
-        args.flags.describe_guidance(),
+        crate::commands::clip_out::describe_guidance(&req.settings),
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
