@@ -235,6 +235,18 @@ impl Collect {
     }
 }
 
+/// Transfer hits (pairs, style reached, content kept) per label, as rates.
+fn per_label(hits: &std::collections::BTreeMap<String, (usize, usize, usize)>) -> Vec<PerTarget> {
+    hits.iter()
+        .map(|(label, &(pairs, style, content))| PerTarget {
+            style: label.clone(),
+            pairs,
+            style_accuracy: style as f64 / pairs as f64,
+            content_accuracy: content as f64 / pairs as f64,
+        })
+        .collect()
+}
+
 /// Per-style hit counts of the style classifier, summed over repeats.
 struct StyleHits {
     hits: Vec<usize>,
@@ -308,7 +320,8 @@ pub fn evaluate(
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
     let (mut kept, mut kept_reference, mut transfer_feet) =
         (KeptRepeats::default(), KeptRepeats::default(), FootRepeats::default());
-    let mut target_hits: std::collections::BTreeMap<usize, (usize, usize, usize)> = Default::default();
+    let mut target_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
+    let mut subset_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
     let transfer_settings = TransferSettings {
         pairs: settings.transfer_pairs,
         strength: settings.strength,
@@ -418,9 +431,11 @@ pub fn evaluate(
             kept_reference.start_repeat();
             scores.reference.iter().for_each(|k| kept_reference.push(*k));
             transfer_feet.push(scores.feet);
-            for (target, style_hit, content_hit) in scores.hits {
-                let row = target_hits.entry(target).or_insert((0, 0, 0));
-                *row = (row.0 + 1, row.1 + usize::from(style_hit), row.2 + usize::from(content_hit));
+            for ((target, style_hit, content_hit), subset) in scores.hits.into_iter().zip(scores.input_subsets) {
+                for row in [target_hits.entry(ds.styles[target].clone()), subset_hits.entry(subset)] {
+                    let row = row.or_insert((0, 0, 0));
+                    *row = (row.0 + 1, row.1 + usize::from(style_hit), row.2 + usize::from(content_hit));
+                }
             }
             transfer_s += t.elapsed().as_secs_f64();
         }
@@ -453,15 +468,8 @@ pub fn evaluate(
         same_content_reference: Some(kept_reference.finish()),
         feet: Some(transfer_feet.finish()),
         min_target_clips: settings.min_target_clips,
-        per_target: target_hits
-            .iter()
-            .map(|(&target, &(pairs, style, content))| PerTarget {
-                style: ds.styles[target].clone(),
-                pairs,
-                style_accuracy: style as f64 / pairs as f64,
-                content_accuracy: content as f64 / pairs as f64,
-            })
-            .collect(),
+        per_target: per_label(&target_hits),
+        per_input_subset: per_label(&subset_hits),
     });
     let mut report = Report::new(
         loaded,

@@ -72,7 +72,7 @@ pub struct Reference {
 
 /// The subset a clip belongs to: the first folder of its path under the dataset (`dataset-1`),
 /// or `all` for a flat folder.
-fn group_of(source: &Path, path: &Path) -> String {
+pub fn group_of(source: &Path, path: &Path) -> String {
     let rel = path.strip_prefix(source).unwrap_or(path);
     let parts: Vec<_> = rel.components().collect();
     if parts.len() > 1 {

@@ -106,9 +106,12 @@ pub struct TransferMetrics {
     /// Per target style, summed over repeats.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub per_target: Vec<PerTarget>,
+    /// The same per subset of the dataset the inputs come from (`style` holds the subset).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_input_subset: Vec<PerTarget>,
 }
 
-/// Transfer figures of one target style.
+/// Transfer figures of one target style (or one input subset).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerTarget {
     pub style: String,
@@ -206,6 +209,20 @@ fn foot_rows(when: &str, a: &FootMetrics, b: &FootMetrics) -> String {
         a.float_cm.show(2),
         b.float_cm.show(2),
     )
+}
+
+fn per_label_rows(rows: &[PerTarget]) -> String {
+    rows.iter()
+        .map(|p| {
+            format!(
+                "| {} | {} | {:.1} % | {:.1} % |\n",
+                p.style,
+                p.pairs,
+                100.0 * p.style_accuracy,
+                100.0 * p.content_accuracy
+            )
+        })
+        .collect()
 }
 
 /// What the restyled clips keep of their inputs, between the two ends of the scale.
@@ -410,15 +427,14 @@ impl Report {
                      | target | pairs | style reached | content kept |\n|---|---|---|---|\n",
                     t.min_target_clips
                 ));
-                for p in &t.per_target {
-                    md.push_str(&format!(
-                        "| {} | {} | {:.1} % | {:.1} % |\n",
-                        p.style,
-                        p.pairs,
-                        100.0 * p.style_accuracy,
-                        100.0 * p.content_accuracy
-                    ));
-                }
+                md.push_str(&per_label_rows(&t.per_target));
+            }
+            if t.per_input_subset.len() > 1 {
+                md.push_str(
+                    "\nPer subset the inputs come from (all repeats):\n\n\
+                     | inputs from | pairs | style reached | content kept |\n|---|---|---|---|\n",
+                );
+                md.push_str(&per_label_rows(&t.per_input_subset));
             }
         }
         md.push_str("\n## Style accuracy per style (all repeats)\n\n");

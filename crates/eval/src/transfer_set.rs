@@ -21,6 +21,7 @@ use stylemotion_motion::Motion;
 use crate::feet::{row_contacts, FootFigures};
 use crate::kept::kept_between;
 use crate::metrics::accuracy;
+use crate::reference::group_of;
 use crate::sampling::one_hot_style;
 use crate::store::Classifiers;
 use crate::vocab::SharedLabels;
@@ -54,6 +55,9 @@ pub struct TransferScores {
     /// Per pair: the target (dataset style index), whether the style classifier agreed with it
     /// and whether the content classifier kept the input's content.
     pub hits: Vec<(usize, bool, bool)>,
+    /// Per pair: the input's subset of the dataset (`reference::group_of`: Bandai-Namco's
+    /// dataset-1 or dataset-2).
+    pub input_subsets: Vec<String>,
 }
 
 /// The windows, labels and yardsticks every transfer set of one evaluation shares.
@@ -199,6 +203,7 @@ impl<'a> TransferData<'a> {
             .enumerate()
             .map(|(i, p)| (p.3, out.style[i] == targets[i], out.content[i] == contents[i]))
             .collect();
+        scores.input_subsets = pairs.iter().map(|p| group_of(&ds.source, &ds.clips[p.0.clip as usize].path)).collect();
         Ok(scores)
     }
 }
