@@ -125,6 +125,21 @@ fn classifiers_and_eval_end_to_end() {
     assert_eq!(t["kept"]["contact_agreement"]["mean"].as_f64().unwrap(), 1.0);
     assert_eq!(t["kept"]["joint_distance_cm"]["mean"].as_f64().unwrap(), 0.0);
 
+    // Rotations-only classifiers score the restyled clips a second time; classifiers that see the
+    // root are refused in their place.
+    let rot = s("cls-rot");
+    ok(&run(
+        &d,
+        &["train-classifiers", "--data", &data, "--out", &rot, "--epochs", "1", "--batch", "8", "--rotations-only"],
+    ));
+    ok(&eval("e5", &["--rotations-classifiers", &rot]));
+    let both: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e5/report.json")).unwrap()).unwrap();
+    let r = &both["transfer"]["rotations_only"];
+    assert_eq!(r["style_accuracy"]["values"].as_array().map(Vec::len), Some(2), "{r}");
+    assert!(r["input_content_accuracy"]["mean"].as_f64().is_some_and(|v| (0.0..=1.0).contains(&v)), "{r}");
+    let e = failed(&eval("e6", &["--rotations-classifiers", &cls]));
+    assert!(e.contains("train them with --rotations-only"), "{e}");
+
     // The transfer curve: every setting on the same pairs, so strength 0 is the inputs exactly.
     let curve_dir = s("curve");
     let grid = [

@@ -20,7 +20,9 @@ use crate::metrics::{
     accuracy, diversity, dynamics_features, motion_jitter, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
     MULTIMODALITY_PAIRS,
 };
-use crate::report::{PerStyle, PerTarget, PostProcessedMetrics, Report, SetMetrics, TransferMetrics};
+use crate::report::{
+    PerStyle, PerTarget, PostProcessedMetrics, Report, RotationsOnlyMetrics, SetMetrics, TransferMetrics,
+};
 use crate::sampling::sample_labelled;
 use crate::store::{Classifiers, Outputs};
 use crate::transfer_set::{TransferData, TransferSettings};
@@ -269,14 +271,25 @@ impl StyleHits {
 }
 
 /// Runs the whole protocol; `log` receives progress lines.
+/// `rotations_only`: classifiers that see rotations only (`train-classifiers --rotations-only`),
+/// trained on the same labels, to score the restyled clips a second time.
 pub fn evaluate(
     loaded: &Loaded,
     classifiers: &Classifiers,
+    rotations_only: Option<&Classifiers>,
     ds: &PreparedDataset,
     settings: &EvalSettings,
     log: &mut dyn FnMut(&str),
 ) -> Result<Report> {
     let shared = check_compatible(loaded, classifiers, ds)?;
+    if let Some(rot) = rotations_only {
+        if rot.meta.contents != classifiers.meta.contents || rot.meta.styles != classifiers.meta.styles {
+            bail!("{}: the rotations-only classifiers have other labels than {}", rot.origin, classifiers.origin);
+        }
+        if rot.meta.frame_layout != classifiers.meta.frame_layout {
+            bail!("{}: the rotations-only classifiers read another skeleton", rot.origin);
+        }
+    }
     if !shared.left_out().is_empty() {
         log(&format!("scoring the labels all three share; left out: {}", shared.left_out().join(", ")));
     }
@@ -321,6 +334,7 @@ pub fn evaluate(
     let (mut kept, mut kept_reference, mut transfer_feet) =
         (KeptRepeats::default(), KeptRepeats::default(), FootRepeats::default());
     let mut target_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
+    let mut rotations_sets = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut subset_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
     let transfer_settings = TransferSettings {
         pairs: settings.transfer_pairs,
@@ -333,7 +347,8 @@ pub fn evaluate(
     };
     let transfer_data = (settings.transfer_pairs > 0 && shared_styles.len() > 1)
         .then(|| TransferData::new(loaded, classifiers, ds, &shared, &test, planted, settings.min_target_clips))
-        .filter(|d| !d.is_empty());
+        .filter(|d| !d.is_empty())
+        .map(|d| d.with_rotations_only(rotations_only));
     let mut input_sets = (Vec::new(), Vec::new());
     let (mut sampling_s, mut transfer_s) = (0.0, 0.0);
     for r in 0..settings.repeats {
@@ -431,6 +446,12 @@ pub fn evaluate(
             kept_reference.start_repeat();
             scores.reference.iter().for_each(|k| kept_reference.push(*k));
             transfer_feet.push(scores.feet);
+            if let Some(r) = scores.rotations_only {
+                rotations_sets.0.push(r.style_accuracy);
+                rotations_sets.1.push(r.content_accuracy);
+                rotations_sets.2.push(r.input_style_accuracy);
+                rotations_sets.3.push(r.input_content_accuracy);
+            }
             for ((target, style_hit, content_hit), subset) in scores.hits.into_iter().zip(scores.input_subsets) {
                 for row in [target_hits.entry(ds.styles[target].clone()), subset_hits.entry(subset)] {
                     let row = row.or_insert((0, 0, 0));
@@ -470,6 +491,13 @@ pub fn evaluate(
         min_target_clips: settings.min_target_clips,
         per_target: per_label(&target_hits),
         per_input_subset: per_label(&subset_hits),
+        rotations_only: (!rotations_sets.0.is_empty()).then(|| RotationsOnlyMetrics {
+            classifiers: rotations_only.map(|c| c.origin.clone()).unwrap_or_default(),
+            style_accuracy: MeanCi::of(rotations_sets.0.clone()),
+            content_accuracy: MeanCi::of(rotations_sets.1.clone()),
+            input_style_accuracy: MeanCi::of(rotations_sets.2.clone()),
+            input_content_accuracy: MeanCi::of(rotations_sets.3.clone()),
+        }),
     });
     let mut report = Report::new(
         loaded,

@@ -10,8 +10,9 @@ pub fn channels(layout: &FrameLayout) -> usize {
     layout.rotations + ROOT_CHANNELS
 }
 
-/// Appends the `[channels, frames]` input of one window, given as `frames × width` raw rows.
-pub fn push_window(rows: &[f32], layout: &FrameLayout, stats: &NormStats, out: &mut Vec<f32>) {
+/// Appends the `[channels, frames]` input of one window, given as `frames × width` raw rows;
+/// `rotations_only` holds the root channels at their normalised mean, 0.
+pub fn push_window(rows: &[f32], layout: &FrameLayout, stats: &NormStats, rotations_only: bool, out: &mut Vec<f32>) {
     let width = layout.width();
     let frames = rows.len() / width;
     let c = channels(layout);
@@ -22,7 +23,7 @@ pub fn push_window(rows: &[f32], layout: &FrameLayout, stats: &NormStats, out: &
         row.copy_from_slice(raw);
         stats.normalise(&mut row);
         for (ch, v) in row[..c].iter().enumerate() {
-            out[start + ch * frames + f] = *v;
+            out[start + ch * frames + f] = if rotations_only && ch >= layout.rotations { 0.0 } else { *v };
         }
     }
 }
@@ -37,8 +38,12 @@ mod tests {
         let stats = NormStats { mean: vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], std: vec![2.0; 9] };
         let rows: Vec<f32> = (0..18).map(|v| v as f32).collect();
         let mut out = Vec::new();
-        push_window(&rows, &layout, &stats, &mut out);
+        push_window(&rows, &layout, &stats, false, &mut out);
         // Channel 0 over the two frames, then the four root channels; contacts dropped.
         assert_eq!(out, vec![-0.5, 4.0, 0.5, 5.0, 1.0, 5.5, 1.5, 6.0, 2.0, 6.5]);
+        // Rotations only: the root channels at their mean.
+        let mut only = Vec::new();
+        push_window(&rows, &layout, &stats, true, &mut only);
+        assert_eq!(only, vec![-0.5, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     }
 }

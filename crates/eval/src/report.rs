@@ -109,6 +109,20 @@ pub struct TransferMetrics {
     /// The same per subset of the dataset the inputs come from (`style` holds the subset).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub per_input_subset: Vec<PerTarget>,
+    /// The restyled clips and inputs scored again by classifiers that see rotations only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotations_only: Option<RotationsOnlyMetrics>,
+}
+
+/// Transfer accuracies by rotations-only classifiers: what is left when the root path, which
+/// transfer copies from the input, cannot speak for the clip.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RotationsOnlyMetrics {
+    pub classifiers: String,
+    pub style_accuracy: MeanCi,
+    pub content_accuracy: MeanCi,
+    pub input_style_accuracy: MeanCi,
+    pub input_content_accuracy: MeanCi,
 }
 
 /// Transfer figures of one target style (or one input subset).
@@ -414,6 +428,16 @@ impl Report {
                 t.input_content_accuracy.show(3),
                 t.root_distance_m.show(4),
             ));
+            if let Some(r) = &t.rotations_only {
+                md.push_str(&format!(
+                    "| style accuracy, rotations-only classifiers | {} | {} |\n\
+                     | content accuracy, rotations-only classifiers | {} | {} |\n",
+                    r.style_accuracy.show(3),
+                    r.input_style_accuracy.show(3),
+                    r.content_accuracy.show(3),
+                    r.input_content_accuracy.show(3),
+                ));
+            }
             if let (Some(k), Some(other)) = (&t.kept, &t.same_content_reference) {
                 md.push_str(&kept_table(k, other));
             }

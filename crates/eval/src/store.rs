@@ -31,11 +31,15 @@ pub struct TrainSettings {
     pub batch: usize,
     pub lr: f64,
     pub seed: u64,
+    /// Classifiers that see the rotations only (root channels held at their mean), to separate
+    /// what the root path carries of a clip's recognised style and content.
+    #[serde(default)]
+    pub rotations_only: bool,
 }
 
 impl Default for TrainSettings {
     fn default() -> Self {
-        Self { epochs: 4, batch: 64, lr: 1e-3, seed: 0 }
+        Self { epochs: 4, batch: 64, lr: 1e-3, seed: 0, rotations_only: false }
     }
 }
 
@@ -170,7 +174,7 @@ impl Classifiers {
         for chunk in windows.chunks(512) {
             let mut x = Vec::new();
             for rows in chunk {
-                push_window(rows, &layout, &self.meta.stats, &mut x);
+                push_window(rows, &layout, &self.meta.stats, self.meta.training.rotations_only, &mut x);
             }
             let (b, c) = (chunk.len(), self.channels());
             let t = x.len() / (b * c);

@@ -33,12 +33,22 @@ fn cross_entropy(logits: Tensor<2>, labels: &[usize]) -> Tensor<1> {
     (log_softmax(logits, 1) * one_hot).sum().neg() / b as f32
 }
 
-/// The classifier input of a batch of windows, `[B, rotations + root, T]`.
-fn inputs(ds: &PreparedDataset, windows: &[Window], device: &Device) -> (Tensor<3>, Vec<usize>, Vec<usize>) {
+/// The classifier input of a batch of windows, `[B, rotations + root, T]` (the root channels at
+/// their mean, 0, for rotations-only classifiers).
+fn inputs(
+    ds: &PreparedDataset,
+    windows: &[Window],
+    rotations_only: bool,
+    device: &Device,
+) -> (Tensor<3>, Vec<usize>, Vec<usize>) {
     let b = ds.batch(windows);
     let (r, t) = (ds.frame_layout.rotations, b.frames);
     let rot = Tensor::<3>::from_data(TensorData::new(b.rotations, [b.batch, r, t]), device);
-    let root = Tensor::<3>::from_data(TensorData::new(b.root, [b.batch, 4, t]), device);
+    let root = if rotations_only {
+        Tensor::<3>::zeros([b.batch, 4, t], device)
+    } else {
+        Tensor::<3>::from_data(TensorData::new(b.root, [b.batch, 4, t]), device)
+    };
     (Tensor::cat(vec![rot, root], 1), b.content, b.style)
 }
 
@@ -66,7 +76,7 @@ fn train_one(
         let (mut sum, mut batches) = (0.0, 0usize);
         for chunk in order.chunks(settings.batch) {
             let windows: Vec<Window> = chunk.iter().map(|&i| train[i]).collect();
-            let (x, content, style) = inputs(ds, &windows, &device);
+            let (x, content, style) = inputs(ds, &windows, settings.rotations_only, &device);
             let labels = if target == Target::Content { content } else { style };
             let loss = cross_entropy(net.logits(net.features(x)), &labels);
             sum += loss.clone().into_scalar::<f32>() as f64;

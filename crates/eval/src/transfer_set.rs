@@ -55,9 +55,21 @@ pub struct TransferScores {
     /// Per pair: the target (dataset style index), whether the style classifier agreed with it
     /// and whether the content classifier kept the input's content.
     pub hits: Vec<(usize, bool, bool)>,
+    /// With rotations-only classifiers: their style accuracy against the target and content
+    /// accuracy against the input's content, on the restyled clips and on the inputs.
+    pub rotations_only: Option<RotationsOnly>,
     /// Per pair: the input's subset of the dataset (`reference::group_of`: Bandai-Namco's
     /// dataset-1 or dataset-2).
     pub input_subsets: Vec<String>,
+}
+
+/// The rotations-only classifiers' reading of a transfer set.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RotationsOnly {
+    pub style_accuracy: f64,
+    pub content_accuracy: f64,
+    pub input_style_accuracy: f64,
+    pub input_content_accuracy: f64,
 }
 
 /// The windows, labels and yardsticks every transfer set of one evaluation shares.
@@ -67,6 +79,8 @@ pub struct TransferData<'a> {
     pub ds: &'a PreparedDataset,
     pub shared: &'a SharedLabels,
     pub planted: [f64; 4],
+    /// Classifiers that see rotations only, with the same labels as `classifiers`.
+    pub rotations_only: Option<&'a Classifiers>,
     /// Test windows whose content has a target, and their targets by content.
     inputs: Vec<Window>,
     targets: HashMap<usize, Vec<usize>>,
@@ -113,7 +127,12 @@ impl<'a> TransferData<'a> {
                 targets[&content].iter().any(|&s| s != style)
             })
             .collect();
-        Self { loaded, classifiers, ds, shared, planted, inputs, targets, test_by_content }
+        Self { loaded, classifiers, ds, shared, planted, rotations_only: None, inputs, targets, test_by_content }
+    }
+
+    /// Scores the restyled clips a second time with `classifiers` (rotations only).
+    pub fn with_rotations_only(self, classifiers: Option<&'a Classifiers>) -> Self {
+        Self { rotations_only: classifiers, ..self }
     }
 
     /// Whether any pair can be drawn.
@@ -197,6 +216,16 @@ impl<'a> TransferData<'a> {
         let inputs = self.classifiers.classify(&pairs.iter().map(|p| ds.window_frames(p.0)).collect::<Vec<_>>());
         scores.input_style_accuracy = accuracy(&inputs.style, &sources);
         scores.input_content_accuracy = accuracy(&inputs.content, &contents);
+        if let Some(rot) = self.rotations_only {
+            let out = rot.classify(&outs.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
+            let inputs = rot.classify(&pairs.iter().map(|p| ds.window_frames(p.0)).collect::<Vec<_>>());
+            scores.rotations_only = Some(RotationsOnly {
+                style_accuracy: accuracy(&out.style, &targets),
+                content_accuracy: accuracy(&out.content, &contents),
+                input_style_accuracy: accuracy(&inputs.style, &sources),
+                input_content_accuracy: accuracy(&inputs.content, &contents),
+            });
+        }
         scores.feet = FootFigures::of(restyled_feet.iter().map(|(m, c)| (m, c.as_slice())), rig, &self.planted);
         scores.hits = pairs
             .iter()

@@ -25,6 +25,10 @@ pub struct EvalArgs {
     /// stylemotion (trained on the Bandai-Namco training split).
     #[arg(long)]
     classifiers: Option<PathBuf>,
+    /// Classifiers trained with `train-classifiers --rotations-only`: the style transfer is
+    /// scored a second time with them, to separate what the (copied) root path carries.
+    #[arg(long)]
+    rotations_classifiers: Option<PathBuf>,
     /// Generated (and real) samples per repeat.
     #[arg(short = 'n', long, default_value_t = EvalSettings::default().n)]
     n: usize,
@@ -122,7 +126,16 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         Some(run) if run.is_dir() => run.join("eval"),
         _ => PathBuf::from("eval"),
     });
-    let report = evaluate(&loaded, &classifiers, &ds, &settings, &mut |line| println!("{line}"))?;
+    let rotations_only = args
+        .rotations_classifiers
+        .as_deref()
+        .map(|dir| load_classifiers(Some(dir), &burn::prelude::Device::flex()))
+        .transpose()?;
+    if rotations_only.as_ref().is_some_and(|c| !c.meta.training.rotations_only) {
+        anyhow::bail!("--rotations-classifiers: these classifiers see the root too (train them with --rotations-only)");
+    }
+    let report =
+        evaluate(&loaded, &classifiers, rotations_only.as_ref(), &ds, &settings, &mut |line| println!("{line}"))?;
     report.write(&out)?;
     let (g, r) = (&report.generated, &report.real);
     println!(

@@ -26,12 +26,22 @@ pub struct TrainClassifiersArgs {
     lr: f64,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Classifiers that see the rotations only (root channels held at their mean), for
+    /// `eval --rotations-classifiers`: what of a clip's style and content the root path carries.
+    #[arg(long)]
+    rotations_only: bool,
     #[command(flatten)]
     prep: crate::PrepArgs,
 }
 
 pub fn run(args: &TrainClassifiersArgs) -> Result<()> {
-    let settings = TrainSettings { epochs: args.epochs, batch: args.batch, lr: args.lr, seed: args.seed };
+    let settings = TrainSettings {
+        epochs: args.epochs,
+        batch: args.batch,
+        lr: args.lr,
+        seed: args.seed,
+        rotations_only: args.rotations_only,
+    };
     if !args.lr.is_finite() || args.lr <= 0.0 {
         anyhow::bail!("--lr must be a positive number");
     }
