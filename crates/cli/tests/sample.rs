@@ -111,3 +111,30 @@ fn the_built_in_model_samples_from_anywhere() {
     assert!(err.contains("sleepy") && err.contains("angry"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// On a real Bandai-Namco walk (skipped without `STYLEMOTION_DATA`): the built-in model restyles
+/// it conditioned on the content its classifiers read, keeps the input's joint and frame counts,
+/// and says what it kept.
+#[test]
+fn a_real_walk_is_restyled_with_its_estimated_labels() {
+    let Some(data) = std::env::var_os("STYLEMOTION_DATA") else {
+        eprintln!("skipped: set STYLEMOTION_DATA to the motion data folder to run the real-data tests");
+        return;
+    };
+    let input = std::path::PathBuf::from(data).join("bandai-namco/dataset-2/data/dataset-2_walk_active_001.bvh");
+    let d = std::env::temp_dir().join(format!("stylemotion-cli-real-transfer-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let out = d.join("out");
+    let args = ["transfer", input.to_str().unwrap(), "--style", "elderly", "--no-preview", "--steps", "10"];
+    let printed = ok(&run(&d, &[&args[..], &["--out", out.to_str().unwrap()]].concat()));
+    assert!(printed.contains("content walk (estimated by the built-in classifiers)"), "{printed}");
+    assert!(printed.contains("kept of the input: foot contacts agree"), "{printed}");
+    assert!(printed.contains("guidance: content 1, style 2"), "{printed}");
+    let (a, b) = (
+        stylemotion_motion::read_bvh(&input).unwrap(),
+        stylemotion_motion::read_bvh(&out.join("dataset-2_walk_active_001_to_elderly.bvh")).unwrap(),
+    );
+    assert_eq!((b.frames, b.skeleton.len()), (a.frames, a.skeleton.len()));
+    let _ = std::fs::remove_dir_all(&d);
+}
