@@ -49,6 +49,8 @@ pub struct EvalSettings {
     pub transfer_method: TransferMethod,
     /// Keep the model's predicted root for the restyled clips (else the input's path).
     pub free_root: bool,
+    /// Weight of the kept path's guidance in the transfer (0: off).
+    pub path_guidance: f32,
     /// Separated guidance's style weight for the transfer only (`transfer`'s default, 2; `None`
     /// restyles with the sampler's own guidance).
     pub transfer_style_guidance: Option<f32>,
@@ -78,6 +80,7 @@ impl Default for EvalSettings {
             strength: 0.5,
             transfer_method: TransferMethod::Sdedit,
             free_root: false,
+            path_guidance: 0.0,
             min_target_clips: 3,
             transfer_style_guidance: Some(TRANSFER_STYLE_GUIDANCE),
             transfer_content: true,
@@ -342,6 +345,7 @@ pub fn evaluate(
         method: settings.transfer_method,
         content_known: settings.transfer_content,
         free_root: settings.free_root,
+        path_guidance: settings.path_guidance,
         sampler: Settings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
     };

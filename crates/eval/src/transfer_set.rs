@@ -35,6 +35,8 @@ pub struct TransferSettings {
     /// Condition on the input's content label (else `none`).
     pub content_known: bool,
     pub free_root: bool,
+    /// Weight of the kept path's guidance (0: off).
+    pub path_guidance: f32,
     pub sampler: Settings,
     pub min_target_clips: usize,
 }
@@ -187,6 +189,7 @@ impl<'a> TransferData<'a> {
                     (own.0, one_hot_style(own.1, loaded.config.n_styles))
                 }),
                 free_root: settings.free_root,
+                path_guidance: settings.path_guidance,
                 settings: settings.sampler,
                 overlap: ds.settings.window / 4,
                 // A stream family of its own, apart from the generation noise of the repeat.

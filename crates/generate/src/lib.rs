@@ -18,6 +18,7 @@ pub mod jump;
 pub mod labels;
 pub mod model_file;
 pub mod noise;
+pub mod path_guide;
 pub mod sampler;
 pub mod transfer;
 pub mod windows;

@@ -203,11 +203,30 @@ fn estimate(
     }
 }
 
+/// A correction of x̂0 at every step, from (x_t, t): steers the reverse process towards a
+/// constraint that is not a diffused channel (transfer's kept root path, [`crate::path_guide`]).
+pub type Steer<'a> = &'a dyn Fn(&Tensor<3>, usize) -> Tensor<3>;
+
 /// Denoises `x` (at timestep `start`) to x0 along `settings.method`'s timesteps.
 // Each argument is a different piece of the sampling problem (model, diffusion, state, start,
 // labels, settings, noise stream, inpainting constraint); bundling them would only rename them.
 #[allow(clippy::too_many_arguments)]
 pub fn denoise<D: Denoiser>(
+    model: &D,
+    diffusion: &Diffusion,
+    x: Tensor<3>,
+    start: usize,
+    cond: &Conditions,
+    settings: &Settings,
+    noise: &mut Noise,
+    known: Option<&Known>,
+) -> Denoised {
+    denoise_steered(model, diffusion, x, start, cond, settings, noise, known, None)
+}
+
+/// [`denoise`] with x̂0 corrected by `steer` at every step (ε̂ follows the corrected x̂0).
+#[allow(clippy::too_many_arguments)]
+pub fn denoise_steered<D: Denoiser>(
     model: &D,
     diffusion: &Diffusion,
     mut x: Tensor<3>,
@@ -216,6 +235,7 @@ pub fn denoise<D: Denoiser>(
     settings: &Settings,
     noise: &mut Noise,
     known: Option<&Known>,
+    steer: Option<Steer>,
 ) -> Denoised {
     let ts = settings.method.timesteps(start);
     let device = x.device();
@@ -226,7 +246,11 @@ pub fn denoise<D: Denoiser>(
         }
         let out = guided_by(model, x.clone(), t, cond, settings);
         heads = (out.root, out.contacts);
-        let (x0, eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
+        let (mut x0, mut eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
+        if let Some(steer) = steer {
+            x0 = x0 + steer(&x, t);
+            eps = diffusion.eps_from_x0(x.clone(), x0.clone(), &vec![t; x.dims()[0]]);
+        }
         x = match settings.method {
             Method::Ddpm => diffusion.ddpm_step(x, x0, t, || {
                 let [_, c, f] = eps.dims();

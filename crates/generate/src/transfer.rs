@@ -13,8 +13,10 @@ use crate::clip::{to_clips, Clip, Input};
 use crate::denoiser::Conditions;
 use crate::model_file::Loaded;
 use crate::noise::Noise;
+use crate::path_guide::PathGuide;
 use crate::sampler::{invert, Method, Settings};
-use crate::windows::{run, Plan};
+use crate::windows::{run_steered, Plan, WindowSteer};
+use burn::prelude::Tensor;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TransferMethod {
@@ -46,6 +48,9 @@ pub struct TransferRequest {
     /// Keep the root the model predicts for the restyled motion (its root head) instead of the
     /// input's: the path and speed may change (an elderly walk is slower), and the legs match it.
     pub free_root: bool,
+    /// Weight of the path guidance ([`crate::path_guide`]) that generates the rotations for the
+    /// kept root path; 0 turns it off. Unused with `free_root`.
+    pub path_guidance: f32,
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
     pub settings: Settings,
     pub overlap: usize,
@@ -87,14 +92,28 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         Some((content, style)) => Conditions::repeat(*content, style.clone(), 1),
         None => cond.unconditional(model_none(loaded)),
     };
-    let out = run(model, diffusion, &plan, &cond, &settings, &mut noise, |s, noise| {
-        let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
-        let x = match req.method {
-            TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
-            TransferMethod::Inversion => invert(model, diffusion, part, t0, ddim_steps, &source),
-        };
-        (x, t0)
-    });
+    let guide = (req.path_guidance > 0.0 && !req.free_root)
+        .then(|| PathGuide::new(loaded, input, window, &cond, req.path_guidance))
+        .flatten();
+    let steer = |s: usize, x: &Tensor<3>, t: usize| guide.as_ref().expect("a guide").correction(s, x, t);
+    let steer = guide.as_ref().map(|_| &steer as WindowSteer);
+    let out = run_steered(
+        model,
+        diffusion,
+        &plan,
+        &cond,
+        &settings,
+        &mut noise,
+        |s, noise| {
+            let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
+            let x = match req.method {
+                TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
+                TransferMethod::Inversion => invert(model, diffusion, part, t0, ddim_steps, &source),
+            };
+            (x, t0)
+        },
+        steer,
+    );
     let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
     if req.free_root {
         return Ok(Clip { start: input.start, ..made });

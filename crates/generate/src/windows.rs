@@ -12,7 +12,7 @@ use stylemotion_model::Diffusion;
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
-use crate::sampler::{denoise, Known, Settings};
+use crate::sampler::{denoise_steered, Known, Settings};
 
 /// Where the windows start.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -87,7 +87,26 @@ pub fn run<D: Denoiser>(
     cond: &Conditions,
     settings: &Settings,
     noise: &mut Noise,
+    start: impl FnMut(usize, &mut Noise) -> (Tensor<3>, usize),
+) -> Stitched {
+    run_steered(model, diffusion, plan, cond, settings, noise, start, None)
+}
+
+/// A [`crate::sampler::Steer`] for every window: `(window start, x_t, t)` → x̂0 correction.
+pub type WindowSteer<'a> = &'a dyn Fn(usize, &Tensor<3>, usize) -> Tensor<3>;
+
+/// [`run`] with each window's reverse process steered by `steer(window start, x_t, t)` (see
+/// [`crate::sampler::Steer`]).
+#[allow(clippy::too_many_arguments)]
+pub fn run_steered<D: Denoiser>(
+    model: &D,
+    diffusion: &Diffusion,
+    plan: &Plan,
+    cond: &Conditions,
+    settings: &Settings,
+    noise: &mut Noise,
     mut start: impl FnMut(usize, &mut Noise) -> (Tensor<3>, usize),
+    steer: Option<WindowSteer>,
 ) -> Stitched {
     let mut x_acc: Option<Tensor<3>> = None;
     let (mut root_acc, mut contacts_acc) = (None, None);
@@ -103,7 +122,18 @@ pub fn run<D: Denoiser>(
             let mask = Tensor::cat(vec![Tensor::ones([b, 1, k], &device), Tensor::zeros([b, 1, w - k], &device)], 2);
             Known { values, mask, exact: false }
         });
-        let out = denoise(model, diffusion, x_init, t0, cond, settings, noise, known.as_ref());
+        let window_steer = steer.map(|f| move |x: &Tensor<3>, t: usize| f(s, x, t));
+        let out = denoise_steered(
+            model,
+            diffusion,
+            x_init,
+            t0,
+            cond,
+            settings,
+            noise,
+            known.as_ref(),
+            window_steer.as_ref().map(|f| f as crate::sampler::Steer),
+        );
         let overlap = made.saturating_sub(s);
         if made > 0 {
             borders.push(made);

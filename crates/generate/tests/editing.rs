@@ -76,6 +76,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         method: TransferMethod::Sdedit,
         source: None,
         free_root: false,
+        path_guidance: 0.0,
         settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
         overlap: 8,
         seed: 1,
@@ -108,5 +109,25 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
     other.joints[3].name = "Elsewhere".into();
     let e = Input::encode(&loaded, &wavy_motion(&other, 40, 30.0, 1)).unwrap_err().to_string();
     assert!(e.contains("not the model's") && e.contains("Elsewhere"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn path_guidance_steps_down_the_root_heads_disagreement_with_the_kept_path() {
+    let dir = temp_dir("path-guide");
+    let loaded = tiny_loaded(&dir);
+    let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+    let input = Input::encode(&loaded, &wavy_motion(&sk, 40, 30.0, 4)).unwrap();
+    let cond = Conditions::repeat(0, style_weights(&loaded.info.styles, "old").unwrap(), 1);
+    let guide = stylemotion_generate::path_guide::PathGuide::new(&loaded, &input, 32, &cond, 1.0).unwrap();
+    let x = Noise::new(3, 1).next(loaded.config.n_rot, 32, &loaded.device);
+    let step = guide.correction(4, &x, 300);
+    assert_eq!(step.dims(), x.dims());
+    let before = guide.disagreement(4, &x, 300);
+    // A small move of x_t along the correction (minus the gradient) lowers the disagreement, and
+    // the same move the other way raises it.
+    let along = guide.disagreement(4, &(x.clone() + step.clone() * 0.01), 300);
+    let against = guide.disagreement(4, &(x - step * 0.01), 300);
+    assert!(along < before && before < against, "{along} < {before} < {against}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

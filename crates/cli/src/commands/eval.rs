@@ -59,6 +59,9 @@ pub struct EvalArgs {
     /// SDEdit strength of the style transfer (for inversion: how far it inverts).
     #[arg(long, default_value_t = EvalSettings::default().strength)]
     strength: f64,
+    /// Weight of the guidance that generates the restyled rotations for the kept root path.
+    #[arg(long, default_value_t = 0.0)]
+    path_guidance: f32,
     /// Let the restyled clips keep the model's own root (speed and path) instead of the input's.
     #[arg(long)]
     free_root: bool,
@@ -113,6 +116,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
             },
             free_root: args.free_root,
+            path_guidance: args.path_guidance,
             min_target_clips: args.min_target_clips,
             transfer_style_guidance: match args.transfer_style_guidance.as_str() {
                 "none" => None,

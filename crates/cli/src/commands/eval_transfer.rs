@@ -43,6 +43,9 @@ pub struct EvalTransferArgs {
     /// Let the model choose the root (speed and path) instead of keeping the input's.
     #[arg(long)]
     free_root: bool,
+    /// Weights of the kept path's guidance, comma-separated (0: off).
+    #[arg(long, default_value = "0")]
+    path_guidance: String,
     /// Pairs of test window and target style, the same for every setting.
     #[arg(long, default_value_t = 100)]
     pairs: usize,
@@ -94,14 +97,21 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
         "input" => Ok(true),
         other => bail!("--content: unknown `{other}` (known: none, input)"),
     })?;
+    let path_weights = list("path-guidance", &args.path_guidance, number::<f32>("path-guidance"))?;
+    if path_weights.iter().any(|w| !w.is_finite() || *w < 0.0) {
+        bail!("--path-guidance weights must be finite and not negative");
+    }
     let method = Method::parse("ddim", Some(args.steps))?;
     let mut grid = Vec::new();
     for &m in &methods {
         for &content_known in &contents {
             for &w in &guidance {
                 for &ws in &style_guidance {
-                    for &strength in &strengths {
+                    for (&strength, &path_guidance) in
+                        strengths.iter().flat_map(|s| path_weights.iter().map(move |p| (s, p)))
+                    {
                         grid.push(TransferSettings {
+                            path_guidance,
                             pairs: args.pairs,
                             strength,
                             method: m,

@@ -60,6 +60,10 @@ pub struct TransferArgs {
     /// of keeping the input's.
     #[arg(long)]
     free_root: bool,
+    /// Weight of the guidance that generates the rotations for the kept root path (the root
+    /// head's disagreement with it, docs/sampling.md); 0 turns it off.
+    #[arg(long, default_value_t = 0.0)]
+    path_guidance: f32,
     /// Output folder.
     #[arg(long, default_value = "transfer")]
     out: PathBuf,
@@ -100,6 +104,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         method,
         source,
         free_root: args.free_root,
+        path_guidance: args.path_guidance,
         settings: Settings {
             method: sampler,
             guidance: args.flags.guidance,
