@@ -21,7 +21,7 @@ use crate::metrics::{
     MULTIMODALITY_PAIRS,
 };
 use crate::report::{
-    PerStyle, PerTarget, PostProcessedMetrics, Report, RotationsOnlyMetrics, SetMetrics, TransferMetrics,
+    PerStyle, PostProcessedMetrics, Report, RotationsOnlyMetrics, SetMetrics, TransferGroup, TransferMetrics,
 };
 use crate::sampling::sample_labelled;
 use crate::store::{Classifiers, Outputs};
@@ -241,10 +241,10 @@ impl Collect {
 }
 
 /// Transfer hits (pairs, style reached, content kept) per label, as rates.
-fn per_label(hits: &std::collections::BTreeMap<String, (usize, usize, usize)>) -> Vec<PerTarget> {
+fn per_label(hits: &std::collections::BTreeMap<String, (usize, usize, usize)>) -> Vec<TransferGroup> {
     hits.iter()
-        .map(|(label, &(pairs, style, content))| PerTarget {
-            style: label.clone(),
+        .map(|(label, &(pairs, style, content))| TransferGroup {
+            label: label.clone(),
             pairs,
             style_accuracy: style as f64 / pairs as f64,
             content_accuracy: content as f64 / pairs as f64,

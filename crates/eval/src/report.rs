@@ -105,10 +105,10 @@ pub struct TransferMetrics {
     pub min_target_clips: usize,
     /// Per target style, summed over repeats.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub per_target: Vec<PerTarget>,
-    /// The same per subset of the dataset the inputs come from (`style` holds the subset).
+    pub per_target: Vec<TransferGroup>,
+    /// The same per subset of the dataset the inputs come from.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub per_input_subset: Vec<PerTarget>,
+    pub per_input_subset: Vec<TransferGroup>,
     /// The restyled clips and inputs scored again by classifiers that see rotations only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotations_only: Option<RotationsOnlyMetrics>,
@@ -125,10 +125,11 @@ pub struct RotationsOnlyMetrics {
     pub input_content_accuracy: MeanCi,
 }
 
-/// Transfer figures of one target style (or one input subset).
+/// Transfer figures of one group of pairs: a target style, or the subset the inputs come from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PerTarget {
-    pub style: String,
+pub struct TransferGroup {
+    /// The target style's name, or the subset's.
+    pub label: String,
     pub pairs: usize,
     pub style_accuracy: f64,
     pub content_accuracy: f64,
@@ -225,12 +226,12 @@ fn foot_rows(when: &str, a: &FootMetrics, b: &FootMetrics) -> String {
     )
 }
 
-fn per_label_rows(rows: &[PerTarget]) -> String {
+fn per_label_rows(rows: &[TransferGroup]) -> String {
     rows.iter()
         .map(|p| {
             format!(
                 "| {} | {} | {:.1} % | {:.1} % |\n",
-                p.style,
+                p.label,
                 p.pairs,
                 100.0 * p.style_accuracy,
                 100.0 * p.content_accuracy
