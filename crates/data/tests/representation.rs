@@ -6,7 +6,7 @@ use stylemotion_data::representation::{decode, encode, EncodeSettings, Start};
 use stylemotion_data::rig::Rig;
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::{max_position_error, world_positions};
-use stylemotion_motion::synthetic::{humanoid, wavy_motion};
+use stylemotion_motion::synthetic::{humanoid, humanoid_without_toes, wavy_motion};
 use stylemotion_motion::{Motion, Quat, Vec3};
 
 fn clip() -> Motion {
@@ -20,6 +20,25 @@ fn decode_inverts_encode_exactly() {
     assert_eq!(rt.frames, 90);
     assert!(rt.max_joint_error_mm < 1e-3, "{rt:?}");
     assert!(rt.root_drift_mm < 1e-3, "{rt:?}");
+}
+
+#[test]
+fn a_rig_without_toes_round_trips_with_ankle_contacts() {
+    // Legs that end at the ankles: the ankles fill the toe contact channels, so the layout keeps
+    // its four contacts and the rig loads, encodes and decodes exactly.
+    let m = wavy_motion(&humanoid_without_toes([Axis::Z, Axis::X, Axis::Y]), 90, 30.0, 4);
+    let rig = Rig::from_motion(&m, Some(100.0)).unwrap();
+    assert_eq!(rig.keys.feet[0], rig.keys.feet[1]);
+    let rt = round_trip(&m, Some(100.0), &EncodeSettings::default()).unwrap();
+    assert!(rt.max_joint_error_mm < 1e-3, "{rt:?}");
+    let enc = encode(&m, &rig, &EncodeSettings::default()).unwrap();
+    let w = enc.layout.width();
+    let c = enc.layout.contact_start();
+    for f in 0..enc.frames {
+        let row = &enc.values[f * w..(f + 1) * w];
+        assert_eq!(row[c], row[c + 1], "frame {f}: the left toe channel is the ankle's");
+        assert_eq!(row[c + 2], row[c + 3], "frame {f}: the right toe channel is the ankle's");
+    }
 }
 
 /// The same clip turned to face another way and moved elsewhere.

@@ -176,8 +176,9 @@ pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blen
             if let Some(goal) = ankle_goal {
                 solve_leg(&mut out, f, ankle, *goal);
             }
-            if let Some(goal) = toe_goal {
-                aim_joint(&mut out, f, ankle, toe, *goal);
+            // A rig without toes has its ankle in the toe's place: nothing to aim.
+            if let Some(goal) = toe_goal.filter(|_| toe != ankle) {
+                aim_joint(&mut out, f, ankle, toe, goal);
             }
         }
     }

@@ -82,7 +82,8 @@ pub enum Side {
 pub struct KeyJoints {
     /// The joint that carries the body's world motion (deepest common ancestor of feet and head).
     pub pelvis: usize,
-    /// Left ankle, left toe, right ankle, right toe: the foot-contact joints, in this order.
+    /// Left ankle, left toe, right ankle, right toe: the foot-contact joints, in this order (a rig
+    /// without toe joints has its ankle in the toe's place).
     pub feet: [usize; 4],
     /// Left and right upper legs and upper arms, used for the facing direction.
     pub left_hip: usize,
@@ -163,9 +164,11 @@ impl Skeleton {
             |n: &str| (n.contains("hand") || n.contains("wrist")) && !n.contains("index") && !n.contains("thumb");
         let is_head = |n: &str| n.contains("head");
         let la = find_role(Side::Left, &is_ankle, "ankle/foot")?;
-        let lt = find_role(Side::Left, &is_toe, "toe")?;
         let ra = find_role(Side::Right, &is_ankle, "ankle/foot")?;
-        let rt = find_role(Side::Right, &is_toe, "toe")?;
+        // A rig whose legs end at the ankles (no toe joint) plants the ankle in the toe's place:
+        // its contacts are the ankle's, and it has no toe rotation to generate.
+        let lt = find_role(Side::Left, &is_toe, "toe").unwrap_or(la);
+        let rt = find_role(Side::Right, &is_toe, "toe").unwrap_or(ra);
         let lh = find_role(Side::Left, &is_hand, "hand")?;
         let rh = find_role(Side::Right, &is_hand, "hand")?;
         let head = self
@@ -268,6 +271,28 @@ pub fn swap_side(name: &str) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rig_without_toes_plants_its_ankles() {
+        use crate::synthetic::{humanoid, humanoid_without_toes};
+        let order = [crate::Axis::Z, crate::Axis::X, crate::Axis::Y];
+        let sk = humanoid_without_toes(order);
+        assert!(sk.joints.iter().all(|j| !j.name.contains("Toe")));
+        let keys = sk.key_joints().unwrap();
+        let [la, lt, ra, rt] = keys.feet;
+        assert_eq!((sk.joints[la].name.as_str(), lt), ("LeftFoot", la));
+        assert_eq!((sk.joints[ra].name.as_str(), rt), ("RightFoot", ra));
+        // With toes, the toe joints.
+        let full = humanoid(order).key_joints().unwrap();
+        assert_ne!(full.feet[0], full.feet[1]);
+        // Without ankles there is nothing to plant: the error names what is missing.
+        let mut no_feet = sk.clone();
+        for j in &mut no_feet.joints {
+            j.name = j.name.replace("Foot", "Paw");
+        }
+        let e = no_feet.key_joints().unwrap_err();
+        assert!(e.contains("no Left ankle/foot joint found"), "{e}");
+    }
 
     #[test]
     fn sides_are_read_from_common_naming_schemes() {

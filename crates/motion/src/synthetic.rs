@@ -51,6 +51,25 @@ pub fn humanoid(order: [Axis; 3]) -> Skeleton {
     Skeleton { joints }
 }
 
+/// [`humanoid`] whose legs end at the ankles: no toe joints (the feet end in End Sites), as
+/// many public BVH files are.
+pub fn humanoid_without_toes(order: [Axis; 3]) -> Skeleton {
+    let full = humanoid(order);
+    let kept: Vec<usize> = (0..full.len()).filter(|&j| !full.joints[j].name.contains("Toe")).collect();
+    let joints = kept
+        .iter()
+        .map(|&j| {
+            let mut joint = full.joints[j].clone();
+            joint.parent = joint.parent.map(|p| kept.iter().position(|&k| k == p).expect("a kept parent"));
+            if joint.name.ends_with("Foot") {
+                joint.end_sites = vec![Vec3::new(0.0, -5.0, 12.0)];
+            }
+            joint
+        })
+        .collect();
+    Skeleton { joints }
+}
+
 /// A small deterministic generator (SplitMix64), so tests need no RNG crate.
 pub struct Rng(pub u64);
 
