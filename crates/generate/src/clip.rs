@@ -122,18 +122,41 @@ impl Input {
     /// The diffused channels, normalised, as `[1, diffused, frames]` (frames padded to at least
     /// `min_frames` by repeating the last frame).
     pub fn diffused(&self, loaded: &Loaded, min_frames: usize) -> Tensor<3> {
-        let cfg = &loaded.config;
-        let (n_rot, c) = (cfg.n_rot, cfg.diffused_channels());
-        let w = n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
-        let t = self.frames.max(min_frames);
+        let n_rot = loaded.config.n_rot;
+        // Baselines diffuse contacts as 2f − 1; the statistics leave contacts unnormalised.
+        self.channels(loaded, min_frames, 0..loaded.config.diffused_channels(), |ch, v| {
+            if ch >= n_rot + ROOT_CHANNELS {
+                2.0 * v - 1.0
+            } else {
+                v
+            }
+        })
+    }
+
+    /// The normalised root channels, `[1, 4, frames]`, padded as [`Input::diffused`].
+    pub fn normalised_root(&self, loaded: &Loaded, min_frames: usize) -> Tensor<3> {
+        let n_rot = loaded.config.n_rot;
+        self.channels(loaded, min_frames, n_rot..n_rot + ROOT_CHANNELS, |_, v| v)
+    }
+
+    /// Channels `range` of the normalised rows, mapped by `map(channel, value)`, as
+    /// `[1, range.len(), frames]` with frames padded to `min_frames` by repeating the last one.
+    fn channels(
+        &self,
+        loaded: &Loaded,
+        min_frames: usize,
+        range: std::ops::Range<usize>,
+        map: impl Fn(usize, f32) -> f32,
+    ) -> Tensor<3> {
+        let w = loaded.config.n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
+        let (t, c) = (self.frames.max(min_frames), range.len());
         let mut out = vec![0.0f32; c * t];
         for f in 0..t {
             let src = f.min(self.frames - 1);
             let mut row = self.rows[src * w..(src + 1) * w].to_vec();
             loaded.info.stats.normalise(&mut row);
-            for ch in 0..c {
-                // Baselines diffuse contacts as 2f − 1; the statistics leave contacts unnormalised.
-                out[ch * t + f] = if ch >= n_rot + ROOT_CHANNELS { 2.0 * row[ch] - 1.0 } else { row[ch] };
+            for (k, ch) in range.clone().enumerate() {
+                out[k * t + f] = map(ch, row[ch]);
             }
         }
         Tensor::from_data(TensorData::new(out, [1, c, t]), &loaded.device)

@@ -7,7 +7,7 @@
 //! tracked by autodiff (the weights are constants).
 
 use burn::prelude::*;
-use stylemotion_data::representation::{CONTACT_CHANNELS, ROOT_CHANNELS};
+use stylemotion_data::representation::ROOT_CHANNELS;
 use stylemotion_model::Model;
 
 use crate::clip::Input;
@@ -29,19 +29,7 @@ impl<'a> PathGuide<'a> {
         if loaded.config.variant != stylemotion_model::config::Variant::Full {
             return None;
         }
-        let n_rot = loaded.config.n_rot;
-        let w = n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
-        let t = input.frames.max(min_frames);
-        let mut values = vec![0.0f32; ROOT_CHANNELS * t];
-        for f in 0..t {
-            let src = f.min(input.frames - 1);
-            let mut row = input.rows[src * w..(src + 1) * w].to_vec();
-            loaded.info.stats.normalise(&mut row);
-            for ch in 0..ROOT_CHANNELS {
-                values[ch * t + f] = row[n_rot + ch];
-            }
-        }
-        let target = Tensor::from_data(TensorData::new(values, [1, ROOT_CHANNELS, t]), &loaded.device);
+        let target = input.normalised_root(loaded, min_frames);
         Some(Self { model: &loaded.model, target, cond: cond.clone(), weight })
     }
 
