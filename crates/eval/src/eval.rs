@@ -51,6 +51,8 @@ pub struct EvalSettings {
     pub free_root: bool,
     /// Weight of the kept path's guidance in the transfer (0: off).
     pub path_guidance: f32,
+    /// Walk the input's route at the restyled clip's own pace.
+    pub retime_root: bool,
     /// Separated guidance's style weight for the transfer only (`transfer`'s default, 2; `None`
     /// restyles with the sampler's own guidance).
     pub transfer_style_guidance: Option<f32>,
@@ -81,6 +83,7 @@ impl Default for EvalSettings {
             transfer_method: TransferMethod::Sdedit,
             free_root: false,
             path_guidance: 0.0,
+            retime_root: false,
             min_target_clips: 3,
             transfer_style_guidance: Some(TRANSFER_STYLE_GUIDANCE),
             transfer_content: true,
@@ -346,6 +349,7 @@ pub fn evaluate(
         content_known: settings.transfer_content,
         free_root: settings.free_root,
         path_guidance: settings.path_guidance,
+        retime_root: settings.retime_root,
         sampler: Settings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
     };

@@ -32,6 +32,8 @@ pub struct CurvePoint {
     pub free_root: bool,
     #[serde(default)]
     pub path_guidance: f32,
+    #[serde(default)]
+    pub retime_root: bool,
     pub style_accuracy: f64,
     pub content_accuracy: f64,
     pub contact_agreement: f64,
@@ -111,6 +113,7 @@ pub fn transfer_curve(
             content_known: settings.content_known,
             free_root: settings.free_root,
             path_guidance: settings.path_guidance,
+            retime_root: settings.retime_root,
             style_accuracy: scores.style_accuracy,
             content_accuracy: scores.content_accuracy,
             contact_agreement: kept.contact_agreement.mean,
@@ -144,6 +147,7 @@ fn row(p: &CurvePoint) -> String {
         if p.content_known { "input's" } else { "none" },
         match (p.free_root, p.path_guidance) {
             (true, _) => "free".to_string(),
+            (false, _) if p.retime_root => "route kept, own pace".to_string(),
             (false, w) if w > 0.0 => format!("kept, guided {w}"),
             _ => "kept".to_string(),
         },

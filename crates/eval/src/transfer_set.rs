@@ -37,6 +37,8 @@ pub struct TransferSettings {
     pub free_root: bool,
     /// Weight of the kept path's guidance (0: off).
     pub path_guidance: f32,
+    /// Walk the input's route at the restyled clip's own pace.
+    pub retime_root: bool,
     pub sampler: Settings,
     pub min_target_clips: usize,
 }
@@ -190,6 +192,7 @@ impl<'a> TransferData<'a> {
                 }),
                 free_root: settings.free_root,
                 path_guidance: settings.path_guidance,
+                retime_root: settings.retime_root,
                 settings: settings.sampler,
                 overlap: ds.settings.window / 4,
                 // A stream family of its own, apart from the generation noise of the repeat.

@@ -19,6 +19,7 @@ pub mod labels;
 pub mod model_file;
 pub mod noise;
 pub mod path_guide;
+pub mod retime;
 pub mod sampler;
 pub mod transfer;
 pub mod windows;

@@ -14,6 +14,7 @@ use crate::denoiser::Conditions;
 use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
+use crate::retime::{retime_root, RootRow};
 use crate::sampler::{invert, Method, Settings};
 use crate::windows::{run_steered, Plan, WindowSteer};
 use burn::prelude::Tensor;
@@ -48,6 +49,10 @@ pub struct TransferRequest {
     /// Keep the root the model predicts for the restyled motion (its root head) instead of the
     /// input's: the path and speed may change (an elderly walk is slower), and the legs match it.
     pub free_root: bool,
+    /// Keep the input's route (the same curve on the floor, the same facing along it) but walk it
+    /// at the pace the root head predicts for the new style ([`crate::retime`]). Unused with
+    /// `free_root`.
+    pub retime_root: bool,
     /// Weight of the path guidance ([`crate::path_guide`]) that generates the rotations for the
     /// kept root path; 0 turns it off. Unused with `free_root`.
     pub path_guidance: f32,
@@ -125,6 +130,20 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         let (dst, src) = (&mut clip.rows[f * w..(f + 1) * w], &made.rows[f * w..(f + 1) * w]);
         dst[..n_rot].copy_from_slice(&src[..n_rot]);
         dst[n_rot + ROOT_CHANNELS..].copy_from_slice(&src[n_rot + ROOT_CHANNELS..]);
+    }
+    if req.retime_root {
+        // The input's route at the restyled legs' own pace (a clip that stays within 20 cm
+        // keeps its root as it is).
+        let root = |rows: &[f32]| -> Vec<RootRow> {
+            rows.chunks_exact(w).map(|r| std::array::from_fn(|k| r[n_rot + k] as f64)).collect()
+        };
+        if let Some(retimed) = retime_root(&root(&clip.rows), &root(&made.rows), 0.2 * loaded.rig.units_per_metre) {
+            for (f, r) in retimed.iter().enumerate() {
+                for (k, v) in r.iter().enumerate() {
+                    clip.rows[f * w + n_rot + k] = *v as f32;
+                }
+            }
+        }
     }
     Ok(clip)
 }

@@ -77,6 +77,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         source: None,
         free_root: false,
         path_guidance: 0.0,
+        retime_root: false,
         settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
         overlap: 8,
         seed: 1,
@@ -102,6 +103,13 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
     assert!((0..45).any(|f| root(&free.rows, f) != root(&input.rows, f)), "the root is the model's");
     assert_eq!(free.start, input.start);
     req.free_root = false;
+    // Retimed, the root follows the input's route at the model's pace: other root channels, the
+    // same frame count (the route itself is checked in `retime`'s tests).
+    req.retime_root = true;
+    let retimed = transfer(&loaded, &input, &req).unwrap();
+    assert_eq!(retimed.frames, 45);
+    assert!((0..45).any(|f| root(&retimed.rows, f) != root(&input.rows, f)), "the pace is the model's");
+    req.retime_root = false;
     req.strength = 1.5;
     let e = transfer(&loaded, &input, &req).unwrap_err().to_string();
     assert!(e.contains("between 0 and 1"), "{e}");

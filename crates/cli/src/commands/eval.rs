@@ -62,6 +62,9 @@ pub struct EvalArgs {
     /// Weight of the guidance that generates the restyled rotations for the kept root path.
     #[arg(long, default_value_t = 0.0)]
     path_guidance: f32,
+    /// Walk each input's route at the restyled clip's own pace.
+    #[arg(long)]
+    retime_root: bool,
     /// Let the restyled clips keep the model's own root (speed and path) instead of the input's.
     #[arg(long)]
     free_root: bool,
@@ -117,6 +120,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             },
             free_root: args.free_root,
             path_guidance: args.path_guidance,
+            retime_root: args.retime_root,
             min_target_clips: args.min_target_clips,
             transfer_style_guidance: match args.transfer_style_guidance.as_str() {
                 "none" => None,

@@ -43,6 +43,9 @@ pub struct EvalTransferArgs {
     /// Let the model choose the root (speed and path) instead of keeping the input's.
     #[arg(long)]
     free_root: bool,
+    /// Walk the input's route at the restyled clip's own pace.
+    #[arg(long)]
+    retime_root: bool,
     /// Weights of the kept path's guidance, comma-separated (0: off).
     #[arg(long, default_value = "0")]
     path_guidance: String,
@@ -117,6 +120,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                             method: m,
                             content_known,
                             free_root: args.free_root,
+                            retime_root: args.retime_root,
                             sampler: Settings { method, guidance: w, style_guidance: ws, clamp_x0: None },
                             min_target_clips: args.min_target_clips,
                         });

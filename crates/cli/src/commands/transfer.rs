@@ -64,6 +64,10 @@ pub struct TransferArgs {
     /// head's disagreement with it, docs/sampling.md); 0 turns it off.
     #[arg(long, default_value_t = 0.0)]
     path_guidance: f32,
+    /// Keep the input's route (the curve on the floor and the facing along it) but walk it at the
+    /// pace the model predicts for the new style: an elderly walk covers less of it.
+    #[arg(long)]
+    retime_root: bool,
     /// Output folder.
     #[arg(long, default_value = "transfer")]
     out: PathBuf,
@@ -105,6 +109,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         source,
         free_root: args.free_root,
         path_guidance: args.path_guidance,
+        retime_root: args.retime_root,
         settings: Settings {
             method: sampler,
             guidance: args.flags.guidance,
