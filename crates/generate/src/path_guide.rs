@@ -4,7 +4,9 @@
 //! the gradient of ‖r̂(x_t) − r_input‖², the root head's disagreement with the kept path, so that
 //! the rotations are generated for that path (reconstruction guidance, as GMD and OmniControl
 //! steer motion towards spatial targets). The gradient runs through the network with x_t alone
-//! tracked by autodiff (the weights are constants).
+//! tracked by autodiff (the weights are constants). Measured (docs/sampling.md): it lowers the
+//! sliding little on the default model, so `transfer` leaves it off unless `--path-guidance`
+//! asks for it.
 
 use burn::prelude::*;
 use stylemotion_data::representation::ROOT_CHANNELS;
@@ -35,20 +37,20 @@ impl<'a> PathGuide<'a> {
 
     /// ‖r̂(x_t) − r_input‖² over the window starting at frame `start`: what the guidance lowers.
     pub fn disagreement(&self, start: usize, x_t: &Tensor<3>, t: usize) -> f32 {
+        self.loss(start, x_t.clone(), t).into_scalar::<f32>()
+    }
+
+    fn loss(&self, start: usize, x_t: Tensor<3>, t: usize) -> Tensor<1> {
         let [b, _, frames] = x_t.dims();
-        let root = self.model.predict(x_t.clone(), t, &self.cond).root.expect("a full model has a root head");
+        let root = self.model.predict(x_t, t, &self.cond).root.expect("a full model has a root head");
         let target = self.target.clone().slice([0..1, 0..ROOT_CHANNELS, start..start + frames]).repeat_dim(0, b);
-        (root - target).powf_scalar(2.0).sum().into_scalar::<f32>()
+        (root - target).powf_scalar(2.0).sum()
     }
 
     /// The correction of x̂0 for the window starting at frame `start`, at `(x_t, t)`.
     pub fn correction(&self, start: usize, x_t: &Tensor<3>, t: usize) -> Tensor<3> {
-        let [b, _, frames] = x_t.dims();
         let x = x_t.clone().autodiff().require_grad();
-        let root = self.model.predict(x.clone(), t, &self.cond).root.expect("a full model has a root head");
-        let target = self.target.clone().slice([0..1, 0..ROOT_CHANNELS, start..start + frames]).repeat_dim(0, b);
-        let loss = (root - target).powf_scalar(2.0).sum();
-        let grads = loss.backward();
+        let grads = self.loss(start, x.clone(), t).backward();
         let g = x.grad(&grads).expect("a gradient for x_t");
         (g * (-self.weight)).without_autodiff()
     }
