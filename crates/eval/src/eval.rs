@@ -6,14 +6,13 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use stylemotion_data::representation::FrameLayout;
-use stylemotion_data::representation::{decode, Start};
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_generate::{Clip, Loaded, Method, Settings, TransferMethod};
+use stylemotion_generate::{Clip, Loaded, Method, RootPath, Settings, TransferMethod};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
 
-use crate::feet::{row_contacts, training_planted_heights, FootFigures, FootRepeats};
+use crate::feet::{decode_rows, row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
 use crate::kept::KeptRepeats;
 use crate::metrics::{
@@ -47,12 +46,10 @@ pub struct EvalSettings {
     pub strength: f64,
     /// SDEdit, or DDIB inversion under each input's own labels (from the dataset).
     pub transfer_method: TransferMethod,
-    /// Keep the model's predicted root for the restyled clips (else the input's path).
-    pub free_root: bool,
+    /// Where the restyled clips' root goes (the input's path by default).
+    pub root: RootPath,
     /// Weight of the kept path's guidance in the transfer (0: off).
     pub path_guidance: f32,
-    /// Walk the input's route at the restyled clip's own pace.
-    pub retime_root: bool,
     /// Separated guidance's style weight for the transfer only (`transfer`'s default, 2; `None`
     /// restyles with the sampler's own guidance).
     pub transfer_style_guidance: Option<f32>,
@@ -81,9 +78,8 @@ impl Default for EvalSettings {
             transfer_pairs: 100,
             strength: 0.5,
             transfer_method: TransferMethod::Sdedit,
-            free_root: false,
+            root: RootPath::Kept,
             path_guidance: 0.0,
-            retime_root: false,
             min_target_clips: 3,
             transfer_style_guidance: Some(TRANSFER_STYLE_GUIDANCE),
             transfer_content: true,
@@ -126,10 +122,6 @@ fn draw(len: usize, n: usize, rng: &mut SplitMix64) -> Vec<usize> {
     } else {
         (0..n).map(|_| rng.below(len)).collect()
     }
-}
-
-fn rows_f64(rows: &[f32]) -> Vec<f64> {
-    rows.iter().map(|&v| v as f64).collect()
 }
 
 /// Mean foot-skating ratio and jitter over clips.
@@ -321,7 +313,7 @@ pub fn evaluate(
     let (train_g, test_g) = (Gaussian::of(&train_out.content_features, d), Gaussian::of(&test_out.content_features, d));
     let rig = &loaded.rig;
     let fps = ds.settings.fps;
-    let window_motion = |w: Window| decode(&rows_f64(ds.window_frames(w)), rig, Start::default(), fps);
+    let window_motion = |w: Window| decode_rows(ds.window_frames(w), rig, fps);
     let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
@@ -347,9 +339,8 @@ pub fn evaluate(
         strength: settings.strength,
         method: settings.transfer_method,
         content_known: settings.transfer_content,
-        free_root: settings.free_root,
+        root: settings.root,
         path_guidance: settings.path_guidance,
-        retime_root: settings.retime_root,
         sampler: Settings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
     };
@@ -481,7 +472,7 @@ pub fn evaluate(
         pairs_per_repeat: settings.transfer_pairs,
         strength: settings.strength,
         content_conditioned: settings.transfer_content,
-        free_root: settings.free_root,
+        root_path: settings.root.name().into(),
         method: match settings.transfer_method {
             TransferMethod::Sdedit => "sdedit".into(),
             TransferMethod::Inversion => "inversion".into(),

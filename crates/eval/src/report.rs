@@ -70,9 +70,10 @@ pub struct TransferMetrics {
     /// `sdedit`, or `inversion` (DDIB, under each input's own labels).
     #[serde(default = "sdedit")]
     pub method: String,
-    /// Whether the restyled clips keep the model's predicted root (else the input's path).
-    #[serde(default)]
-    pub free_root: bool,
+    /// Where the restyled clips' root went: `kept` (the input's path), `retimed` (the input's
+    /// route at the new style's pace) or `free` (the root head's own).
+    #[serde(default = "kept")]
+    pub root_path: String,
     /// Whether the restyling was conditioned on the input's content (else on `none`).
     #[serde(default)]
     pub content_conditioned: bool,
@@ -137,6 +138,10 @@ pub struct TransferGroup {
 
 fn one() -> f32 {
     1.0
+}
+
+fn kept() -> String {
+    "kept".into()
 }
 
 fn sdedit() -> String {
@@ -422,7 +427,11 @@ impl Report {
                 t.style_guidance.map(|w| format!(" (style {w})")).unwrap_or_default(),
                 if t.content_conditioned { "the input's" } else { "none" },
                 t.pairs_per_repeat,
-                if t.free_root { "the model's own (free)" } else { "the input's path" },
+                match t.root_path.as_str() {
+                    "free" => "the model's own (free)",
+                    "retimed" => "the input's route at the new style's pace",
+                    _ => "the input's path",
+                },
                 t.style_accuracy.show(3),
                 t.input_style_accuracy.show(3),
                 t.content_accuracy.show(3),

@@ -29,11 +29,10 @@ pub struct CurvePoint {
     pub guidance: f32,
     pub style_guidance: Option<f32>,
     pub content_known: bool,
-    pub free_root: bool,
+    /// `kept`, `retimed` or `free` ([`stylemotion_generate::RootPath`]).
+    pub root_path: String,
     #[serde(default)]
     pub path_guidance: f32,
-    #[serde(default)]
-    pub retime_root: bool,
     pub style_accuracy: f64,
     pub content_accuracy: f64,
     pub contact_agreement: f64,
@@ -111,9 +110,8 @@ pub fn transfer_curve(
             guidance: settings.sampler.guidance,
             style_guidance: settings.sampler.style_guidance,
             content_known: settings.content_known,
-            free_root: settings.free_root,
+            root_path: settings.root.name().into(),
             path_guidance: settings.path_guidance,
-            retime_root: settings.retime_root,
             style_accuracy: scores.style_accuracy,
             content_accuracy: scores.content_accuracy,
             contact_agreement: kept.contact_agreement.mean,
@@ -145,10 +143,10 @@ fn row(p: &CurvePoint) -> String {
         p.guidance,
         p.style_guidance.map(|w| format!(" / style {w}")).unwrap_or_default(),
         if p.content_known { "input's" } else { "none" },
-        match (p.free_root, p.path_guidance) {
-            (true, _) => "free".to_string(),
-            (false, _) if p.retime_root => "route kept, own pace".to_string(),
-            (false, w) if w > 0.0 => format!("kept, guided {w}"),
+        match (p.root_path.as_str(), p.path_guidance) {
+            ("free", _) => "free".to_string(),
+            ("retimed", _) => "route kept, own pace".to_string(),
+            (_, w) if w > 0.0 => format!("kept, guided {w}"),
             _ => "kept".to_string(),
         },
         100.0 * p.style_accuracy,

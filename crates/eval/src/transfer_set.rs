@@ -10,15 +10,15 @@
 use std::collections::HashMap;
 
 use anyhow::Result;
-use stylemotion_data::representation::{decode, Start};
+use stylemotion_data::representation::Start;
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::{transfer, Input, Loaded, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Input, Loaded, RootPath, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::motion_kept::MotionKept;
 use stylemotion_motion::Motion;
 
-use crate::feet::{row_contacts, FootFigures};
+use crate::feet::{decode_rows, FootFigures};
 use crate::kept::kept_between;
 use crate::metrics::accuracy;
 use crate::reference::group_of;
@@ -34,11 +34,9 @@ pub struct TransferSettings {
     pub method: TransferMethod,
     /// Condition on the input's content label (else `none`).
     pub content_known: bool,
-    pub free_root: bool,
+    pub root: RootPath,
     /// Weight of the kept path's guidance (0: off).
     pub path_guidance: f32,
-    /// Walk the input's route at the restyled clip's own pace.
-    pub retime_root: bool,
     pub sampler: Settings,
     pub min_target_clips: usize,
 }
@@ -150,8 +148,7 @@ impl<'a> TransferData<'a> {
     }
 
     fn motion_of(&self, w: Window) -> Motion {
-        let values: Vec<f64> = self.ds.window_frames(w).iter().map(|&v| v as f64).collect();
-        decode(&values, &self.loaded.rig, Start::default(), self.ds.settings.fps)
+        decode_rows(self.ds.window_frames(w), &self.loaded.rig, self.ds.settings.fps)
     }
 
     /// Draws `settings.pairs` (window, target) pairs from `rng` and restyles them; `reference_rng`
@@ -190,9 +187,8 @@ impl<'a> TransferData<'a> {
                     let own = shared.to_model((content, style));
                     (own.0, one_hot_style(own.1, loaded.config.n_styles))
                 }),
-                free_root: settings.free_root,
+                root: settings.root,
                 path_guidance: settings.path_guidance,
-                retime_root: settings.retime_root,
                 settings: settings.sampler,
                 overlap: ds.settings.window / 4,
                 // A stream family of its own, apart from the generation noise of the repeat.
@@ -208,7 +204,7 @@ impl<'a> TransferData<'a> {
                 let other = self.motion_of(others[reference_rng.below(others.len())]);
                 scores.reference.push(kept_between(&motion, &other, rig, th));
             }
-            restyled_feet.push((restyled, row_contacts(&clip.rows, &ds.frame_layout)));
+            restyled_feet.push((restyled, clip.contacts(&ds.frame_layout)));
             outs.push(clip);
             pairs.push((w, content, style, target));
         }

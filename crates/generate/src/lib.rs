@@ -32,4 +32,4 @@ pub use generate::{sample, Request, Samples};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
 pub use sampler::{denoise, Method, Settings};
-pub use transfer::{transfer, TransferMethod, TransferRequest};
+pub use transfer::{transfer, RootPath, TransferMethod, TransferRequest};

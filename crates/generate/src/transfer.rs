@@ -35,6 +35,39 @@ impl TransferMethod {
     }
 }
 
+/// Where a restyled clip's root goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RootPath {
+    /// The input's root channels, frame by frame: the same path at the same time.
+    #[default]
+    Kept,
+    /// The input's route (the same curve on the floor, the same facing along it) walked at the
+    /// pace the root head predicts for the new style ([`crate::retime`]).
+    Retimed,
+    /// The root head's own path and speed for the restyled motion (an elderly walk is slower).
+    Free,
+}
+
+impl RootPath {
+    /// From the `--free-root` and `--retime-root` flags, which exclude each other.
+    pub fn from_flags(free: bool, retime: bool) -> Result<Self> {
+        match (free, retime) {
+            (true, true) => bail!("--free-root and --retime-root exclude each other"),
+            (true, false) => Ok(Self::Free),
+            (false, true) => Ok(Self::Retimed),
+            (false, false) => Ok(Self::Kept),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Kept => "kept",
+            Self::Retimed => "retimed",
+            Self::Free => "free",
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct TransferRequest {
     /// Content index; "none" (`n_contents`) lets the input's own motion carry the content.
@@ -46,15 +79,10 @@ pub struct TransferRequest {
     /// The input's own (content, style weights), which inversion runs under (DDIB); `None`
     /// inverts under (none, none). SDEdit does not use it.
     pub source: Option<(usize, Vec<f32>)>,
-    /// Keep the root the model predicts for the restyled motion (its root head) instead of the
-    /// input's: the path and speed may change (an elderly walk is slower), and the legs match it.
-    pub free_root: bool,
-    /// Keep the input's route (the same curve on the floor, the same facing along it) but walk it
-    /// at the pace the root head predicts for the new style ([`crate::retime`]). Unused with
-    /// `free_root`.
-    pub retime_root: bool,
+    /// Where the restyled clip's root goes.
+    pub root: RootPath,
     /// Weight of the path guidance ([`crate::path_guide`]) that generates the rotations for the
-    /// kept root path; 0 turns it off. Unused with `free_root`.
+    /// kept root path; 0 turns it off. Unused with [`RootPath::Free`].
     pub path_guidance: f32,
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
     pub settings: Settings,
@@ -97,7 +125,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         Some((content, style)) => Conditions::repeat(*content, style.clone(), 1),
         None => cond.unconditional(model_none(loaded)),
     };
-    let guide = (req.path_guidance > 0.0 && !req.free_root)
+    let guide = (req.path_guidance > 0.0 && req.root != RootPath::Free)
         .then(|| PathGuide::new(loaded, input, window, &cond, req.path_guidance))
         .flatten();
     let steer = |s: usize, x: &Tensor<3>, t: usize| guide.as_ref().expect("a guide").correction(s, x, t);
@@ -120,7 +148,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         steer,
     );
     let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
-    if req.free_root {
+    if req.root == RootPath::Free {
         return Ok(Clip { start: input.start, ..made });
     }
     // Keep the input's root channels (raw rows), so the result walks the input's path.
@@ -131,7 +159,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         dst[..n_rot].copy_from_slice(&src[..n_rot]);
         dst[n_rot + ROOT_CHANNELS..].copy_from_slice(&src[n_rot + ROOT_CHANNELS..]);
     }
-    if req.retime_root {
+    if req.root == RootPath::Retimed {
         // The input's route at the restyled legs' own pace (a clip that stays within 20 cm
         // keeps its root as it is).
         let root = |rows: &[f32]| -> Vec<RootRow> {

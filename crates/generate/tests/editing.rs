@@ -8,7 +8,7 @@ use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::style_weights;
 use stylemotion_generate::sampler::Known;
 use stylemotion_generate::{denoise, sample, transfer, Conditions, Input, Method, Noise, Request, Settings};
-use stylemotion_generate::{TransferMethod, TransferRequest};
+use stylemotion_generate::{RootPath, TransferMethod, TransferRequest};
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::synthetic::{humanoid, wavy_motion};
@@ -75,9 +75,8 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         strength: 0.0,
         method: TransferMethod::Sdedit,
         source: None,
-        free_root: false,
+        root: RootPath::Kept,
         path_guidance: 0.0,
-        retime_root: false,
         settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
         overlap: 8,
         seed: 1,
@@ -97,19 +96,19 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         }
     }
     // With a free root the model's own root head decides the path.
-    req.free_root = true;
+    req.root = RootPath::Free;
     let free = transfer(&loaded, &input, &req).unwrap();
     let root = |rows: &[f32], f: usize| rows[f * w + loaded.config.n_rot..f * w + loaded.config.n_rot + 4].to_vec();
     assert!((0..45).any(|f| root(&free.rows, f) != root(&input.rows, f)), "the root is the model's");
     assert_eq!(free.start, input.start);
-    req.free_root = false;
+    req.root = RootPath::Kept;
     // Retimed, the root follows the input's route at the model's pace: other root channels, the
     // same frame count (the route itself is checked in `retime`'s tests).
-    req.retime_root = true;
+    req.root = RootPath::Retimed;
     let retimed = transfer(&loaded, &input, &req).unwrap();
     assert_eq!(retimed.frames, 45);
     assert!((0..45).any(|f| root(&retimed.rows, f) != root(&input.rows, f)), "the pace is the model's");
-    req.retime_root = false;
+    req.root = RootPath::Kept;
     req.strength = 1.5;
     let e = transfer(&loaded, &input, &req).unwrap_err().to_string();
     assert!(e.contains("between 0 and 1"), "{e}");

@@ -217,12 +217,6 @@ pub fn planted_heights<'a>(
     })
 }
 
-/// Contact labels as [`crate::contacts::foot_contacts`] returns them (`[frame][k]`, four feet),
-/// as 0/1 rows for [`foot_sliding`].
-pub fn contact_rows(contacts: &[Vec<bool>]) -> Vec<[f64; 4]> {
-    contacts.iter().map(|r| std::array::from_fn(|k| f64::from(u8::from(r.get(k).copied().unwrap_or(false))))).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

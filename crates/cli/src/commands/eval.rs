@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
-use stylemotion_generate::{Method, Settings, TransferMethod};
+use stylemotion_generate::{Method, RootPath, Settings, TransferMethod};
 
 use crate::commands::model_source::{load_classifiers, load_model};
 use stylemotion_model::backend;
@@ -118,9 +118,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "none" => false,
                 other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
             },
-            free_root: args.free_root,
+            root: RootPath::from_flags(args.free_root, args.retime_root)?,
             path_guidance: args.path_guidance,
-            retime_root: args.retime_root,
             min_target_clips: args.min_target_clips,
             transfer_style_guidance: match args.transfer_style_guidance.as_str() {
                 "none" => None,

@@ -9,7 +9,7 @@ use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::transfer_curve::transfer_curve;
 use stylemotion_eval::transfer_set::TransferSettings;
-use stylemotion_generate::{Method, Settings, TransferMethod};
+use stylemotion_generate::{Method, RootPath, Settings, TransferMethod};
 use stylemotion_model::backend;
 
 use crate::commands::model_source::{load_classifiers, load_model};
@@ -104,6 +104,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
     if path_weights.iter().any(|w| !w.is_finite() || *w < 0.0) {
         bail!("--path-guidance weights must be finite and not negative");
     }
+    let root = RootPath::from_flags(args.free_root, args.retime_root)?;
     let method = Method::parse("ddim", Some(args.steps))?;
     let mut grid = Vec::new();
     for &m in &methods {
@@ -119,8 +120,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                             strength,
                             method: m,
                             content_known,
-                            free_root: args.free_root,
-                            retime_root: args.retime_root,
+                            root,
                             sampler: Settings { method, guidance: w, style_guidance: ws, clamp_x0: None },
                             min_target_clips: args.min_target_clips,
                         });

@@ -10,7 +10,7 @@ use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
 use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{transfer, Input, Loaded, Method, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Input, Loaded, Method, RootPath, Settings, TransferMethod, TransferRequest};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
@@ -107,9 +107,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         strength: args.strength,
         method,
         source,
-        free_root: args.free_root,
+        root: RootPath::from_flags(args.free_root, args.retime_root)?,
         path_guidance: args.path_guidance,
-        retime_root: args.retime_root,
         settings: Settings {
             method: sampler,
             guidance: args.flags.guidance,
