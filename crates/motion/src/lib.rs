@@ -13,6 +13,7 @@ pub mod motion;
 pub mod motion_kept;
 pub mod postprocess;
 pub mod resample;
+pub mod retarget;
 pub mod skeleton;
 pub mod synthetic;
 

@@ -44,3 +44,23 @@ pub fn nominal_fps(fps: f64) -> f64 {
         fps
     }
 }
+
+/// The clip at `fps` with exactly `frames` frames: [`resample`], then the last frame held (or
+/// frames dropped) to make up the count, for a clip that must line up with another frame by frame.
+pub fn resample_to_frames(motion: &Motion, fps: f64, frames: usize) -> Motion {
+    let mut out = resample(motion, fps);
+    let n = out.skeleton.len();
+    let have = out.frames();
+    if have == 0 || n == 0 {
+        return out;
+    }
+    out.rotations.truncate(frames.min(have) * n);
+    out.translations.truncate(frames.min(have) * n);
+    for _ in have..frames {
+        let (r, t) =
+            (out.rotations[(have - 1) * n..have * n].to_vec(), out.translations[(have - 1) * n..have * n].to_vec());
+        out.rotations.extend(r);
+        out.translations.extend(t);
+    }
+    out
+}
