@@ -27,18 +27,15 @@ enum Command {
     Data(DataCommand),
     /// Train a model: checkpoints, metrics log and loss plot in a run folder; resumable.
     Train(Box<commands::train::TrainArgs>),
-    /// Preview a BVH file as an animated GIF or a self-contained HTML player.
-    View {
-        /// The BVH file.
-        input: PathBuf,
-        /// Output file(s): `.gif` or `.html`; repeat for both.
-        #[arg(long, required = true)]
-        out: Vec<PathBuf>,
-    },
+    /// Preview a BVH file (or two side by side) as an animated GIF or a self-contained HTML player.
+    View(commands::view::ViewArgs),
     /// Generate clips of a content in a style (or a blend of styles) with a trained model.
     Sample(Box<commands::sample::SampleArgs>),
     /// Restyle a BVH clip with a trained model (SDEdit or DDIM inversion), keeping its path.
     Transfer(Box<commands::transfer::TransferArgs>),
+    /// Carry a BVH clip onto the model's rig (or another rig) by joint correspondence, and
+    /// measure the round trip back.
+    Retarget(Box<commands::retarget::RetargetArgs>),
     /// List a trained model's content and style labels.
     Labels {
         /// A run folder (or its model.smm); default: the model built into stylemotion.
@@ -137,7 +134,7 @@ fn main() -> ExitCode {
     quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::View { input, out } => commands::view::view(&input, &out),
+        Command::View(args) => commands::view::view(&args),
         Command::Data(DataCommand::Inspect { dir, timings, prep }) => {
             commands::data::inspect(&dir, prep.cache.clone(), &prep.settings(), timings)
         }
@@ -153,6 +150,7 @@ fn main() -> ExitCode {
         Command::Train(args) => commands::train::run(&args),
         Command::Sample(args) => commands::sample::run(&args),
         Command::Transfer(args) => commands::transfer::run(&args),
+        Command::Retarget(args) => commands::retarget::run(&args),
         Command::Labels { model } => commands::sample::labels(model.as_deref()),
         Command::Bench(command) => commands::bench_sample::run(command),
         Command::TrainClassifiers(args) => commands::train_classifiers::run(&args),

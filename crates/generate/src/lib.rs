@@ -12,6 +12,7 @@
 //!   [`path_guide`] steering towards the kept root path and [`retime`] walking the input's route at
 //!   the new style's pace); [`clip`]: tensors ↔ feature rows ↔ motion; [`labels`]: label names and
 //!   style blends to indices and weights.
+//! - [`user_rig`]: clips on a user's rig retargeted onto the model's skeleton and back.
 
 pub mod clip;
 pub mod denoiser;
@@ -24,6 +25,7 @@ pub mod path_guide;
 pub mod retime;
 pub mod sampler;
 pub mod transfer;
+pub mod user_rig;
 pub mod windows;
 
 pub use clip::{Clip, Input};
@@ -33,3 +35,4 @@ pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
 pub use sampler::{denoise, Method, Settings};
 pub use transfer::{transfer, RootPath, TransferMethod, TransferRequest};
+pub use user_rig::UserRig;

@@ -7,7 +7,8 @@ use crate::motion::Motion;
 pub fn resample(motion: &Motion, fps: f64) -> Motion {
     let src_fps = nominal_fps(motion.fps());
     let frames = motion.frames();
-    if frames == 0 || (src_fps - fps).abs() < 1e-9 {
+    // Rates that print as the same whole number are the same rate: no resampling.
+    if frames == 0 || (src_fps - nominal_fps(fps)).abs() < 1e-9 {
         return Motion { frame_time: 1.0 / fps, ..motion.clone() };
     }
     let n = motion.skeleton.len();

@@ -99,8 +99,19 @@ fn show_sliding(s: &FootSliding) -> String {
     )
 }
 
-/// Writes `stem.bvh` (and `stem.gif` unless `preview` is false); returns the written motion.
-pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview: bool) -> Result<Motion> {
+/// Carries a finished clip from the model's skeleton onto the user's rig before it is written.
+pub type OntoRig<'a> = &'a dyn Fn(&Motion) -> Result<Motion>;
+
+/// Writes `stem.bvh` (and `stem.gif` unless `preview` is false), on the user's rig when `onto`
+/// is given; returns the finished motion on the model's skeleton.
+pub fn write_clip(
+    loaded: &Loaded,
+    clip: &Clip,
+    stem: &Path,
+    post: bool,
+    preview: bool,
+    onto: Option<OntoRig>,
+) -> Result<Motion> {
     let raw = clip.decode(loaded);
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
     let (motion, skate) = if post {
@@ -117,9 +128,15 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
         let before = skating(loaded, &raw, &raw);
         (raw.clone(), format!("foot skating {:.1} % (no post-processing)", 100.0 * before))
     };
+    let written = match onto {
+        Some(onto) => onto(&motion)?,
+        None => motion.clone(),
+    };
     let bvh = with_suffix(stem, "bvh");
-    write_bvh(&motion.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
-    println!("wrote {} ({} frames at {} fps; {skate})", bvh.display(), motion.frames(), motion.fps());
+    write_bvh(&written.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
+    let rig =
+        if onto.is_some() { format!(", on the input's rig: {} joints", written.skeleton.len()) } else { String::new() };
+    println!("wrote {} ({} frames at {:.0} fps{rig}; {skate})", bvh.display(), written.frames(), written.fps());
     let raw_sliding = show_sliding(&sliding(loaded, &raw, &contacts));
     if post {
         let written = show_sliding(&sliding(loaded, &motion, &contacts));
@@ -130,11 +147,20 @@ pub fn write_clip(loaded: &Loaded, clip: &Clip, stem: &Path, post: bool, preview
     if preview {
         let gif = with_suffix(stem, "gif");
         let flags = contacts.iter().map(|c| c.iter().map(|&p| p > 0.5).collect()).collect();
-        let title = stem.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        write_preview(&Scene::new(&motion, Some(flags)), &gif, &title).map_err(anyhow::Error::msg)?;
+        let title = preview_title(stem);
+        // A clip on the user's rig has its own frame rate: its contacts are read from its motion.
+        let scene = if onto.is_some() { Scene::new(&written, None) } else { Scene::new(&motion, Some(flags)) };
+        write_preview(&scene, &gif, &title).map_err(anyhow::Error::msg)?;
         println!("wrote {}", gif.display());
     }
     Ok(motion)
+}
+
+/// The label drawn on a clip's preview, read from its file stem:
+/// `walk_active_seed1_000_to_elderly` → `walk · active · seed1 · 000 → elderly`.
+fn preview_title(stem: &Path) -> String {
+    let name = stem.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    name.split("_to_").map(|part| part.replace('_', " · ")).collect::<Vec<_>>().join(" → ")
 }
 
 /// A file-name-safe form of a label spec (`angry=0.5,old=0.5` → `angry-0.5_old-0.5`).
@@ -155,4 +181,18 @@ pub fn file_safe(spec: &str) -> String {
             _ => '_',
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn preview_titles_read_the_stem() {
+        assert_eq!(preview_title(Path::new("out/walk_elderly_seed1_000")), "walk · elderly · seed1 · 000");
+        assert_eq!(
+            preview_title(Path::new("walk_active_seed1_000_to_elderly")),
+            "walk · active · seed1 · 000 → elderly"
+        );
+    }
 }

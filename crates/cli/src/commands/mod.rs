@@ -7,6 +7,7 @@ pub mod data;
 pub mod eval;
 pub mod eval_transfer;
 mod model_source;
+pub mod retarget;
 pub mod sample;
 mod torch_ref;
 pub mod train;

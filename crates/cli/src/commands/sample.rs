@@ -91,7 +91,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.flags.seed);
     for (i, clip) in samples.clips.iter().enumerate() {
         let stem = args.out.join(format!("{tag}_{i:03}"));
-        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
+        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, None)?;
         report_borders(&loaded, clip, &samples.borders);
     }
     Ok(())

@@ -10,7 +10,9 @@ use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::{noising_steps, root_path_distance};
 use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{transfer, Input, Loaded, Method, RootPath, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{
+    transfer, Input, Loaded, Method, RootPath, Settings, TransferMethod, TransferRequest, UserRig,
+};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
@@ -19,8 +21,14 @@ use crate::commands::model_source::{load_classifiers, load_model};
 
 #[derive(Args)]
 pub struct TransferArgs {
-    /// The clip to restyle, on the model's skeleton.
+    /// The clip to restyle: on the model's skeleton, or on another rig (the CMU skeleton, Mixamo,
+    /// a rig whose joint names say what they are), which is retargeted onto the model's and the
+    /// result back onto the input's rig.
     input: PathBuf,
+    /// A TOML file naming the input rig's joints (`left_forearm = "elbow_L"`), for a rig whose
+    /// names the guess gets wrong (docs/retargeting.md).
+    #[arg(long)]
+    rig_map: Option<PathBuf>,
     /// A run folder (or its model.smm); default: the model built into stylemotion.
     #[arg(long)]
     model: Option<PathBuf>,
@@ -89,7 +97,21 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     if bvh.frames < 2 {
         anyhow::bail!("{}: a clip needs at least 2 frames", args.input.display());
     }
-    let input = Input::encode(&loaded, &Motion::from_bvh(&bvh)).with_context(|| format!("{}", args.input.display()))?;
+    let given = Motion::from_bvh(&bvh);
+    // A clip on another rig is restyled on the model's skeleton and written back onto its own.
+    let bridge = if given.skeleton.same_topology(&loaded.rig.skeleton) {
+        None
+    } else {
+        let bridge = UserRig::new(&loaded, &given, args.rig_map.as_deref())
+            .with_context(|| format!("{}", args.input.display()))?;
+        println!("{}", bridge.report());
+        Some(bridge)
+    };
+    let on_model = match &bridge {
+        Some(b) => b.to_model(&given)?,
+        None => given.clone(),
+    };
+    let input = Input::encode(&loaded, &on_model).with_context(|| format!("{}", args.input.display()))?;
     // The input's own labels: what inversion runs under, and the content the restyling is
     // conditioned on unless --content says otherwise.
     let own = (method == TransferMethod::Inversion || args.content.is_none())
@@ -132,7 +154,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let stem_in = args.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     let stem = args.out.join(format!("{stem_in}_to_{}", file_safe(&args.style)));
-    let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview)?;
+    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.from_model(m, &given));
+    let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
+    let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, onto_rig)?;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
     let plan = Plan::new(input.frames, loaded.config.window, req.overlap)?;

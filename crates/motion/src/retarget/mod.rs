@@ -7,7 +7,8 @@
 //! - [`map_file`]: a user's own map as a TOML file;
 //! - [`reference`]: the T-pose every rig is brought to, which corrects for rest poses and local
 //!   frames that differ;
-//! - [`retargeter`]: the per-frame transfer of rotations and the scaled root path.
+//! - [`retargeter`]: the per-frame transfer of rotations and the scaled root path;
+//! - [`round_trip`]: what a trip to another rig and back changes.
 //!
 //! docs/retargeting.md describes the method and what it measured on real clips.
 
@@ -17,12 +18,14 @@ pub mod maps;
 pub mod reference;
 pub mod retargeter;
 pub mod roles;
+pub mod round_trip;
 
 pub use map_file::read_map_file;
 pub use maps::{KnownRig, MapSource, RigMap};
 pub use reference::Pose;
 pub use retargeter::{first_frame, Retargeter, Rig};
 pub use roles::{Role, RoleMap};
+pub use round_trip::{round_trip, RoundTrip};
 
 #[cfg(test)]
 mod tests {
