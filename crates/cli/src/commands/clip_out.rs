@@ -135,7 +135,7 @@ pub fn write_clip(
     let bvh = with_suffix(stem, "bvh");
     write_bvh(&written.to_bvh(), &bvh).with_context(|| format!("writing {}", bvh.display()))?;
     let rig =
-        if onto.is_some() { format!(", on the input's rig: {} joints", written.skeleton.len()) } else { String::new() };
+        if onto.is_some() { format!(", on the user's rig: {} joints", written.skeleton.len()) } else { String::new() };
     println!("wrote {} ({} frames at {:.0} fps{rig}; {skate})", bvh.display(), written.frames(), written.fps());
     let raw_sliding = show_sliding(&sliding(loaded, &raw, &contacts));
     if post {

@@ -7,7 +7,9 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use stylemotion_generate::{Clip, Input, UserRig};
 use stylemotion_model::backend;
-use stylemotion_motion::retarget::{first_frame, read_map_file, round_trip, Retargeter, Rig, RigMap, RoundTrip};
+use stylemotion_motion::retarget::{
+    contact_agreement, first_frame, read_map_file, round_trip, Retargeter, Rig, RigMap, RoundTrip,
+};
 use stylemotion_motion::{read_bvh, write_bvh, Motion};
 
 use crate::commands::model_source::load_model;
@@ -101,6 +103,10 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
         there.frames(),
         there.fps()
     );
+    let there_keys = there.skeleton.key_joints().map_err(anyhow::Error::msg)?;
+    let there_units = there.skeleton.estimate_units_per_metre(&there_keys);
+    let agree = contact_agreement((&input, &feet, units), (&there, &there_keys.feet, there_units));
+    println!("foot contacts on the new rig agree with the input's in {:.1} % of frames", 100.0 * agree);
     println!("there and back onto the input's rig: {}", describe(&round_trip(&input, &back, &joints, &feet, units)));
     Ok(())
 }

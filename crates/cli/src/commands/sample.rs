@@ -7,8 +7,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{sample, Method, Request, Settings};
+use stylemotion_generate::{sample, Method, Request, Settings, UserRig};
 use stylemotion_model::backend;
+use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
 use crate::commands::model_source::load_model;
@@ -40,6 +41,13 @@ pub struct SampleArgs {
     /// DDIM steps (default 20: within noise of 1000 DDPM steps for the x0 model, docs/sampling.md).
     #[arg(long)]
     steps: Option<usize>,
+    /// Write the clips on this BVH file's rig (its skeleton, channels and joint names; the CMU
+    /// skeleton, Mixamo, a rig whose joint names say what they are) instead of the model's.
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// A TOML file naming the --rig file's joints (`left_forearm = "elbow_L"`; docs/retargeting.md).
+    #[arg(long, requires = "rig")]
+    rig_map: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "samples")]
     out: PathBuf,
@@ -62,6 +70,19 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
+    // Read the user's rig before sampling, so that a bad file fails at once.
+    let bridge = match &args.rig {
+        Some(path) => {
+            let rig = Motion::from_bvh(&read_bvh(path)?);
+            let bridge =
+                UserRig::new(&loaded, &rig, args.rig_map.as_deref()).with_context(|| format!("{}", path.display()))?;
+            println!("{}", bridge.report());
+            Some(bridge)
+        }
+        None => None,
+    };
+    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.onto_rig(m));
+    let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
     let window = loaded.config.window;
     let req = Request {
         content,
@@ -91,7 +112,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.flags.seed);
     for (i, clip) in samples.clips.iter().enumerate() {
         let stem = args.out.join(format!("{tag}_{i:03}"));
-        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, None)?;
+        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, onto_rig)?;
         report_borders(&loaded, clip, &samples.borders);
     }
     Ok(())

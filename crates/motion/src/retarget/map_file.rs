@@ -126,7 +126,7 @@ mod tests {
         assert!(e.contains("rig.toml: line 1"), "{e}");
         std::fs::write(&path, "hips = \"Hips\"\n").unwrap();
         let m = read_map_file(&path, &cmu_like()).unwrap();
-        assert!(m.report(&cmu_like()).contains("rig.toml (1 roles"), "{}", m.report(&cmu_like()));
+        assert!(m.report(&cmu_like()).contains("rig.toml (1 roles named, 20 guessed)"), "{}", m.report(&cmu_like()));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -144,7 +144,11 @@ impl RigMap {
         let how = match &self.source {
             MapSource::Known(rig) => format!("the built-in {} map", rig.label()),
             MapSource::Guessed => "a guess from the joint names and hierarchy".into(),
-            MapSource::File(path) => format!("{path} ({} roles; the rest guessed)", self.from_file.len()),
+            MapSource::File(path) => {
+                let named = self.from_file.len();
+                let guessed = self.map.pairs().count() - named;
+                format!("{path} ({named} roles named, {guessed} guessed)")
+            }
         };
         let pairs: Vec<String> =
             self.map.pairs().map(|(r, j)| format!("{}={}", r.name(), skeleton.joints[j].name)).collect();

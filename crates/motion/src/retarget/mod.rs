@@ -25,7 +25,7 @@ pub use maps::{KnownRig, MapSource, RigMap};
 pub use reference::Pose;
 pub use retargeter::{first_frame, Retargeter, Rig};
 pub use roles::{Role, RoleMap};
-pub use round_trip::{round_trip, RoundTrip};
+pub use round_trip::{contact_agreement, round_trip, RoundTrip};
 
 #[cfg(test)]
 mod tests {

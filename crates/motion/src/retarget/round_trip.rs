@@ -35,14 +35,27 @@ pub fn round_trip(
             max = max.max(d);
         }
     }
-    let th = ContactThresholds::default();
-    let ca = foot_contacts(&a, n, feet, original.fps(), units_per_metre, th);
-    let cb = foot_contacts(&b, n, feet, back.fps(), units_per_metre, th);
-    let pairs = frames * 4;
-    let same = (0..frames).map(|f| (0..4).filter(|&k| ca[f][k] == cb[f][k]).count()).sum::<usize>();
     RoundTrip {
         mean_m: sum / (frames * joints.len()).max(1) as f64,
         max_m: max,
-        contact_agreement: if pairs == 0 { 1.0 } else { same as f64 / pairs as f64 },
+        contact_agreement: contact_agreement((original, feet, units_per_metre), (back, feet, units_per_metre)),
+    }
+}
+
+/// Share of (frame, foot joint) pairs whose contact (the data's rule) is the same in two clips of
+/// the same frame rate, each given with its foot joints and units per metre: the clips may be
+/// on different rigs.
+pub fn contact_agreement(a: (&Motion, &[usize; 4], f64), b: (&Motion, &[usize; 4], f64)) -> f64 {
+    let th = ContactThresholds::default();
+    let contacts = |(m, feet, units): (&Motion, &[usize; 4], f64)| {
+        foot_contacts(&world_positions(m), m.skeleton.len(), feet, m.fps(), units, th)
+    };
+    let (ca, cb) = (contacts(a), contacts(b));
+    let frames = ca.len().min(cb.len());
+    let same = (0..frames).map(|f| (0..4).filter(|&k| ca[f][k] == cb[f][k]).count()).sum::<usize>();
+    if frames == 0 {
+        1.0
+    } else {
+        same as f64 / (4 * frames) as f64
     }
 }
