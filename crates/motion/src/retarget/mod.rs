@@ -173,6 +173,37 @@ mod tests {
     }
 
     #[test]
+    fn a_pelvis_without_position_channels_is_moved_by_the_root_above_it() {
+        // A game rig: `root` on the ground with six channels, the hips below it with rotations only.
+        let walk = crate::synthetic::walking_clip(8);
+        let mut game = walk.skeleton.clone();
+        for j in &mut game.joints {
+            j.parent = Some(j.parent.map_or(0, |p| p + 1));
+        }
+        game.joints[0].channels.drain(0..3);
+        let root = crate::Joint {
+            name: "root".into(),
+            parent: None,
+            offset: Vec3::ZERO,
+            channels: walk.skeleton.joints[0].channels.clone(),
+            end_sites: Vec::new(),
+        };
+        game.joints.insert(0, root);
+        game.joints[1].offset = Vec3::new(0.0, 90.0, 0.0);
+        let out =
+            Retargeter::new(&rig(&walk.skeleton, None), &rig(&game, None)).unwrap().retarget(&walk, None).unwrap();
+        // Through a BVH file, which keeps only the channels: the hips still walk the path.
+        let read = Motion::from_bvh(
+            &crate::bvh::parse_bvh(&crate::bvh::to_bvh_string(&out.to_bvh()), std::path::Path::new("game.bvh"))
+                .unwrap(),
+        );
+        for f in 0..8 {
+            let (a, b) = (world(&walk, 0, f).1, world(&read, 1, f).1);
+            assert!((a - b).norm() < 1e-6, "frame {f}: {a:?} vs {b:?}");
+        }
+    }
+
+    #[test]
     fn a_rig_that_never_stands_is_refused() {
         let bn = bandai_namco_like();
         let e = Rig::new(&bn, RigMap::find(&bn).unwrap(), None).unwrap_err();

@@ -120,6 +120,7 @@ impl Retargeter {
         let (src_rot, src_pos) = world_transforms(motion);
         let (pelvis, src_pelvis) = (self.target.pelvis(), self.source.pelvis());
         let above_pelvis: Vec<bool> = (0..n).map(|j| j != pelvis && sk.ancestors(pelvis).contains(&j)).collect();
+        let carrier = position_carrier(sk, pelvis).or(Some(pelvis));
         let mut out = Motion::rest(sk, frames, motion.frame_time);
         let mut world_rot = vec![Quat::IDENTITY; n];
         let mut world_pos = vec![Vec3::ZERO; n];
@@ -140,7 +141,7 @@ impl Retargeter {
                     Some((s, correction)) => src_rot[f * n_src + s] * correction,
                     None => parent_rot * own_rot,
                 };
-                let trans = if j == pelvis {
+                let trans = if j == pelvis && carrier == Some(pelvis) {
                     let p = src_pos[f * n_src + src_pelvis] * self.scale;
                     parent_rot.conjugate().rotate(p - parent_pos)
                 } else {
@@ -151,7 +152,19 @@ impl Retargeter {
                 out.rotations[f * n + j] = parent_rot.conjugate() * rot;
                 out.translations[f * n + j] = trans;
             }
+            // A pelvis without position channels is moved by the joint above it that has them.
+            if let Some(a) = carrier.filter(|&a| a != pelvis) {
+                let shift = src_pos[f * n_src + src_pelvis] * self.scale - world_pos[pelvis];
+                let above = sk.joints[a].parent.map_or(Quat::IDENTITY, |p| world_rot[p]);
+                out.translations[f * n + a] = out.translations[f * n + a] + above.conjugate().rotate(shift);
+            }
         }
         Ok(out)
     }
+}
+
+/// The joint whose position channels carry the pelvis's world position: the pelvis itself, else
+/// its nearest ancestor with position channels (`None` when no joint above it has any).
+fn position_carrier(sk: &Skeleton, pelvis: usize) -> Option<usize> {
+    sk.ancestors(pelvis).into_iter().find(|&j| sk.joints[j].has_position())
 }
