@@ -115,7 +115,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     // The input's own labels: what inversion runs under, and the content the restyling is
     // conditioned on unless --content says otherwise.
     let own = (method == TransferMethod::Inversion || args.content.is_none())
-        .then(|| source_labels(args, &loaded, &input))
+        .then(|| source_labels(args, &loaded, &input, bridge.is_some()))
         .transpose()?;
     let content = match args.content.as_deref() {
         Some("none") => loaded.config.n_contents,
@@ -184,9 +184,10 @@ pub fn run(args: &TransferArgs) -> Result<()> {
 }
 
 /// The input's own (content, style weights): from `--source-content` / `--source-style`, else the
-/// built-in classifiers' reading of the whole input (said which). A label the model does not
+/// built-in classifiers' reading of the whole input (said which, and said to be doubtful for a
+/// clip `retargeted` from another rig). A label the model does not
 /// know, or an input the classifiers cannot read (another representation), gives "none".
-fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input) -> Result<(usize, Vec<f32>)> {
+fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input, retargeted: bool) -> Result<(usize, Vec<f32>)> {
     let info = &loaded.info;
     let none_content = loaded.config.n_contents;
     let mut none_style = vec![0.0; loaded.config.n_styles + 1];
@@ -225,5 +226,12 @@ fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input) -> Result<
         (None, None) => (none_style.clone(), format!("none ({from_classifier})")),
     };
     println!("the input's labels: content {}, style {}", content.1, style.1);
+    if retargeted && estimated.is_some() && args.source_content.is_none() {
+        // docs/retargeting.md: the classifiers read clips of other datasets poorly.
+        println!(
+            "  (read on the clip retargeted from another rig: the classifiers know only the training actors; \
+             if the content is wrong, give it with --source-content)"
+        );
+    }
     Ok((content.0, style.0))
 }
