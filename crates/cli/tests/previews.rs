@@ -54,6 +54,50 @@ fn view_writes_a_gif_and_an_html_page() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+#[test]
+fn view_writes_two_clips_side_by_side_with_their_labels() {
+    let d = temp_dir("pair");
+    let first = clip(&d);
+    let second = d.join("old.bvh");
+    std::fs::write(&second, to_bvh_string(&wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 30, 30.0, 4).to_bvh()))
+        .unwrap();
+    let (single, pair, html) = (d.join("single.gif"), d.join("pair.gif"), d.join("pair.html"));
+    let view = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_stylemotion")).arg("view").args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    view(&[first.to_str().unwrap(), "--out", single.to_str().unwrap()]);
+    let (a, b) = (first.to_str().unwrap(), second.to_str().unwrap());
+    view(&[
+        a,
+        b,
+        "--label",
+        "input",
+        "--label",
+        "walk → old",
+        "--out",
+        pair.to_str().unwrap(),
+        "--out",
+        html.to_str().unwrap(),
+    ]);
+    // The logical screen width is bytes 6..8 of the GIF header.
+    let width = |p: &PathBuf| {
+        let bytes = std::fs::read(p).unwrap();
+        u16::from_le_bytes([bytes[6], bytes[7]])
+    };
+    assert_eq!(width(&pair), 2 * width(&single));
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.contains("\"label\":\"input\"") && page.contains("walk → old"));
+    assert!(page.contains("\"frames\":45") && page.contains("\"frames\":30"));
+    // A third label has no clip to go on.
+    let o = Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(["view", a, "--label", "x", "--label", "y", "--out", single.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// Opt-in: renders the page in headless Chromium and checks that the figure's colours are drawn.
 #[test]
 fn html_preview_renders_in_headless_chromium_when_installed() {

@@ -1,129 +1,149 @@
-//! Animated GIF previews: a stick figure on a floor grid, seen by a camera that follows the pelvis,
-//! with left limbs blue, right limbs orange and feet in contact marked red.
+//! Animated GIF previews: one panel per scene, side by side, on one clock (a shorter clip holds its
+//! last frame), drawn at twice the size and smoothed down, in one fixed palette. Frames are drawn
+//! on all cores and written in order.
 
 use std::borrow::Cow;
+use std::collections::BTreeMap;
 use std::io::Write;
+use std::sync::mpsc;
 
-use stylemotion_motion::{Side, Vec3};
-
-use crate::camera::Camera;
+use crate::look;
+use crate::palette::Palette;
 use crate::raster::Canvas;
-use crate::scene::Scene;
+use crate::render::Panel;
+use crate::View;
 
-const BACKGROUND: u8 = 0;
-const GRID: u8 = 1;
-const CENTRE: u8 = 2;
-const LEFT: u8 = 3;
-const RIGHT: u8 = 4;
-const CONTACT: u8 = 5;
-const SHADOW: u8 = 6;
+/// Canvas pixels per output pixel in each direction.
+const SUPERSAMPLE: usize = 2;
 
-const PALETTE: [u8; 24] = [
-    248, 248, 245, // background
-    205, 205, 200, // grid
-    45, 45, 60, // centre bones
-    30, 110, 200, // left
-    225, 115, 30, // right
-    215, 30, 30, // contact
-    175, 175, 170, // shadow
-    0, 0, 0, // unused
-];
-
-/// GIF settings.
+/// GIF settings: the size of each panel, and the highest frame rate kept (frames of faster clips
+/// are dropped; 15 halves a 30 fps clip's file at the cost of smoothness).
 #[derive(Clone, Copy, Debug)]
 pub struct GifOptions {
     pub width: usize,
     pub height: usize,
+    pub max_fps: f64,
 }
 
 impl Default for GifOptions {
+    /// 360 × 360 per panel, at most 30 fps (GIF delays are whole hundredths of a second, and
+    /// browsers slow down anything faster than 50 fps).
     fn default() -> Self {
-        GifOptions { width: 360, height: 360 }
+        GifOptions { width: 360, height: 360, max_fps: 30.0 }
     }
 }
 
-/// Writes the scene as a looping animated GIF.
-pub fn write_gif<W: Write>(scene: &Scene, out: W, options: GifOptions) -> Result<(), String> {
+/// Writes the views side by side as a looping animated GIF, `views.len() × width` wide.
+pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Result<(), String> {
+    let Some(first) = views.first() else { return Err("nothing to preview".into()) };
+    if let Some(empty) = views.iter().find(|v| v.scene.frames == 0) {
+        return Err(format!("`{}` has no frames", empty.label));
+    }
     let (w, h) = (options.width, options.height);
-    let mut encoder = gif::Encoder::new(out, w as u16, h as u16, &PALETTE).map_err(|e| e.to_string())?;
+    let total_w = w * views.len();
+    if total_w > u16::MAX as usize || h > u16::MAX as usize || w == 0 || h == 0 {
+        return Err(format!("a {total_w} × {h} GIF is out of range"));
+    }
+    let palette = Palette::preview();
+    let mut encoder = gif::Encoder::new(out, total_w as u16, h as u16, &palette.table()).map_err(|e| e.to_string())?;
     encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| e.to_string())?;
-    let upm = scene.units_per_metre;
-    let mut canvas = Canvas::new(w, h, BACKGROUND);
-    // The camera target follows the pelvis smoothly, so that steps do not shake the view.
-    let mut target: Option<Vec3> = None;
-    for f in 0..scene.frames {
-        let pelvis = scene.positions[f][scene.pelvis];
-        let goal = Vec3::new(pelvis.x(), scene.floor + 0.9 * upm, pelvis.z());
-        let t = match target {
-            None => goal,
-            Some(prev) => prev.lerp(goal, 0.25),
-        };
-        target = Some(t);
-        let cam = Camera::following(t, 3.2 * upm, w, h);
-        canvas.clear(BACKGROUND);
-        draw_grid(&mut canvas, &cam, t, scene.floor, upm);
-        draw_figure(&mut canvas, &cam, scene, f);
-        // Delays are in 1/100 s: accumulate so that the average matches the clip's frame rate.
-        let at = |k: usize| (k as f64 * 100.0 / scene.fps).round() as u16;
+    let panels: Vec<Panel> = views.iter().map(|v| Panel::new(v.scene, v.label, w as f64 / h as f64)).collect();
+    let fps = first.scene.fps;
+    let duration = views.iter().map(|v| v.scene.duration()).fold(0.0, f64::max);
+    let frames = ((duration * fps).round() as usize).max(1);
+    // A little slack: a BVH frame time of 0.0333333 s is 30.00003 fps.
+    let step = ((fps / options.max_fps.max(1.0) - 1e-3).ceil() as usize).max(1);
+    let ticks: Vec<usize> = (0..frames).step_by(step).collect();
+    let sheet = Sheet { panels: &panels, width: w, height: h, fps };
+    // Delays are in 1/100 s: accumulate so that the average matches the clip's frame rate.
+    let at = |k: usize| (k as f64 * 100.0 / fps).round() as u64;
+    let mut write = |i: usize, indices: &[u8]| -> Result<(), String> {
+        let k = ticks[i];
         let frame = gif::Frame {
-            width: w as u16,
+            width: total_w as u16,
             height: h as u16,
-            buffer: Cow::Borrowed(&canvas.pixels),
-            delay: (at(f + 1) - at(f)).max(2),
+            buffer: Cow::Borrowed(indices),
+            delay: (at((k + step).min(frames)) - at(k)).clamp(2, u16::MAX as u64) as u16,
             ..gif::Frame::default()
         };
-        encoder.write_frame(&frame).map_err(|e| e.to_string())?;
-    }
-    Ok(())
-}
-
-/// Floor lines every 0.5 m in a 6 m square around the target, fixed in the world.
-fn draw_grid(canvas: &mut Canvas, cam: &Camera, target: Vec3, floor: f64, upm: f64) {
-    let step = 0.5 * upm;
-    let half = 12;
-    let (cx, cz) = ((target.x() / step).round(), (target.z() / step).round());
-    for i in -half..=half {
-        let a = (cx + i as f64) * step;
-        let b = (cz + i as f64) * step;
-        let (z0, z1) = ((cz - half as f64) * step, (cz + half as f64) * step);
-        let (x0, x1) = ((cx - half as f64) * step, (cx + half as f64) * step);
-        for (p, q) in
-            [(Vec3::new(a, floor, z0), Vec3::new(a, floor, z1)), (Vec3::new(x0, floor, b), Vec3::new(x1, floor, b))]
-        {
-            if let (Some(p), Some(q)) = (cam.project(p), cam.project(q)) {
-                canvas.line(p, q, 1.0, GRID);
-            }
-        }
-    }
-}
-
-fn draw_figure(canvas: &mut Canvas, cam: &Camera, scene: &Scene, f: usize) {
-    let pos = &scene.positions[f];
-    let scale = canvas.height as f64 / 360.0;
-    // A shadow on the floor first, then the bones, then the joints in contact.
-    for &(p, c, _) in &scene.bones {
-        let flat = |v: Vec3| Vec3::new(v.x(), scene.floor, v.z());
-        if let (Some(a), Some(b)) = (cam.project(flat(pos[p])), cam.project(flat(pos[c]))) {
-            canvas.line(a, b, 3.0 * scale, SHADOW);
-        }
-    }
-    for &(p, c, side) in &scene.bones {
-        let colour = match side {
-            Some(Side::Left) => LEFT,
-            Some(Side::Right) => RIGHT,
-            None => CENTRE,
-        };
-        if let (Some(a), Some(b)) = (cam.project(pos[p]), cam.project(pos[c])) {
-            canvas.line(a, b, 4.0 * scale, colour);
-        }
-    }
-    if let Some(row) = scene.contacts.get(f) {
-        for (k, &j) in scene.feet.iter().enumerate() {
-            if row.get(k).copied().unwrap_or(false) {
-                if let Some((x, y)) = cam.project(pos[j]) {
-                    canvas.disc(x, y, 5.0 * scale, CONTACT);
+        encoder.write_frame(&frame).map_err(|e| e.to_string())
+    };
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8).min(ticks.len());
+    std::thread::scope(|scope| {
+        let (send, receive) = mpsc::sync_channel::<(usize, Vec<u8>)>(2 * workers);
+        for worker in 0..workers {
+            let (send, sheet, ticks, mut palette) = (send.clone(), &sheet, &ticks, palette.clone());
+            scope.spawn(move || {
+                let mut scratch = sheet.scratch();
+                for i in (worker..ticks.len()).step_by(workers) {
+                    let indices = sheet.draw(ticks[i], &mut scratch, &mut palette);
+                    // The writer stopped (an error): stop drawing.
+                    if send.send((i, indices)).is_err() {
+                        return;
+                    }
                 }
+            });
+        }
+        drop(send);
+        // Frames arrive in any order; write them in order.
+        let (mut next, mut waiting) = (0, BTreeMap::new());
+        for (i, indices) in receive {
+            waiting.insert(i, indices);
+            while let Some(indices) = waiting.remove(&next) {
+                write(next, &indices)?;
+                next += 1;
             }
         }
+        Ok(())
+    })
+}
+
+/// The panels of one GIF and the clock they share.
+struct Sheet<'a> {
+    panels: &'a [Panel<'a>],
+    width: usize,
+    height: usize,
+    fps: f64,
+}
+
+/// Canvases one drawing thread reuses from frame to frame.
+struct Scratch {
+    hi: Canvas,
+    image: Canvas,
+}
+
+impl Sheet<'_> {
+    fn scratch(&self) -> Scratch {
+        Scratch {
+            hi: Canvas::new(self.width * SUPERSAMPLE, self.height * SUPERSAMPLE, look::BACKGROUND),
+            image: Canvas::new(self.width * self.panels.len(), self.height, look::BACKGROUND),
+        }
+    }
+
+    /// The palette indices of the frame at clock tick `k`.
+    fn draw(&self, k: usize, scratch: &mut Scratch, palette: &mut Palette) -> Vec<u8> {
+        let t = k as f64 / self.fps;
+        let (w, total_w) = (self.width, self.width * self.panels.len());
+        for (i, panel) in self.panels.iter().enumerate() {
+            let scene = panel.scene;
+            let f = ((t * scene.fps + 1e-6).floor() as usize).min(scene.frames - 1);
+            panel.draw(&mut scratch.hi, f, SUPERSAMPLE as f64);
+            scratch.image.paste(&scratch.hi.downsampled(SUPERSAMPLE), i * w);
+            if i > 0 {
+                (0..self.height).for_each(|y| scratch.image.pixels[y * total_w + i * w] = look::DIVIDER);
+            }
+        }
+        // Neighbouring pixels are mostly alike: look up each run of one colour once.
+        let pixels = &scratch.image.pixels;
+        let mut run = (pixels[0], palette.index(pixels[0]));
+        pixels
+            .iter()
+            .map(|&c| {
+                if c != run.0 {
+                    run = (c, palette.index(c));
+                }
+                run.1
+            })
+            .collect()
     }
 }

@@ -1,79 +1,68 @@
-//! Previews of motion clips: an animated GIF of a stick figure on a floor grid (camera following
-//! the pelvis, contacts marked) and a self-contained HTML page that plays the clip in 3-D.
+//! Previews of motion clips: an animated GIF and a self-contained HTML page that plays the clip
+//! in 3-D. Both show the figure (bones paler with depth, a head) large in the frame, a camera that
+//! follows it, the floor with the root path, footprints and the feet planted now, a label and a
+//! frame counter; two clips (a transfer's input and output) can play side by side on one clock.
 
 mod animated;
 mod camera;
+mod font;
+mod framing;
 mod html;
+mod look;
+mod palette;
 mod raster;
+mod render;
 mod scene;
 
 pub use animated::{write_gif, GifOptions};
+pub use framing::{FILL, MIN_FILL};
 pub use html::html_page;
-pub use scene::Scene;
+pub use scene::{Scene, Step};
 
 use std::path::Path;
 
+use stylemotion_motion::Motion;
+
+/// A scene and the label drawn with it ("input", "walk → elderly").
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    pub scene: &'a Scene,
+    pub label: &'a str,
+}
+
 /// Writes a preview of `scene` to `path`: `.gif` or `.html` by extension.
 pub fn write_preview(scene: &Scene, path: &Path, title: &str) -> Result<(), String> {
+    write_views(&[View { scene, label: title }], path, title, GifOptions::default())
+}
+
+/// Writes a restyled clip beside its input, each with its label (`["input", "walk → elderly"]`),
+/// on one clock: a GIF twice as wide as a single preview, or an HTML page with two synchronised
+/// panels, by `path`'s extension. Foot contacts are read from each motion. Made for `transfer`.
+pub fn write_pair_preview(input: &Motion, output: &Motion, labels: [&str; 2], path: &Path) -> Result<(), String> {
+    let (a, b) = (Scene::new(input, None), Scene::new(output, None));
+    let views = [View { scene: &a, label: labels[0] }, View { scene: &b, label: labels[1] }];
+    write_views(&views, path, &labels.join(" | "), GifOptions::default())
+}
+
+/// Writes `views` side by side to `path` (`.gif` or `.html`); `title` names the HTML page. The
+/// file appears whole or not at all (written beside it, then renamed).
+pub fn write_views(views: &[View], path: &Path, title: &str, gif: GifOptions) -> Result<(), String> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    if let Some(empty) = views.iter().find(|v| v.scene.frames == 0) {
+        return Err(err(&format!("`{}` has no frames", empty.label)));
+    }
     let tmp = path.with_extension(format!("{ext}.tmp"));
     match ext.as_str() {
         "gif" => {
             let file = std::fs::File::create(&tmp).map_err(|e| err(&e))?;
-            write_gif(scene, std::io::BufWriter::new(file), GifOptions::default()).map_err(|e| err(&e))?;
+            write_gif(views, std::io::BufWriter::new(file), gif).map_err(|e| err(&e))?;
         }
-        "html" | "htm" => std::fs::write(&tmp, html_page(scene, title)).map_err(|e| err(&e))?,
+        "html" | "htm" => std::fs::write(&tmp, html_page(views, title)).map_err(|e| err(&e))?,
         _ => return Err(format!("{}: the preview must be a .gif or .html file", path.display())),
     }
     std::fs::rename(&tmp, path).map_err(|e| err(&e))
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use stylemotion_motion::geom::Axis;
-    use stylemotion_motion::synthetic::{humanoid, wavy_motion};
-
-    #[test]
-    fn gif_has_one_frame_per_clip_frame_and_decodes() {
-        let m = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 12, 30.0, 1);
-        let scene = Scene::new(&m, None);
-        let mut bytes = Vec::new();
-        write_gif(&scene, &mut bytes, GifOptions { width: 64, height: 64 }).unwrap();
-        let mut decoder = gif::DecodeOptions::new();
-        decoder.set_color_output(gif::ColorOutput::Indexed);
-        let mut d = decoder.read_info(bytes.as_slice()).unwrap();
-        let mut frames = 0;
-        let mut delays = 0u32;
-        while let Some(f) = d.read_next_frame().unwrap() {
-            frames += 1;
-            delays += f.delay as u32;
-            // The figure is drawn: some pixels are bone colours.
-            assert!(f.buffer.iter().any(|&p| (2..=4).contains(&p)));
-        }
-        assert_eq!(frames, 12);
-        assert_eq!(delays, 40, "12 frames at 30 fps last 0.4 s");
-    }
-
-    #[test]
-    fn html_page_embeds_the_clip() {
-        let m = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 5, 30.0, 1);
-        let page = html_page(&Scene::new(&m, None), "walk <proud>");
-        assert!(page.contains("walk &lt;proud&gt;"));
-        assert!(!page.contains("__DATA__") && !page.contains("__TITLE__"));
-        let start = page.find("application/json\">").unwrap() + "application/json\">".len();
-        let end = page[start..].find("</script>").unwrap() + start;
-        let data: serde_json::Value = serde_json::from_str(&page[start..end]).unwrap();
-        assert_eq!(data["frames"], 5);
-        assert_eq!(data["positions"].as_array().unwrap().len(), 5 * 17 * 3);
-        assert!(!page.contains("http://") && !page.contains("https://"), "the page must work offline");
-    }
-
-    #[test]
-    fn other_extensions_are_refused() {
-        let m = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 2, 30.0, 1);
-        let e = write_preview(&Scene::new(&m, None), Path::new("/tmp/x.png"), "x").unwrap_err();
-        assert!(e.contains(".gif or .html"));
-    }
-}
+mod tests;

@@ -1,57 +1,130 @@
-//! A tiny indexed-colour canvas: thick lines and discs, enough for stick figures.
+//! A small RGB canvas: capsules (thick lines with round ends), discs, ellipses and bitmap text,
+//! drawn at a multiple of the output size and box-filtered down so that edges are smooth.
+
+use crate::font::{glyph, ADVANCE, HEIGHT};
+use crate::look::Rgb;
 
 pub struct Canvas {
     pub width: usize,
     pub height: usize,
-    pub pixels: Vec<u8>,
+    pub pixels: Vec<Rgb>,
 }
 
 impl Canvas {
-    pub fn new(width: usize, height: usize, background: u8) -> Canvas {
+    pub fn new(width: usize, height: usize, background: Rgb) -> Canvas {
         Canvas { width, height, pixels: vec![background; width * height] }
     }
 
-    pub fn clear(&mut self, colour: u8) {
-        self.pixels.fill(colour);
-    }
-
-    pub fn disc(&mut self, cx: f64, cy: f64, radius: f64, colour: u8) {
-        let r = radius.max(0.5);
-        let (x0, x1) = ((cx - r).floor().max(0.0) as i64, (cx + r).ceil().min(self.width as f64 - 1.0) as i64);
-        let (y0, y1) = ((cy - r).floor().max(0.0) as i64, (cy + r).ceil().min(self.height as f64 - 1.0) as i64);
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
-                if dx * dx + dy * dy <= r * r {
-                    self.pixels[y as usize * self.width + x as usize] = colour;
-                }
-            }
+    /// Hands each row to `fill`, with the height of its pixels' centres.
+    pub fn fill_rows(&mut self, mut fill: impl FnMut(f64, &mut [Rgb])) {
+        for (y, row) in self.pixels.chunks_mut(self.width).enumerate() {
+            fill(y as f64 + 0.5, row);
         }
     }
 
-    /// A line of the given width from (x0, y0) to (x1, y1); parts off the canvas are skipped.
-    pub fn line(&mut self, (x0, y0): (f64, f64), (x1, y1): (f64, f64), width: f64, colour: u8) {
-        if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
+    /// Pixels within `radius` of the segment from `a` to `b` (a disc when `a == b`).
+    pub fn capsule(&mut self, a: (f64, f64), b: (f64, f64), radius: f64, colour: Rgb) {
+        if ![a.0, a.1, b.0, b.1, radius].iter().all(|v| v.is_finite()) {
             return;
         }
-        let len = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
-        // Lines far off the canvas (a point behind the camera projects far away) are dropped.
-        if len > 4.0 * (self.width + self.height) as f64 {
+        let (d, len2) = ((b.0 - a.0, b.1 - a.1), (b.0 - a.0).powi(2) + (b.1 - a.1).powi(2));
+        self.cover(
+            a.0.min(b.0) - radius,
+            a.1.min(b.1) - radius,
+            a.0.max(b.0) + radius,
+            a.1.max(b.1) + radius,
+            |x, y| {
+                let t = if len2 > 0.0 { (((x - a.0) * d.0 + (y - a.1) * d.1) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                let (px, py) = (a.0 + t * d.0 - x, a.1 + t * d.1 - y);
+                px * px + py * py <= radius * radius
+            },
+            colour,
+        );
+    }
+
+    pub fn disc(&mut self, (x, y): (f64, f64), radius: f64, colour: Rgb) {
+        self.capsule((x, y), (x, y), radius, colour);
+    }
+
+    /// An axis-aligned filled ellipse: a disc on the floor seen from above at an angle.
+    pub fn ellipse(&mut self, (cx, cy): (f64, f64), rx: f64, ry: f64, colour: Rgb) {
+        if !(rx > 0.0 && ry > 0.0) {
             return;
         }
-        let steps = len.ceil().max(1.0) as usize;
-        for i in 0..=steps {
-            let t = i as f64 / steps as f64;
-            let (x, y) = (x0 + (x1 - x0) * t, y0 + (y1 - y0) * t);
-            if x >= -width && y >= -width && x < self.width as f64 + width && y < self.height as f64 + width {
-                if width <= 1.0 {
-                    if x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height {
-                        self.pixels[y as usize * self.width + x as usize] = colour;
+        self.cover(
+            cx - rx,
+            cy - ry,
+            cx + rx,
+            cy + ry,
+            |x, y| ((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2) <= 1.0,
+            colour,
+        );
+    }
+
+    /// Text with its top-left corner at `(x, y)`, each font pixel `size` pixels square.
+    pub fn text(&mut self, (x, y): (f64, f64), s: &str, size: f64, colour: Rgb) {
+        for (i, ch) in s.chars().enumerate() {
+            let ox = x + (i * ADVANCE) as f64 * size;
+            for (row, bits) in glyph(ch).iter().enumerate().take(HEIGHT) {
+                for col in 0..5 {
+                    if bits & (0x10 >> col) != 0 {
+                        let (px, py) = (ox + col as f64 * size, y + row as f64 * size);
+                        self.cover(px, py, px + size - 1e-9, py + size - 1e-9, |_, _| true, colour);
                     }
-                } else {
-                    self.disc(x, y, width / 2.0, colour);
                 }
             }
+        }
+    }
+
+    /// Paints the pixels whose centres lie in the box and pass `inside`; off-canvas parts and
+    /// shapes far larger than the canvas (a point near the camera plane) are skipped.
+    fn cover(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, inside: impl Fn(f64, f64) -> bool, colour: Rgb) {
+        let limit = 4.0 * (self.width + self.height) as f64;
+        if !(x1 - x0 < limit && y1 - y0 < limit) {
+            return;
+        }
+        let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+        let (xa, xb) = (clamp((x0 - 0.5).ceil(), self.width), clamp((x1 - 0.5).floor() + 1.0, self.width));
+        let (ya, yb) = (clamp((y0 - 0.5).ceil(), self.height), clamp((y1 - 0.5).floor() + 1.0, self.height));
+        for py in ya..yb {
+            for px in xa..xb {
+                if inside(px as f64 + 0.5, py as f64 + 0.5) {
+                    self.pixels[py * self.width + px] = colour;
+                }
+            }
+        }
+    }
+
+    /// The canvas shrunk by `factor` in each direction, each output pixel the mean of its block.
+    pub fn downsampled(&self, factor: usize) -> Canvas {
+        let (w, h) = (self.width / factor, self.height / factor);
+        let mut out = Canvas::new(w, h, [0; 3]);
+        let n = (factor * factor) as u32;
+        let mut sums = vec![[0u32; 3]; w];
+        for (y, out_row) in out.pixels.chunks_mut(w).enumerate() {
+            sums.fill([0; 3]);
+            for row in self.pixels[y * factor * self.width..].chunks(self.width).take(factor) {
+                for (sum, block) in sums.iter_mut().zip(row.chunks(factor)) {
+                    for p in block {
+                        sum[0] += p[0] as u32;
+                        sum[1] += p[1] as u32;
+                        sum[2] += p[2] as u32;
+                    }
+                }
+            }
+            for (o, s) in out_row.iter_mut().zip(&sums) {
+                *o = s.map(|s| ((s + n / 2) / n) as u8);
+            }
+        }
+        out
+    }
+
+    /// Copies `other` into this canvas with its top-left corner at column `x`.
+    pub fn paste(&mut self, other: &Canvas, x: usize) {
+        for y in 0..other.height.min(self.height) {
+            let n = other.width.min(self.width.saturating_sub(x));
+            let row = &other.pixels[y * other.width..y * other.width + n];
+            self.pixels[y * self.width + x..y * self.width + x + n].copy_from_slice(row);
         }
     }
 }
@@ -60,19 +133,43 @@ impl Canvas {
 mod tests {
     use super::*;
 
+    const BG: Rgb = [0, 0, 0];
+    const INK: Rgb = [200, 100, 0];
+
     #[test]
-    fn lines_and_discs_paint_the_expected_pixels() {
-        let mut c = Canvas::new(10, 10, 0);
-        c.line((0.0, 5.0), (9.0, 5.0), 1.0, 3);
-        assert!((0..10).all(|x| c.pixels[5 * 10 + x] == 3));
-        assert_eq!(c.pixels[4 * 10 + 3], 0);
-        c.disc(2.0, 2.0, 1.0, 7);
-        assert_eq!(c.pixels[2 * 10 + 2], 7);
-        assert_eq!(c.pixels[2 * 10 + 3], 7);
-        assert_eq!(c.pixels[0], 0);
-        // Off-canvas and non-finite lines are ignored without panicking.
-        c.line((-50.0, -50.0), (f64::NAN, 3.0), 3.0, 1);
-        c.line((-500.0, -500.0), (-400.0, -400.0), 3.0, 1);
-        assert!(!c.pixels.contains(&1));
+    fn capsules_and_discs_paint_the_expected_pixels() {
+        let mut c = Canvas::new(10, 10, BG);
+        c.capsule((0.5, 5.5), (9.5, 5.5), 0.5, INK);
+        assert!((0..10).all(|x| c.pixels[5 * 10 + x] == INK));
+        assert_eq!(c.pixels[4 * 10 + 3], BG);
+        c.disc((2.5, 2.5), 1.0, [7; 3]);
+        assert_eq!(c.pixels[2 * 10 + 2], [7; 3]);
+        assert_eq!(c.pixels[2 * 10 + 3], [7; 3]);
+        assert_eq!(c.pixels[0], BG);
+        // Off-canvas, huge and non-finite shapes are ignored without panicking.
+        let mut d = Canvas::new(10, 10, BG);
+        d.capsule((-50.0, -50.0), (f64::NAN, 3.0), 3.0, INK);
+        d.capsule((-500.0, -500.0), (-400.0, -400.0), 3.0, INK);
+        d.capsule((-1e9, 5.0), (1e9, 5.0), 3.0, INK);
+        assert!(!d.pixels.contains(&INK));
+    }
+
+    #[test]
+    fn downsampling_averages_blocks() {
+        let mut c = Canvas::new(4, 2, BG);
+        c.pixels[0] = [200, 200, 200];
+        c.pixels[1] = [200, 200, 200];
+        let small = c.downsampled(2);
+        assert_eq!((small.width, small.height), (2, 1));
+        assert_eq!(small.pixels, vec![[100, 100, 100], BG]);
+    }
+
+    #[test]
+    fn text_draws_glyph_pixels() {
+        let mut c = Canvas::new(12, 14, BG);
+        c.text((0.0, 0.0), "1", 2.0, INK);
+        // The stem of the `1` is the middle column of its 5 × 7 glyph.
+        assert_eq!(c.pixels[4 * 12 + 4], INK);
+        assert_eq!(c.pixels[4 * 12], BG);
     }
 }

@@ -1,26 +1,53 @@
-//! `stylemotion view`: a GIF or HTML preview of a BVH file.
+//! `stylemotion view`: a GIF or HTML preview of a BVH file, or of two side by side.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use stylemotion_motion::{read_bvh, Motion};
-use stylemotion_preview::{write_preview, Scene};
+use stylemotion_preview::{write_views, GifOptions, Scene, View};
+
+#[derive(clap::Args)]
+pub struct ViewArgs {
+    /// The BVH file.
+    pub input: PathBuf,
+    /// A second BVH file, played beside the first on the same clock (a restyled clip next to its
+    /// input).
+    pub beside: Option<PathBuf>,
+    /// Output file(s): `.gif` or `.html`; repeat for both.
+    #[arg(long, required = true)]
+    pub out: Vec<PathBuf>,
+    /// The label drawn on each clip, in order (default: the file names); repeat for the second.
+    #[arg(long, alias = "title")]
+    pub label: Vec<String>,
+}
 
 /// Writes one preview per output path (`.gif` or `.html`).
-pub fn view(input: &Path, outputs: &[PathBuf]) -> Result<()> {
-    if outputs.is_empty() {
-        bail!("give at least one --out FILE.gif or --out FILE.html");
+pub fn view(args: &ViewArgs) -> Result<()> {
+    let inputs: Vec<&PathBuf> = std::iter::once(&args.input).chain(args.beside.as_ref()).collect();
+    if args.label.len() > inputs.len() {
+        bail!("{} --label given for {} clip(s)", args.label.len(), inputs.len());
     }
-    let bvh = read_bvh(input)?;
-    if bvh.frames == 0 {
-        bail!("{}: the clip has no frames", input.display());
-    }
-    let motion = Motion::from_bvh(&bvh);
-    let scene = Scene::new(&motion, None);
-    let title = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    for out in outputs {
-        write_preview(&scene, out, &title).map_err(anyhow::Error::msg)?;
-        println!("wrote {} ({} frames at {:.0} fps)", out.display(), scene.frames, scene.fps);
+    let scenes = inputs.iter().map(|p| load(p)).collect::<Result<Vec<_>>>()?;
+    let labels: Vec<String> =
+        inputs.iter().enumerate().map(|(i, p)| args.label.get(i).cloned().unwrap_or_else(|| file_label(p))).collect();
+    let views: Vec<View> = scenes.iter().zip(&labels).map(|(scene, label)| View { scene, label }).collect();
+    let title = labels.join(" | ");
+    for out in &args.out {
+        write_views(&views, out, &title, GifOptions::default()).map_err(anyhow::Error::msg)?;
+        let frames: Vec<String> = scenes.iter().map(|s| format!("{} frames at {:.0} fps", s.frames, s.fps)).collect();
+        println!("wrote {} ({})", out.display(), frames.join(" beside "));
     }
     Ok(())
+}
+
+fn load(path: &Path) -> Result<Scene> {
+    let bvh = read_bvh(path)?;
+    if bvh.frames == 0 {
+        bail!("{}: the clip has no frames", path.display());
+    }
+    Ok(Scene::new(&Motion::from_bvh(&bvh), None))
+}
+
+fn file_label(path: &Path) -> String {
+    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
 }

@@ -1,0 +1,255 @@
+//! Draws one frame of a scene: the floor (a checkerboard that fades out with distance from the
+//! figure), the root path (walked part darker), the footprints left so far, the shadow, the feet
+//! planted now, the figure far parts first (paler with depth) with its head, then the label and
+//! the frame counter.
+
+use stylemotion_motion::{Side, Vec3};
+
+use crate::camera::Camera;
+use crate::framing::Shot;
+use crate::look::{self, FloorKind, Part, Rgb};
+use crate::raster::Canvas;
+use crate::scene::{Scene, Step};
+
+/// Floor tiles, in metres.
+const TILE_M: f64 = 0.5;
+/// The floor is drawn in full up to this far from the figure, and fades out over the next span.
+const FLOOR_CLEAR_M: f64 = 1.5;
+const FLOOR_FADE_M: f64 = 4.0;
+/// An even number of tiles, more than any clip travels, added to floor coordinates.
+const TILE_SHIFT: f64 = (1u64 << 20) as f64;
+/// Half-thickness of the figure's bones (limbs, spine) and of the path on the floor, in metres.
+const LIMB_M: f64 = 0.032;
+const TRUNK_M: f64 = 0.045;
+const PATH_M: f64 = 0.012;
+/// Radius of a footprint and of the mark under a planted foot, in metres.
+const FOOTPRINT_M: f64 = 0.035;
+const CONTACT_M: f64 = 0.06;
+/// Depth, in metres either side of the pelvis, over which limbs fade from near to far.
+const DEPTH_SPAN_M: f64 = 0.25;
+
+/// A scene ready to be drawn: its camera path, its footprints and its label.
+pub struct Panel<'a> {
+    pub scene: &'a Scene,
+    pub label: String,
+    shot: Shot,
+    steps: Vec<Step>,
+}
+
+impl<'a> Panel<'a> {
+    /// Frames `scene` for images `aspect` times as wide as high.
+    pub fn new(scene: &'a Scene, label: &str, aspect: f64) -> Panel<'a> {
+        Panel { scene, label: label.to_string(), shot: Shot::new(scene, aspect), steps: scene.steps() }
+    }
+
+    /// Draws frame `f` on `canvas`, where one output pixel is `ss` canvas pixels.
+    pub fn draw(&self, canvas: &mut Canvas, f: usize, ss: f64) {
+        let cam = self.shot.camera(f, canvas.width as f64, canvas.height as f64);
+        let upm = self.scene.units_per_metre;
+        draw_floor(canvas, &cam, self.scene, self.shot.targets[f]);
+        let floor = Floor { cam: &cam, upm, ss };
+        // The root path: walked part darker, the part still ahead lighter.
+        for g in 1..self.scene.frames {
+            let colour = if g <= f { look::PATH_PAST } else { look::PATH_AHEAD };
+            floor.segment(canvas, self.scene.ground(g - 1), self.scene.ground(g), PATH_M, colour);
+        }
+        for s in self.steps.iter().filter(|s| s.end < f) {
+            floor.disc(canvas, s.at, FOOTPRINT_M, look::FOOTPRINT);
+        }
+        let pos = &self.scene.positions[f];
+        let on_floor = |p: Vec3| Vec3::new(p.x(), self.scene.floor, p.z());
+        for &(p, c, side) in &self.scene.bones {
+            floor.segment(canvas, on_floor(pos[p]), on_floor(pos[c]), bone_radius(side), look::SHADOW);
+        }
+        if let Some((centre, r)) = self.scene.head_at(f) {
+            floor.disc(canvas, on_floor(centre), r / upm, look::SHADOW);
+        }
+        if let Some(row) = self.scene.contacts.get(f) {
+            for (k, &j) in self.scene.feet.iter().enumerate() {
+                if row.get(k).copied().unwrap_or(false) {
+                    floor.disc(canvas, on_floor(pos[j]), CONTACT_M, look::CONTACT);
+                }
+            }
+        }
+        draw_figure(canvas, &cam, self.scene, f, ss);
+        self.draw_labels(canvas, f, ss);
+    }
+
+    /// The label at the top left and `frame/frames` at the top right, with a halo so that they
+    /// read over the floor and the figure.
+    fn draw_labels(&self, canvas: &mut Canvas, f: usize, ss: f64) {
+        let margin = 6.0 * ss;
+        let counter = format!("{}/{}", f + 1, self.scene.frames);
+        let widest = format!("{0}/{0}", self.scene.frames);
+        let size = 2.0 * ss;
+        let counter_x = canvas.width as f64 - margin - crate::font::text_width(&widest) as f64 * size;
+        halo_text(canvas, (counter_x, margin), &counter, size);
+        let room = counter_x - 2.0 * margin;
+        let (label, size) = fit_label(&self.label, room, ss);
+        halo_text(canvas, (margin, margin), &label, size);
+    }
+}
+
+/// The label at the largest of three sizes that fits in `room` pixels, shortened with `…` if
+/// even the smallest is too wide; returns it with its font-pixel size.
+fn fit_label(label: &str, room: f64, ss: f64) -> (String, f64) {
+    for size in [2.0 * ss, 1.5 * ss, ss] {
+        if crate::font::text_width(label) as f64 * size <= room {
+            return (label.to_string(), size);
+        }
+    }
+    let chars = (room / ss / crate::font::ADVANCE as f64).floor().max(1.0) as usize;
+    let short: String = label.chars().take(chars.saturating_sub(1)).chain(['…']).collect();
+    (short, ss)
+}
+
+fn halo_text(canvas: &mut Canvas, (x, y): (f64, f64), s: &str, size: f64) {
+    let d = (size / 2.0).max(1.0);
+    for (dx, dy) in [(-d, -d), (0.0, -d), (d, -d), (-d, 0.0), (d, 0.0), (-d, d), (0.0, d), (d, d)] {
+        canvas.text((x + dx, y + dy), s, size, look::BACKGROUND);
+    }
+    canvas.text((x, y), s, size, look::TEXT);
+}
+
+/// Marks on the floor, sized in metres and seen in perspective.
+struct Floor<'c> {
+    cam: &'c Camera,
+    upm: f64,
+    ss: f64,
+}
+
+impl Floor<'_> {
+    fn segment(&self, canvas: &mut Canvas, a: Vec3, b: Vec3, half_m: f64, colour: Rgb) {
+        if let (Some(pa), Some(pb)) = (self.cam.project(a), self.cam.project(b)) {
+            let z = self.cam.depth((a + b) * 0.5);
+            let r = (half_m * self.upm * self.cam.scale_at(z)).max(0.6 * self.ss);
+            canvas.capsule(pa, pb, r, colour);
+        }
+    }
+
+    /// A disc of radius `radius_m` lying on the floor at `at`: an ellipse on the image.
+    fn disc(&self, canvas: &mut Canvas, at: Vec3, radius_m: f64, colour: Rgb) {
+        let r = radius_m * self.upm;
+        let eye = self.cam.eye();
+        let towards =
+            Vec3::new(at.x() - eye.x(), 0.0, at.z() - eye.z()).normalized().unwrap_or(Vec3::new(0.0, 0.0, 1.0));
+        let (Some(c), Some(near), Some(far)) =
+            (self.cam.project(at), self.cam.project(at - towards * r), self.cam.project(at + towards * r))
+        else {
+            return;
+        };
+        let rx = r * self.cam.scale_at(self.cam.depth(at));
+        let ry = 0.5 * (near.1 - far.1).abs();
+        canvas.ellipse(c, rx.max(0.8 * self.ss), ry.max(0.6 * self.ss), colour);
+    }
+}
+
+/// Each pixel below the horizon shows the floor point its ray meets: checkerboard tiles with
+/// thin lines between them, fading into the background with distance from the figure.
+fn draw_floor(canvas: &mut Canvas, cam: &Camera, scene: &Scene, target: Vec3) {
+    let upm = scene.units_per_metre;
+    let tile = TILE_M * upm;
+    // The squared distances from the figure at which the floor steps to its next fade level.
+    let fades: [f64; look::FLOOR_LEVELS] = std::array::from_fn(|k| {
+        let d = (FLOOR_CLEAR_M + FLOOR_FADE_M * (k as f64 + 0.5) / look::FLOOR_LEVELS as f64) * upm;
+        d * d
+    });
+    let shades = [FloorKind::TileA, FloorKind::TileB, FloorKind::Line]
+        .map(|kind| -> [Rgb; look::FLOOR_LEVELS] { std::array::from_fn(|level| look::floor(kind, level)) });
+    canvas.fill_rows(|y, row| {
+        let Some((start, step, depth)) = cam.floor_row(y, scene.floor) else {
+            row.fill(look::BACKGROUND);
+            return;
+        };
+        // Lines a centimetre wide, or a pixel where the floor is far.
+        let half_line = (0.006 * upm).max(0.5 / cam.scale_at(depth)) / tile;
+        // Plain numbers in the loop: `Vec3`'s methods live in another crate and are not inlined.
+        let (x0, z0, sx, sz, tx, tz) = (start.x(), start.z(), step.x(), step.z(), target.x(), target.z());
+        for (x, px) in row.iter_mut().enumerate() {
+            let (hx, hz) = (x0 + sx * (x as f64 + 0.5), z0 + sz * (x as f64 + 0.5));
+            let (dx, dz) = (hx - tx, hz - tz);
+            let d2 = dx * dx + dz * dz;
+            let level = fades.iter().map(|&t| (d2 > t) as usize).sum::<usize>();
+            if level >= look::FLOOR_LEVELS {
+                *px = look::BACKGROUND;
+                continue;
+            }
+            // Tile coordinates shifted positive by an even number of tiles, so that truncation
+            // floors them (and keeps the checkerboard's parity) without a libm call.
+            let (u, v) = (hx / tile + TILE_SHIFT, hz / tile + TILE_SHIFT);
+            let (iu, iv) = (u as i64, v as i64);
+            let (fu, fv) = (u - iu as f64, v - iv as f64);
+            let on_line = |f: f64| f < half_line || f > 1.0 - half_line;
+            let kind = if on_line(fu) || on_line(fv) { 2 } else { ((iu + iv) & 1) as usize };
+            *px = shades[kind][level];
+        }
+    });
+}
+
+/// Half-thickness of a bone, in metres: the spine and neck thicker than the limbs.
+fn bone_radius(side: Option<Side>) -> f64 {
+    if side.is_none() {
+        TRUNK_M
+    } else {
+        LIMB_M
+    }
+}
+
+/// Something of the figure to draw, at its depth.
+enum Piece {
+    Bone { a: (f64, f64), b: (f64, f64), radius: f64, part: Part },
+    Head { centre: (f64, f64), radius: f64 },
+}
+
+/// The bones and head, farthest first, each with a dark edge and paler the farther it is.
+fn draw_figure(canvas: &mut Canvas, cam: &Camera, scene: &Scene, f: usize, ss: f64) {
+    let pos = &scene.positions[f];
+    let upm = scene.units_per_metre;
+    let pelvis_depth = cam.depth(pos[scene.pelvis]);
+    let mut pieces: Vec<(f64, Piece)> = Vec::new();
+    for &(p, c, side) in &scene.bones {
+        let (Some(a), Some(b)) = (cam.project(pos[p]), cam.project(pos[c])) else { continue };
+        let z = cam.depth((pos[p] + pos[c]) * 0.5);
+        let radius = bone_radius(side) * upm * cam.scale_at(z);
+        pieces.push((z, Piece::Bone { a, b, radius, part: Part::Limb(side) }));
+    }
+    if let Some((centre, r)) = scene.head_at(f) {
+        if let Some(c) = cam.project(centre) {
+            let z = cam.depth(centre);
+            pieces.push((z, Piece::Head { centre: c, radius: r * cam.scale_at(z) }));
+        }
+    }
+    pieces.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let level = |z: f64| -> usize {
+        let rel = ((z - pelvis_depth) / upm + DEPTH_SPAN_M) / (2.0 * DEPTH_SPAN_M);
+        ((rel * look::DEPTH_LEVELS as f64).floor().max(0.0) as usize).min(look::DEPTH_LEVELS - 1)
+    };
+    let edge = 1.2 * ss;
+    for (z, piece) in pieces {
+        match piece {
+            Piece::Bone { a, b, radius, part } => {
+                let (fill, dark) = look::part(part, level(z));
+                canvas.capsule(a, b, radius + edge, dark);
+                canvas.capsule(a, b, radius, fill);
+            }
+            Piece::Head { centre, radius } => {
+                let (fill, dark) = look::part(Part::Head, level(z));
+                canvas.disc(centre, radius + edge, dark);
+                canvas.disc(centre, radius, fill);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_labels_shrink_then_shorten() {
+        assert_eq!(fit_label("walk", 200.0, 2.0), ("walk".to_string(), 4.0));
+        let (label, size) = fit_label("a_long_file_name_of_a_clip", 200.0, 2.0);
+        assert_eq!(size, 2.0);
+        assert!(label.ends_with('…') && label.chars().count() <= 200 / 12);
+    }
+}
