@@ -130,9 +130,27 @@ impl PrepArgs {
     }
 }
 
+/// `STYLEMOTION_CONV=burn` runs burn's own conv1d instead of the one-GEMM weight gradient
+/// (docs/performance.md), so that old and new paths can be compared on whole training runs.
+fn conv_path_from_env() -> anyhow::Result<()> {
+    use stylemotion_model::conv::{set_conv_path, ConvPath};
+    match std::env::var("STYLEMOTION_CONV").as_deref() {
+        Err(_) | Ok("") | Ok("gemm") => Ok(()),
+        Ok("burn") => {
+            set_conv_path(ConvPath::Burn);
+            Ok(())
+        }
+        Ok(other) => anyhow::bail!("STYLEMOTION_CONV must be `gemm` or `burn`, not `{other}`"),
+    }
+}
+
 fn main() -> ExitCode {
     quiet_on_closed_pipe();
     let cli = Cli::parse();
+    if let Err(e) = conv_path_from_env() {
+        eprintln!("error: {e:#}");
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         Command::View(args) => commands::view::view(&args),
         Command::Data(DataCommand::Inspect { dir, timings, prep }) => {

@@ -5,6 +5,8 @@ use burn::nn::{GroupNorm, GroupNormConfig, Linear, LinearConfig, PaddingConfig1d
 use burn::prelude::*;
 use burn::tensor::activation::silu;
 
+use crate::conv::conv1d;
+
 /// A k=3, padding-1 convolution (keeps the length).
 pub fn conv3(c_in: usize, c_out: usize, device: &Device) -> Conv1d {
     Conv1dConfig::new(c_in, c_out, 3).with_padding(PaddingConfig1d::Explicit(1, 1)).init(device)
@@ -37,15 +39,15 @@ impl ResBlock {
 
     /// `x: [B, c_in, T]`, `cond: [B, cond_dim]` → `[B, c_out, T]`.
     pub fn forward(&self, x: Tensor<3>, cond: Tensor<2>) -> Tensor<3> {
-        let h = self.conv1.forward(silu(self.norm1.forward(x.clone())));
+        let h = conv1d(&self.conv1, silu(self.norm1.forward(x.clone())));
         let c_out = h.dims()[1];
         let ss = self.cond.forward(cond).unsqueeze_dim::<3>(2);
         let scale = ss.clone().narrow(1, 0, c_out);
         let shift = ss.narrow(1, c_out, c_out);
         let h = self.norm2.forward(h) * (scale + 1.0) + shift;
-        let h = self.conv2.forward(silu(h));
+        let h = conv1d(&self.conv2, silu(h));
         let skip = match &self.skip {
-            Some(conv) => conv.forward(x),
+            Some(conv) => conv1d(conv, x),
             None => x,
         };
         h + skip
@@ -69,7 +71,7 @@ impl Downsample {
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        self.conv.forward(x)
+        conv1d(&self.conv, x)
     }
 }
 
@@ -85,7 +87,7 @@ impl Upsample {
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        self.conv.forward(upsample_nearest2(x))
+        conv1d(&self.conv, upsample_nearest2(x))
     }
 }
 
@@ -113,8 +115,8 @@ impl Head {
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let h = self.conv1.forward(silu(self.norm.forward(x)));
-        self.conv2.forward(silu(h))
+        let h = conv1d(&self.conv1, silu(self.norm.forward(x)));
+        conv1d(&self.conv2, silu(h))
     }
 }
 

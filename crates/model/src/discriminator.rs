@@ -13,6 +13,7 @@ use burn::tensor::activation::leaky_relu;
 
 use crate::blocks::conv3;
 use crate::config::ModelConfig;
+use crate::conv::conv1d;
 
 const SLOPE: f64 = 0.2;
 
@@ -41,10 +42,10 @@ impl Discriminator {
 
     /// `[B, n_rot + n_root + n_contact, T]` → scores `[B, 1, T / 2^down]`.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let mut h = leaky_relu(self.input.forward(x), SLOPE);
+        let mut h = leaky_relu(conv1d(&self.input, x), SLOPE);
         for conv in &self.down {
-            h = leaky_relu(conv.forward(h), SLOPE);
+            h = leaky_relu(conv1d(conv, h), SLOPE);
         }
-        self.output.forward(h)
+        conv1d(&self.output, h)
     }
 }

@@ -75,6 +75,7 @@ pub mod attention;
 pub mod backend;
 pub mod blocks;
 pub mod config;
+pub mod conv;
 pub mod diffusion;
 pub mod discriminator;
 pub mod ema;

@@ -17,6 +17,7 @@ use burn::tensor::activation::{sigmoid, silu};
 use crate::attention::AttentionBlock;
 use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
 use crate::config::ModelConfig;
+use crate::conv::conv1d;
 use crate::embedding::Conditioning;
 
 /// What one forward pass predicts, all `[B, C, T]`.
@@ -185,7 +186,7 @@ impl Model {
             "clip length {frames} is not a multiple of {}",
             self.frame_multiple
         );
-        let mut h = self.input.forward(x_t);
+        let mut h = conv1d(&self.input, x_t);
         let mut skips = Vec::with_capacity(self.encoder.len());
         for (l, level) in self.encoder.iter().enumerate() {
             h = level.forward(h, &cond);
@@ -200,7 +201,7 @@ impl Model {
             h = level.forward(h, &cond);
         }
         let normed = self.out_norm.forward(h.clone());
-        let pred = self.out_conv.forward(if self.linear_output { normed } else { silu(normed) });
+        let pred = conv1d(&self.out_conv, if self.linear_output { normed } else { silu(normed) });
         let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
         let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
         ModelOutput { pred, root, contacts }

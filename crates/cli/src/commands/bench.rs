@@ -14,6 +14,7 @@ use anyhow::{bail, Result};
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use clap::{Args, Subcommand};
+use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
 
 use crate::commands::torch_ref::{TorchReference, TorchRun};
@@ -30,9 +31,9 @@ pub enum BenchCommand {
         /// Presets to time, comma-separated (tiny, cpu, paper).
         #[arg(long, value_delimiter = ',', default_value = "tiny,cpu")]
         presets: Vec<String>,
-        /// Windows per batch.
-        #[arg(long, default_value_t = 128)]
-        batch: usize,
+        /// Windows per batch, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "128")]
+        batch: Vec<usize>,
         /// Also time each phase of our step (forward, D step, G losses + backward + Adam, EMA).
         #[arg(long)]
         phases: bool,
@@ -68,6 +69,30 @@ pub struct Common {
     /// Threads, for both sides: burn/flex's rayon pool and PyTorch's intra-op pool.
     #[arg(long, default_value_t = cores())]
     threads: usize,
+    /// Convolution paths to time, comma-separated, each in its own rows: `gemm` (flex's forward,
+    /// the one-GEMM weight gradient; what training uses) and `burn` (burn's Conv1d as it is).
+    #[arg(long, value_delimiter = ',', default_value = "gemm")]
+    conv: Vec<String>,
+}
+
+/// The `--conv` paths, refused when unknown.
+fn conv_paths(common: &Common) -> Result<Vec<ConvPath>> {
+    common
+        .conv
+        .iter()
+        .map(|name| match name.as_str() {
+            "gemm" => Ok(ConvPath::Gemm),
+            "burn" => Ok(ConvPath::Burn),
+            other => bail!("unknown --conv `{other}` (gemm, burn)"),
+        })
+        .collect()
+}
+
+fn conv_name(path: ConvPath) -> &'static str {
+    match path {
+        ConvPath::Gemm => "gemm",
+        ConvPath::Burn => "burn",
+    }
 }
 
 fn default_script() -> PathBuf {
@@ -83,7 +108,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
     // flex runs on rayon's global pool, which reads this when it is first used (below).
     std::env::set_var("RAYON_NUM_THREADS", common.threads.to_string());
     match command {
-        BenchCommand::Train { presets, batch, phases, common } => train(&presets, batch, phases, &common),
+        BenchCommand::Train { presets, batch, phases, common } => train(&presets, &batch, phases, &common),
         BenchCommand::Infer { presets, batches, common } => infer(&presets, &batches, &common),
     }
 }
@@ -115,29 +140,48 @@ fn header(reference: &Option<TorchReference>, common: &Common) {
     println!("median of {} steps after {} warm-up steps\n", common.steps, common.warmup);
 }
 
-fn train(presets: &[String], batch: usize, phases: bool, common: &Common) -> Result<()> {
+fn train(presets: &[String], batches: &[usize], phases: bool, common: &Common) -> Result<()> {
+    let paths = conv_paths(common)?;
     let reference = reference(common)?;
     header(&reference, common);
     let mut table =
-        Table::new(["preset", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
-    let mut phase_table = Table::new(["preset", "forward", "D step", "G losses+backward+Adam+EMA", "EMA alone"]);
+        Table::new(["preset", "conv", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
+    let mut phase_table =
+        Table::new(["preset", "conv", "batch", "forward", "D step", "G losses+backward+Adam+EMA", "EMA alone"]);
     for preset in presets {
         let config = config(preset)?;
-        let ours = ours_train(&config, batch, common)?;
-        eprintln!("{preset} train b{batch}: ours {}", spread(&ours.times));
-        let torch = match &reference {
-            Some(r) => Some(r.run(&config, "train", batch, common.steps, common.warmup, ours.params)?),
-            None => None,
-        };
-        if let Some(t) = &torch {
-            eprintln!("{preset} train b{batch}: torch {}", spread(&t.times_ms));
-        }
-        table.row(row(preset, &ours, torch.as_ref(), batch));
-        if phases {
-            let p = ours_phases(&config, batch, common)?;
-            phase_table.row([preset.clone(), ms(p[0]), ms(p[1]), ms(p[2]), ms(p[3])]);
+        for &batch in batches {
+            let mut torch = None;
+            for &path in &paths {
+                set_conv_path(path);
+                let ours = ours_train(&config, batch, common)?;
+                let conv = conv_name(path);
+                eprintln!("{preset} train b{batch} conv {conv}: ours {}", spread(&ours.times));
+                // PyTorch runs once per preset and batch; every conv path is set against it.
+                if torch.is_none() {
+                    if let Some(r) = &reference {
+                        let t = r.run(&config, "train", batch, common.steps, common.warmup, ours.params)?;
+                        eprintln!("{preset} train b{batch}: torch {}", spread(&t.times_ms));
+                        torch = Some(t);
+                    }
+                }
+                table.row(row(preset, conv, &ours, torch.as_ref(), batch));
+                if phases {
+                    let p = ours_phases(&config, batch, common)?;
+                    phase_table.row([
+                        preset.clone(),
+                        conv.into(),
+                        batch.to_string(),
+                        ms(p[0]),
+                        ms(p[1]),
+                        ms(p[2]),
+                        ms(p[3]),
+                    ]);
+                }
+            }
         }
     }
+    set_conv_path(ConvPath::Gemm);
     print!("{}", table.render());
     if phases {
         println!("\nour step by phase, ms (median of each phase over the timed steps)");
@@ -147,27 +191,33 @@ fn train(presets: &[String], batch: usize, phases: bool, common: &Common) -> Res
 }
 
 fn infer(presets: &[String], batches: &[usize], common: &Common) -> Result<()> {
+    let paths = conv_paths(common)?;
     let reference = reference(common)?;
     header(&reference, common);
     let mut table =
-        Table::new(["preset", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
+        Table::new(["preset", "conv", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
     for preset in presets {
         let config = config(preset)?;
         for &batch in batches {
-            let ours = ours_infer(&config, batch, common)?;
-            eprintln!("{preset} infer b{batch}: ours {}", spread(&ours.times));
-            let torch = match &reference {
-                // The script builds the discriminator too; inference uses the model alone.
-                Some(r) => Some(r.run(&config, "infer", batch, common.steps, common.warmup, ours.params)?)
-                    .map(|t| TorchRun { params: (t.params.0, 0), ..t }),
-                None => None,
-            };
-            if let Some(t) = &torch {
-                eprintln!("{preset} infer b{batch}: torch {}", spread(&t.times_ms));
+            let mut torch = None;
+            for &path in &paths {
+                set_conv_path(path);
+                let ours = ours_infer(&config, batch, common)?;
+                let conv = conv_name(path);
+                eprintln!("{preset} infer b{batch} conv {conv}: ours {}", spread(&ours.times));
+                if torch.is_none() {
+                    if let Some(r) = &reference {
+                        // The script builds the discriminator too; inference uses the model alone.
+                        let t = r.run(&config, "infer", batch, common.steps, common.warmup, ours.params)?;
+                        eprintln!("{preset} infer b{batch}: torch {}", spread(&t.times_ms));
+                        torch = Some(TorchRun { params: (t.params.0, 0), ..t });
+                    }
+                }
+                table.row(row(preset, conv, &ours, torch.as_ref(), batch));
             }
-            table.row(row(preset, &ours, torch.as_ref(), batch));
         }
     }
+    set_conv_path(ConvPath::Gemm);
     print!("{}", table.render());
     Ok(())
 }
@@ -178,7 +228,7 @@ struct Measured {
     times: Vec<f64>,
 }
 
-fn row(preset: &str, ours: &Measured, torch: Option<&TorchRun>, batch: usize) -> Vec<String> {
+fn row(preset: &str, conv: &str, ours: &Measured, torch: Option<&TorchRun>, batch: usize) -> Vec<String> {
     let params = |(m, d): (usize, usize)| if d == 0 { m.to_string() } else { format!("{m} + {d}") };
     let ours_ms = median(&ours.times);
     let (torch_params, torch_ms, ratio) = match torch {
@@ -188,7 +238,16 @@ fn row(preset: &str, ours: &Measured, torch: Option<&TorchRun>, batch: usize) ->
         }
         None => (String::new(), String::new(), String::new()),
     };
-    vec![preset.to_string(), params(ours.params), torch_params, batch.to_string(), ms(ours_ms), torch_ms, ratio]
+    vec![
+        preset.to_string(),
+        conv.to_string(),
+        params(ours.params),
+        torch_params,
+        batch.to_string(),
+        ms(ours_ms),
+        torch_ms,
+        ratio,
+    ]
 }
 
 fn steps_of(common: &Common) -> Result<usize> {

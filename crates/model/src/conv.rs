@@ -1,0 +1,253 @@
+//! The network's 1-D convolutions with a backward pass whose weight gradient is one matrix
+//! product over the whole batch.
+//!
+//! burn's flex backend has no weight-gradient kernel of its own: the generic
+//! `conv1d_weight_backward` runs a convolution with batch and channels swapped, which flex executes
+//! as one thin `[C_out × B·T] · [B·T × 3]` product per input channel, about three quarters of the
+//! U-Net's conv time (docs/performance.md). Here the forward is flex's own convolution, the input
+//! gradient flex's transposed convolution, and the weight gradient PyTorch's form:
+//! `dW[C_out, K·C_in] = dY[C_out, B·T'] · im2col(x)[B·T', K·C_in]`, one GEMM.
+//!
+//! [`conv1d`] takes this path on the flex device and burn's `Conv1d::forward` elsewhere (GPU
+//! backends have their own kernels) or when [`set_conv_path`] chose burn's, for comparisons.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use burn::backend::autodiff::checkpoint::base::Checkpointer;
+use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
+use burn::backend::autodiff::grads::Gradients;
+use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
+use burn::backend::autodiff::Autodiff;
+use burn::backend::ops::{ConvOptions, ModuleOps};
+use burn::backend::tensor::FloatTensor;
+use burn::backend::{backend_extension, Backend, Dispatch, Flex, TensorMetadata};
+use burn::nn::conv::Conv1d;
+use burn::nn::PaddingConfig1d;
+use burn::prelude::*;
+use burn::tensor::Slice;
+
+/// Which convolution the network runs on the CPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConvPath {
+    /// flex's forward, the one-GEMM weight gradient (the default).
+    Gemm,
+    /// burn's `Conv1d` as it is, for benchmarks against the old path.
+    Burn,
+}
+
+static BURN_CONV: AtomicBool = AtomicBool::new(false);
+
+/// Chooses the convolution for the whole process (benchmarks compare the two in one binary).
+pub fn set_conv_path(path: ConvPath) {
+    BURN_CONV.store(path == ConvPath::Burn, Ordering::Relaxed);
+}
+
+pub fn conv_path() -> ConvPath {
+    if BURN_CONV.load(Ordering::Relaxed) {
+        ConvPath::Burn
+    } else {
+        ConvPath::Gemm
+    }
+}
+
+/// `conv.forward(x)`, with the one-GEMM weight gradient where it applies: the flex device, a
+/// bias, no groups or dilation, symmetric padding.
+pub fn conv1d(conv: &Conv1d, x: Tensor<3>) -> Tensor<3> {
+    conv1d_on(conv, x, conv_path())
+}
+
+/// [`conv1d`] on the given path (tests compare the two without touching the process's choice).
+fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
+    let padding = match &conv.padding {
+        PaddingConfig1d::Explicit(a, b) if a == b => Some(*a),
+        PaddingConfig1d::Valid => Some(0),
+        _ => None,
+    };
+    let applies = path == ConvPath::Gemm && conv.groups == 1 && conv.dilation == 1 && x.device() == Device::flex();
+    match (applies, padding, &conv.bias) {
+        (true, Some(padding), Some(bias)) => {
+            let out = <Dispatch as GemmConv>::conv1d_gemm(
+                x.into_dispatch(),
+                conv.weight.val().into_dispatch(),
+                bias.val().into_dispatch(),
+                conv.stride,
+                padding,
+            );
+            Tensor::from_dispatch(out)
+        }
+        _ => conv.forward(x),
+    }
+}
+
+/// A biased conv1d whose autodiff backward computes the weight gradient as one GEMM.
+#[backend_extension(Flex, Autodiff)]
+pub trait GemmConv: Backend {
+    /// `x [B, C_in, T]`, `weight [C_out, C_in, K]`, `bias [C_out]` → `[B, C_out, T']`.
+    fn conv1d_gemm(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self>;
+}
+
+fn options(stride: usize, padding: usize) -> ConvOptions<1> {
+    ConvOptions::new([stride], [padding], [1], 1)
+}
+
+impl GemmConv for Flex {
+    fn conv1d_gemm(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self> {
+        Flex::conv1d(x, weight, Some(bias), options(stride, padding))
+    }
+}
+
+impl<B: Backend, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
+    fn conv1d_gemm(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self> {
+        match Conv1dGemmBackward.prepare::<C>([x.node(), weight.node(), bias.node()]).compute_bound().stateful() {
+            OpsKind::Tracked(prep) => {
+                let (x, weight, bias) = (x.into_primitive(), weight.into_primitive(), bias.into_primitive());
+                let out = B::conv1d(x.clone(), weight.clone(), Some(bias), options(stride, padding));
+                prep.finish((x, weight, stride, padding), out)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(B::conv1d(
+                x.into_primitive(),
+                weight.into_primitive(),
+                Some(bias.into_primitive()),
+                options(stride, padding),
+            )),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Conv1dGemmBackward;
+
+impl<B: Backend> Backward<B, 3> for Conv1dGemmBackward {
+    /// The forward's input and weight, its stride and padding.
+    type State = (FloatTensor<B>, FloatTensor<B>, usize, usize);
+
+    fn backward(self, ops: Ops<Self::State, 3>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
+        let [node_x, node_weight, node_bias] = ops.parents;
+        let grad = grads.consume::<B>(&ops.node);
+        let (x, weight, stride, padding) = ops.state;
+        if let Some(node) = node_x {
+            let dx = B::conv1d_x_backward(x.clone(), weight.clone(), grad.clone(), options(stride, padding));
+            grads.register::<B>(node.id, dx);
+        }
+        if let Some(node) = node_weight {
+            let kernel = weight.shape().dims::<3>()[2];
+            grads.register::<B>(node.id, weight_grad_gemm::<B>(x, grad.clone(), kernel, stride, padding));
+        }
+        if let Some(node) = node_bias {
+            let c_out = grad.shape().dims::<3>()[1];
+            let db = B::float_sum_dim(B::float_sum_dim(grad, 0), 2);
+            grads.register::<B>(node.id, B::float_reshape(db, Shape::new([c_out])));
+        }
+    }
+}
+
+/// `dW [C_out, C_in, K]` of a conv1d from its input `x [B, C_in, T]` and output gradient
+/// `dY [B, C_out, T']`, as one product `dY[C_out, B·T'] · cols[B·T', K·C_in]`, where row `(b, t)`
+/// of `cols` holds the `K` input frames (tap-major) that output frame `t` of clip `b` saw.
+pub fn weight_grad_gemm<B: Backend>(
+    x: FloatTensor<B>,
+    output_grad: FloatTensor<B>,
+    kernel: usize,
+    stride: usize,
+    padding: usize,
+) -> FloatTensor<B> {
+    let [batch, c_in, frames] = x.shape().dims::<3>();
+    let [_, c_out, out_frames] = output_grad.shape().dims::<3>();
+    // Frames before channels, so that each tap is a slice along frames of a [B, T, C] tensor.
+    let mut xt = B::float_swap_dims(x, 1, 2);
+    if padding > 0 {
+        let zeros = B::float_zeros(Shape::new([batch, padding, c_in]), &xt.device(), xt.dtype().into());
+        xt = B::float_cat(vec![zeros.clone(), xt, zeros], 1);
+    }
+    debug_assert!(frames + 2 * padding >= (out_frames - 1) * stride + kernel);
+    let taps = (0..kernel)
+        .map(|k| {
+            let end = k + stride * (out_frames - 1) + 1;
+            let along = Slice::new(k as isize, Some(end as isize), stride as isize);
+            B::float_slice(xt.clone(), &[Slice::full(), along, Slice::full()])
+        })
+        .collect();
+    let cols = B::float_reshape(B::float_cat(taps, 2), Shape::new([batch * out_frames, kernel * c_in]));
+    let dy = B::float_reshape(B::float_swap_dims(output_grad, 0, 1), Shape::new([c_out, batch * out_frames]));
+    let dw = B::float_reshape(B::float_matmul(dy, cols), Shape::new([c_out, kernel, c_in]));
+    B::float_swap_dims(dw, 1, 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::conv::Conv1dConfig;
+    use burn::tensor::Distribution;
+
+    /// Values and all three gradients of [`conv1d`] against burn's `Conv1d` on the same weights.
+    fn compare(c_in: usize, c_out: usize, kernel: usize, stride: usize, padding: usize, batch: usize, frames: usize) {
+        let device = Device::flex().autodiff();
+        device.seed(7);
+        let pad = if padding > 0 { PaddingConfig1d::Explicit(padding, padding) } else { PaddingConfig1d::Valid };
+        let conv = Conv1dConfig::new(c_in, c_out, kernel).with_stride(stride).with_padding(pad).init(&device);
+        let x = Tensor::<3>::random([batch, c_in, frames], Distribution::Normal(0.0, 1.0), &device).require_grad();
+        let out_dims = conv.forward(x.clone().detach()).dims();
+        let g = Tensor::<3>::random(out_dims, Distribution::Normal(0.0, 1.0), &device);
+        let run = |path: ConvPath| {
+            let y = conv1d_on(&conv, x.clone(), path);
+            let grads = (y.clone() * g.clone()).sum().backward();
+            let grab = |t: Option<Tensor<3>>| t.expect("a gradient").into_data().try_to_vec::<f32>().unwrap();
+            let bias =
+                conv.bias.as_ref().unwrap().grad(&grads).expect("bias grad").into_data().try_to_vec::<f32>().unwrap();
+            (y.into_data().try_to_vec::<f32>().unwrap(), grab(x.grad(&grads)), grab(conv.weight.grad(&grads)), bias)
+        };
+        let ours = run(ConvPath::Gemm);
+        let theirs = run(ConvPath::Burn);
+        let close = |a: &[f32], b: &[f32], what: &str| {
+            assert_eq!(a.len(), b.len(), "{what}");
+            let scale = b.iter().fold(1.0f32, |m, v| m.max(v.abs()));
+            let worst = a.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f32::max);
+            assert!(
+                worst <= 1e-4 * scale,
+                "{what}: differs by {worst} (scale {scale}) for k{kernel} s{stride} p{padding}"
+            );
+        };
+        close(&ours.0, &theirs.0, "output");
+        close(&ours.1, &theirs.1, "input gradient");
+        close(&ours.2, &theirs.2, "weight gradient");
+        close(&ours.3, &theirs.3, "bias gradient");
+    }
+
+    #[test]
+    fn values_and_gradients_equal_burns_conv1d() {
+        compare(5, 7, 3, 1, 1, 3, 16); // the blocks' k = 3 convs
+        compare(6, 6, 3, 2, 1, 2, 16); // downsampling
+        compare(4, 3, 3, 2, 1, 1, 9); // stride 2 on an odd length
+        compare(8, 5, 1, 1, 0, 4, 8); // 1×1 skips
+        compare(3, 4, 3, 1, 0, 2, 10); // no padding
+        compare(16, 32, 3, 1, 1, 64, 32); // a batch of the cpu preset's size
+    }
+
+    #[test]
+    fn without_autodiff_it_is_flexs_forward() {
+        let device = Device::flex();
+        let conv = Conv1dConfig::new(4, 6, 3).with_padding(PaddingConfig1d::Explicit(1, 1)).init(&device);
+        let x = Tensor::<3>::random([2, 4, 12], Distribution::Normal(0.0, 1.0), &device);
+        let ours = conv1d(&conv, x.clone()).into_data().try_to_vec::<f32>().unwrap();
+        let theirs = conv.forward(x).into_data().try_to_vec::<f32>().unwrap();
+        assert_eq!(ours, theirs);
+    }
+}
