@@ -157,21 +157,13 @@ fn facing_yaw(scene: &Scene) -> f64 {
     if scene.frames == 0 {
         return 0.0;
     }
-    let mut sum = Vec3::new(0.0, 0.0, 0.0);
-    if let Some((l, r)) = scene.hips {
-        for pos in &scene.positions {
-            let across = pos[l] - pos[r];
-            sum = sum + across.cross(Vec3::Y).normalized().unwrap_or(sum);
-        }
-    }
+    let mut sum = (0..scene.frames).filter_map(|f| scene.facing_at(f)).fold(Vec3::new(0.0, 0.0, 0.0), |s, v| s + v);
     // Facing that averages out (a walk there and back) falls back to the first frame's.
     if sum.norm() < 0.3 * scene.frames as f64 {
-        if let (Some((l, r)), Some(pos)) = (scene.hips, scene.positions.first()) {
-            sum = (pos[l] - pos[r]).cross(Vec3::Y);
-        }
+        sum = scene.facing_at(0).unwrap_or(sum);
     }
-    if sum.x().hypot(sum.z()) < 1e-9 {
-        sum = scene.ground(scene.frames.saturating_sub(1)) - scene.ground(0);
+    if sum.norm() < 1e-9 {
+        sum = scene.ground(scene.frames - 1) - scene.ground(0);
     }
     if sum.x().hypot(sum.z()) < 1e-9 {
         return 0.0;

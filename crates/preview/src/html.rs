@@ -72,6 +72,7 @@ fn clip_json(view: &View, aspect: f64) -> serde_json::Value {
         "floor": round(scene.floor),
         "heads": heads,
         "headRadius": scene.head.map(|_| HEAD_RADIUS_M),
+        "hips": scene.hips.map(|(l, r)| [l, r]),
         "steps": steps,
         "camera": { "yaw": shot.yaw, "pitch": shot.pitch, "aspect": aspect, "targets": targets, "distances": distances },
     })

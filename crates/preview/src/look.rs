@@ -21,7 +21,7 @@ pub const DIVIDER: Rgb = [160, 160, 160];
 const LEFT: Rgb = [30, 110, 200];
 const RIGHT: Rgb = [225, 115, 30];
 const CENTRE: Rgb = [60, 60, 78];
-const HEAD: Rgb = [92, 92, 112];
+const HEAD: Rgb = [118, 118, 138];
 
 /// Steps of the floor's fade into the background, and of a limb's fade with depth.
 pub const FLOOR_LEVELS: usize = 6;

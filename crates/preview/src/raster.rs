@@ -1,7 +1,7 @@
 //! A small RGB canvas: capsules (thick lines with round ends), discs, ellipses and bitmap text,
 //! drawn at a multiple of the output size and box-filtered down so that edges are smooth.
 
-use crate::font::{glyph, ADVANCE, HEIGHT};
+use crate::font::{descends, glyph, ADVANCE, DESCENT};
 use crate::look::Rgb;
 
 pub struct Canvas {
@@ -65,10 +65,11 @@ impl Canvas {
     pub fn text(&mut self, (x, y): (f64, f64), s: &str, size: f64, colour: Rgb) {
         for (i, ch) in s.chars().enumerate() {
             let ox = x + (i * ADVANCE) as f64 * size;
-            for (row, bits) in glyph(ch).iter().enumerate().take(HEIGHT) {
+            let oy = y + if descends(ch) { DESCENT as f64 * size } else { 0.0 };
+            for (row, bits) in glyph(ch).iter().enumerate() {
                 for col in 0..5 {
                     if bits & (0x10 >> col) != 0 {
-                        let (px, py) = (ox + col as f64 * size, y + row as f64 * size);
+                        let (px, py) = (ox + col as f64 * size, oy + row as f64 * size);
                         self.cover(px, py, px + size - 1e-9, py + size - 1e-9, |_, _| true, colour);
                     }
                 }

@@ -12,7 +12,7 @@ use crate::raster::Canvas;
 use crate::scene::{Scene, Step};
 
 /// Floor tiles, in metres.
-const TILE_M: f64 = 0.5;
+const TILE_M: f64 = 1.0;
 /// The floor is drawn in full up to this far from the figure, and fades out over the next span.
 const FLOOR_CLEAR_M: f64 = 1.5;
 const FLOOR_FADE_M: f64 = 4.0;
@@ -25,6 +25,9 @@ const PATH_M: f64 = 0.012;
 /// Radius of a footprint and of the mark under a planted foot, in metres.
 const FOOTPRINT_M: f64 = 0.035;
 const CONTACT_M: f64 = 0.06;
+/// How far back and ahead the root path is drawn, and how long footprints stay, in seconds.
+const PATH_WINDOW_S: f64 = 4.0;
+const FOOTPRINT_WINDOW_S: f64 = 3.0;
 /// Depth, in metres either side of the pelvis, over which limbs fade from near to far.
 const DEPTH_SPAN_M: f64 = 0.25;
 
@@ -48,12 +51,16 @@ impl<'a> Panel<'a> {
         let upm = self.scene.units_per_metre;
         draw_floor(canvas, &cam, self.scene, self.shot.targets[f]);
         let floor = Floor { cam: &cam, upm, ss };
-        // The root path: walked part darker, the part still ahead lighter.
-        for g in 1..self.scene.frames {
+        // The root path: walked part darker, the part still ahead lighter; a few seconds either
+        // side, so that a long clip that keeps to one spot does not scribble over the floor.
+        let (fps, frames) = (self.scene.fps, self.scene.frames);
+        let window = (PATH_WINDOW_S * fps).round() as usize;
+        for g in f.saturating_sub(window).max(1)..frames.min(f + window + 1) {
             let colour = if g <= f { look::PATH_PAST } else { look::PATH_AHEAD };
             floor.segment(canvas, self.scene.ground(g - 1), self.scene.ground(g), PATH_M, colour);
         }
-        for s in self.steps.iter().filter(|s| s.end < f) {
+        let recent = (FOOTPRINT_WINDOW_S * fps).round() as usize;
+        for s in self.steps.iter().filter(|s| s.end < f && s.end + recent >= f) {
             floor.disc(canvas, s.at, FOOTPRINT_M, look::FOOTPRINT);
         }
         let pos = &self.scene.positions[f];
@@ -197,8 +204,18 @@ fn bone_radius(side: Option<Side>) -> f64 {
 
 /// Something of the figure to draw, at its depth.
 enum Piece {
-    Bone { a: (f64, f64), b: (f64, f64), radius: f64, part: Part },
-    Head { centre: (f64, f64), radius: f64 },
+    Bone {
+        a: (f64, f64),
+        b: (f64, f64),
+        radius: f64,
+        part: Part,
+    },
+    /// The head, with a nose where the figure faces when that side is towards the camera.
+    Head {
+        centre: (f64, f64),
+        radius: f64,
+        nose: Option<(f64, f64)>,
+    },
 }
 
 /// The bones and head, farthest first, each with a dark edge and paler the farther it is.
@@ -216,7 +233,9 @@ fn draw_figure(canvas: &mut Canvas, cam: &Camera, scene: &Scene, f: usize, ss: f
     if let Some((centre, r)) = scene.head_at(f) {
         if let Some(c) = cam.project(centre) {
             let z = cam.depth(centre);
-            pieces.push((z, Piece::Head { centre: c, radius: r * cam.scale_at(z) }));
+            let tip = scene.facing_at(f).map(|front| centre + front * (0.8 * r) - Vec3::Y * (0.15 * r));
+            let nose = tip.filter(|&t| cam.depth(t) < z).and_then(|t| cam.project(t));
+            pieces.push((z, Piece::Head { centre: c, radius: r * cam.scale_at(z), nose }));
         }
     }
     pieces.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -232,10 +251,13 @@ fn draw_figure(canvas: &mut Canvas, cam: &Camera, scene: &Scene, f: usize, ss: f
                 canvas.capsule(a, b, radius + edge, dark);
                 canvas.capsule(a, b, radius, fill);
             }
-            Piece::Head { centre, radius } => {
+            Piece::Head { centre, radius, nose } => {
                 let (fill, dark) = look::part(Part::Head, level(z));
                 canvas.disc(centre, radius + edge, dark);
                 canvas.disc(centre, radius, fill);
+                if let Some(tip) = nose {
+                    canvas.disc(tip, 0.22 * radius, dark);
+                }
             }
         }
     }

@@ -98,6 +98,14 @@ impl Scene {
         Some((pos[h] + along * (HEAD_CENTRE_M * upm), HEAD_RADIUS_M * upm))
     }
 
+    /// The horizontal direction the hips face in frame `f` (the figure's front), when the rig
+    /// has hips.
+    pub fn facing_at(&self, f: usize) -> Option<Vec3> {
+        let (l, r) = self.hips?;
+        let across = self.positions[f][l] - self.positions[f][r];
+        Vec3::new(-across.z(), 0.0, across.x()).normalized()
+    }
+
     /// The pelvis on the floor in frame `f`: the root path.
     pub fn ground(&self, f: usize) -> Vec3 {
         let p = self.positions[f][self.pelvis];
@@ -164,6 +172,8 @@ mod tests {
         assert!(centre.y() > scene.positions[0][h].y());
         assert!((radius / scene.units_per_metre - HEAD_RADIUS_M).abs() < 1e-12);
         assert!(scene.body.contains(&h) && scene.body.contains(&scene.pelvis));
+        // The humanoid faces +Z.
+        assert!((scene.facing_at(0).unwrap() - Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-9);
     }
 
     #[test]

@@ -19,6 +19,12 @@ pub struct ViewArgs {
     /// The label drawn on each clip, in order (default: the file names); repeat for the second.
     #[arg(long, alias = "title")]
     pub label: Vec<String>,
+    /// Width and height of each clip's panel in the GIF, in pixels.
+    #[arg(long, default_value_t = 360)]
+    pub size: usize,
+    /// The GIF's highest frame rate: frames of faster clips are dropped (15 halves the file).
+    #[arg(long, default_value_t = 30.0)]
+    pub max_fps: f64,
 }
 
 /// Writes one preview per output path (`.gif` or `.html`).
@@ -32,8 +38,12 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         inputs.iter().enumerate().map(|(i, p)| args.label.get(i).cloned().unwrap_or_else(|| file_label(p))).collect();
     let views: Vec<View> = scenes.iter().zip(&labels).map(|(scene, label)| View { scene, label }).collect();
     let title = labels.join(" | ");
+    if !(16..=4096).contains(&args.size) || !(args.max_fps >= 1.0) {
+        bail!("--size must be 16 to 4096 pixels and --max-fps at least 1");
+    }
+    let gif = GifOptions { width: args.size, height: args.size, max_fps: args.max_fps };
     for out in &args.out {
-        write_views(&views, out, &title, GifOptions::default()).map_err(anyhow::Error::msg)?;
+        write_views(&views, out, &title, gif).map_err(anyhow::Error::msg)?;
         let frames: Vec<String> = scenes.iter().map(|s| format!("{} frames at {:.0} fps", s.frames, s.fps)).collect();
         println!("wrote {} ({})", out.display(), frames.join(" beside "));
     }
