@@ -11,7 +11,7 @@ use stylemotion_motion::foot_sliding::{foot_sliding, FootSliding};
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
-use stylemotion_preview::{write_preview, Scene};
+use stylemotion_preview::{write_pair_preview, write_preview, Scene};
 
 /// The flags `sample` and `transfer` share: guidance, seed, what is written, and the device.
 #[derive(clap::Args)]
@@ -102,8 +102,15 @@ fn show_sliding(s: &FootSliding) -> String {
 /// Carries a finished clip from the model's skeleton onto the user's rig before it is written.
 pub type OntoRig<'a> = &'a dyn Fn(&Motion) -> Result<Motion>;
 
+/// The clip as written: finished on the model's skeleton, and as the BVH file holds it (on the
+/// user's rig when it was carried there).
+pub struct Written {
+    pub on_model: Motion,
+    pub in_file: Motion,
+}
+
 /// Writes `stem.bvh` (and `stem.gif` unless `preview` is false), on the user's rig when `onto`
-/// is given; returns the finished motion on the model's skeleton.
+/// is given.
 pub fn write_clip(
     loaded: &Loaded,
     clip: &Clip,
@@ -111,7 +118,7 @@ pub fn write_clip(
     post: bool,
     preview: bool,
     onto: Option<OntoRig>,
-) -> Result<Motion> {
+) -> Result<Written> {
     let raw = clip.decode(loaded);
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
     let (motion, skate) = if post {
@@ -153,7 +160,18 @@ pub fn write_clip(
         write_preview(&scene, &gif, &title).map_err(anyhow::Error::msg)?;
         println!("wrote {}", gif.display());
     }
-    Ok(motion)
+    Ok(Written { on_model: motion, in_file: written })
+}
+
+/// Writes `stem.gif`: the restyled clip beside its input, both as the user gave and gets them.
+pub fn write_transfer_preview(input: &Motion, output: &Motion, stem: &Path, style: &str) -> Result<()> {
+    let gif = with_suffix(stem, "gif");
+    let name = stem.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let source = name.rsplit_once("_to_").map_or(name.as_str(), |(input, _)| input).to_string();
+    let labels = [format!("input: {source}"), format!("restyled: {style}")];
+    write_pair_preview(input, output, [labels[0].as_str(), labels[1].as_str()], &gif).map_err(anyhow::Error::msg)?;
+    println!("wrote {} (the input beside the restyled clip)", gif.display());
+    Ok(())
 }
 
 /// The label drawn on a clip's preview, read from its file stem:

@@ -16,7 +16,7 @@ use stylemotion_generate::{
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
-use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
+use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags};
 use crate::commands::model_source::{load_classifiers, load_model};
 
 #[derive(Args)]
@@ -154,9 +154,14 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let stem_in = args.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     let stem = args.out.join(format!("{stem_in}_to_{}", file_safe(&args.style)));
-    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.from_model(m, &given));
+    let given_ref = &given;
+    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.from_model(m, given_ref));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
-    let motion = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, onto_rig)?;
+    let written = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, false, onto_rig)?;
+    if !args.flags.no_preview {
+        write_transfer_preview(&given, &written.in_file, &stem, &args.style)?;
+    }
+    let motion = written.on_model;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
     let plan = Plan::new(input.frames, loaded.config.window, req.overlap)?;
