@@ -129,8 +129,17 @@ fn html_preview_renders_in_headless_chromium_when_installed() {
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut buf).unwrap();
     let px = info.color_type.samples();
+    // A limb's colour at any depth: its base colour faded up to halfway to the background.
     let count = |rgb: [u8; 3]| {
-        buf.chunks(px).filter(|p| p[..3].iter().zip(rgb).all(|(a, b)| (*a as i32 - b as i32).abs() < 25)).count()
+        let shades: Vec<[f64; 3]> = (0..=10)
+            .map(|k| {
+                let t = 0.05 * k as f64;
+                std::array::from_fn(|i| rgb[i] as f64 + ([247.0, 247.0, 243.0][i] - rgb[i] as f64) * t)
+            })
+            .collect();
+        buf.chunks(px)
+            .filter(|p| shades.iter().any(|s| p[..3].iter().zip(s).all(|(a, b)| (*a as f64 - b).abs() < 12.0)))
+            .count()
     };
     // Left limbs (#1e6ec8) and right limbs (#e1731e) appear on the canvas.
     assert!(count([0x1e, 0x6e, 0xc8]) > 50, "no left-limb pixels");
