@@ -94,18 +94,20 @@ impl Shot {
         self.targets[f] = Vec3::new(t.x(), t.y() - offset / per_unit, t.z());
     }
 
-    /// Keeps the figure at least [`MIN_FILL`] high and inside the image after smoothing.
+    /// Keeps the figure inside the image and at least [`MIN_FILL`] high after smoothing; a figure
+    /// too wide for that (lying down, arms spread in a narrow panel) is kept whole rather than tall.
     fn correct(&mut self, scene: &Scene, f: usize) {
-        for _ in 0..6 {
+        let (room_w, room_h) = (self.aspect - 2.0 * MARGIN, 1.0 - 2.0 * MARGIN);
+        for _ in 0..8 {
             let cam = self.unit_camera(f);
             let Some(e) = extent(scene, f, &cam) else { return };
-            let height = e.bottom - e.top;
-            if height < MIN_FILL + 0.01 {
-                self.distances[f] *= height / (MIN_FILL + 0.02);
+            let (width, height) = (e.right - e.left, e.bottom - e.top);
+            if width > room_w || height > room_h {
+                self.distances[f] *= (width / room_w).max(height / room_h) * 1.01;
+            } else if height < MIN_FILL + 0.01 && width < 0.99 * room_w {
+                // Nearer, as far as the width allows.
+                self.distances[f] *= (height / (MIN_FILL + 0.02)).max(width / room_w);
             } else if e.top < MARGIN || e.bottom > 1.0 - MARGIN {
-                if height > 1.0 - 2.0 * MARGIN {
-                    self.distances[f] *= height / (1.0 - 2.0 * MARGIN);
-                }
                 self.recentre_vertically(f, &e);
             } else if e.left < MARGIN || e.right > self.aspect - MARGIN {
                 // Slide the target sideways, along the image's horizontal, until the figure is in.
@@ -215,6 +217,25 @@ mod tests {
         let scene = Scene::new(&wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 90, 30.0, 3), None);
         check_framed(&scene, 1.0);
         check_framed(&scene, 1.6);
+    }
+
+    #[test]
+    fn a_figure_lying_on_the_floor_is_kept_whole() {
+        // The humanoid turned face up: 1.8 m long and a few centimetres high.
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let mut m = stylemotion_motion::Motion::rest(&sk, 10, 1.0 / 30.0);
+        for f in 0..10 {
+            m.rotations[f * sk.len()] = stylemotion_motion::Quat::from_axis_angle(Vec3::X, -1.5);
+            m.translations[f * sk.len()] = Vec3::new(0.0, 10.0, 0.0);
+        }
+        let scene = Scene::new(&m, None);
+        for aspect in [1.0, 0.7] {
+            let shot = Shot::new(&scene, aspect);
+            for f in 0..scene.frames {
+                let e = extent(&scene, f, &shot.unit_camera(f)).unwrap();
+                assert!(e.top >= 0.0 && e.bottom <= 1.0 && e.left >= 0.0 && e.right <= aspect, "frame {f}: {e:?}");
+            }
+        }
     }
 
     #[test]
