@@ -1,7 +1,7 @@
 //! Draws one frame of a scene: the floor (a checkerboard that fades out with distance from the
-//! figure), the root path (walked part darker), the footprints left so far, the shadow, the feet
-//! planted now, the figure far parts first (paler with depth) with its head, then the label and
-//! the frame counter.
+//! figure), the root path (walked part darker), the last few seconds' footprints, the shadow, the
+//! feet planted now, the figure far parts first (paler with depth) with its head, then the label
+//! and the frame counter.
 
 use stylemotion_motion::{Side, Vec3};
 
