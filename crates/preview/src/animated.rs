@@ -47,7 +47,10 @@ pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Resul
     let palette = Palette::preview();
     let mut encoder = gif::Encoder::new(out, total_w as u16, h as u16, &palette.table()).map_err(|e| e.to_string())?;
     encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| e.to_string())?;
-    let panels: Vec<Panel> = views.iter().map(|v| Panel::new(v.scene, v.label, w as f64 / h as f64)).collect();
+    let mut panels: Vec<Panel> = views.iter().map(|v| Panel::new(v.scene, v.label, w as f64 / h as f64)).collect();
+    // Labels side by side at one size: the smallest any of them needs.
+    let label_size = panels.iter().map(|p| p.label_size(w * SUPERSAMPLE, SUPERSAMPLE as f64)).fold(f64::MAX, f64::min);
+    panels.iter_mut().for_each(|p| p.label_cap = label_size);
     let fps = first.scene.fps;
     let duration = views.iter().map(|v| v.scene.duration()).fold(0.0, f64::max);
     let frames = ((duration * fps).round() as usize).max(1);

@@ -28,6 +28,9 @@ const CONTACT_M: f64 = 0.06;
 /// How far back and ahead the root path is drawn, and how long footprints stay, in seconds.
 const PATH_WINDOW_S: f64 = 4.0;
 const FOOTPRINT_WINDOW_S: f64 = 3.0;
+/// The labels' margin and the counter's font-pixel size, in output pixels.
+const MARGIN_PX: f64 = 6.0;
+const COUNTER_PX: f64 = 2.0;
 /// Depth, in metres either side of the pelvis, over which limbs fade from near to far.
 const DEPTH_SPAN_M: f64 = 0.25;
 
@@ -35,6 +38,9 @@ const DEPTH_SPAN_M: f64 = 0.25;
 pub struct Panel<'a> {
     pub scene: &'a Scene,
     pub label: String,
+    /// The largest font-pixel size the label may take, in output pixels (panels side by side
+    /// share the smallest of theirs, so that their labels match).
+    pub label_cap: f64,
     shot: Shot,
     steps: Vec<Step>,
 }
@@ -42,7 +48,21 @@ pub struct Panel<'a> {
 impl<'a> Panel<'a> {
     /// Frames `scene` for images `aspect` times as wide as high.
     pub fn new(scene: &'a Scene, label: &str, aspect: f64) -> Panel<'a> {
-        Panel { scene, label: label.to_string(), shot: Shot::new(scene, aspect), steps: scene.steps() }
+        Panel { scene, label: label.to_string(), label_cap: 2.0, shot: Shot::new(scene, aspect), steps: scene.steps() }
+    }
+
+    /// The size the label is drawn at on a canvas `width` pixels wide (`ss` per output pixel),
+    /// in output pixels.
+    pub fn label_size(&self, width: usize, ss: f64) -> f64 {
+        let (_, room) = self.counter_place(width, ss);
+        fit_label(&self.label, room, ss, self.label_cap).1 / ss
+    }
+
+    /// Where the counter starts, and the room left for the label.
+    fn counter_place(&self, width: usize, ss: f64) -> (f64, f64) {
+        let widest = format!("{0}/{0}", self.scene.frames);
+        let x = width as f64 - MARGIN_PX * ss - crate::font::text_width(&widest) as f64 * COUNTER_PX * ss;
+        (x, x - 2.0 * MARGIN_PX * ss)
     }
 
     /// Draws frame `f` on `canvas`, where one output pixel is `ss` canvas pixels.
@@ -85,22 +105,19 @@ impl<'a> Panel<'a> {
     /// The label at the top left and `frame/frames` at the top right, with a halo so that they
     /// read over the floor and the figure.
     fn draw_labels(&self, canvas: &mut Canvas, f: usize, ss: f64) {
-        let margin = 6.0 * ss;
-        let counter = format!("{}/{}", f + 1, self.scene.frames);
-        let widest = format!("{0}/{0}", self.scene.frames);
-        let size = 2.0 * ss;
-        let counter_x = canvas.width as f64 - margin - crate::font::text_width(&widest) as f64 * size;
-        halo_text(canvas, (counter_x, margin), &counter, size);
-        let room = counter_x - 2.0 * margin;
-        let (label, size) = fit_label(&self.label, room, ss);
+        let margin = MARGIN_PX * ss;
+        let (counter_x, room) = self.counter_place(canvas.width, ss);
+        halo_text(canvas, (counter_x, margin), &format!("{}/{}", f + 1, self.scene.frames), COUNTER_PX * ss);
+        let (label, size) = fit_label(&self.label, room, ss, self.label_cap);
         halo_text(canvas, (margin, margin), &label, size);
     }
 }
 
-/// The label at the largest of three sizes that fits in `room` pixels, shortened with `…` if
-/// even the smallest is too wide; returns it with its font-pixel size.
-fn fit_label(label: &str, room: f64, ss: f64) -> (String, f64) {
-    for size in [2.0 * ss, 1.5 * ss, ss] {
+/// The label at the largest of three sizes (at most `cap` output pixels a font pixel) that fits
+/// in `room` pixels, shortened with `…` if even the smallest is too wide; returns it with its
+/// font-pixel size in canvas pixels.
+fn fit_label(label: &str, room: f64, ss: f64, cap: f64) -> (String, f64) {
+    for size in [2.0 * ss, 1.5 * ss, ss].into_iter().filter(|&s| s <= cap * ss + 1e-9) {
         if crate::font::text_width(label) as f64 * size <= room {
             return (label.to_string(), size);
         }
@@ -269,8 +286,9 @@ mod tests {
 
     #[test]
     fn long_labels_shrink_then_shorten() {
-        assert_eq!(fit_label("walk", 200.0, 2.0), ("walk".to_string(), 4.0));
-        let (label, size) = fit_label("a_long_file_name_of_a_clip", 200.0, 2.0);
+        assert_eq!(fit_label("walk", 200.0, 2.0, 2.0), ("walk".to_string(), 4.0));
+        assert_eq!(fit_label("walk", 200.0, 2.0, 1.5), ("walk".to_string(), 3.0), "a cap shared with a neighbour");
+        let (label, size) = fit_label("a_long_file_name_of_a_clip", 200.0, 2.0, 2.0);
         assert_eq!(size, 2.0);
         assert!(label.ends_with('…') && label.chars().count() <= 200 / 12);
     }
