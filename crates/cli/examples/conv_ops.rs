@@ -1,13 +1,12 @@
 //! Profiling aid for docs/performance.md: the time of every k=3 conv shape of the `cpu` preset at
-//! batch 128, forward and forward + backward, with burn's `Conv1d` (flex backend) and with the
-//! same convolution written as one matrix product (pad, stack the three shifted copies on the
-//! channels, one `[C_out, 3·C_in] × [3·C_in, B·T]` matmul).
+//! batch 128, forward and forward + backward, with burn's `Conv1d` (flex backend) and with
+//! stylemotion's `conv1d` (flex's forward, the one-GEMM weight gradient; crates/model/src/conv.rs).
 //!
 //! `cargo run --release -p stylemotion --example conv_ops -- [batch] [repeats]`
 //!
-//! Layer list: every k=3 conv of the `cpu` preset's U-Net (64→128→128 channels, T = 32/16/8)
-//! with how many times it occurs in one generator forward; the discriminator's and the 1×1 skip
-//! convs are left out.
+//! Layer list: every k=3 conv of the former `cpu` preset's U-Net (64→128→128 channels, T =
+//! 32/16/8; today's is 128→128→256, the same kinds of shape, wider) with how many times it occurs
+//! in one generator forward; the discriminator's and the 1×1 skip convs are left out.
 
 use std::time::Instant;
 
@@ -15,6 +14,7 @@ use burn::nn::conv::Conv1dConfig;
 use burn::nn::PaddingConfig1d;
 use burn::prelude::*;
 use burn::tensor::Distribution;
+use stylemotion_model::conv::{conv1d, set_conv_path, ConvPath};
 
 /// (c_in, c_out, input frames, stride, occurrences per U-Net forward).
 const LAYERS: [(usize, usize, usize, usize, usize); 12] = [
@@ -50,25 +50,6 @@ fn time(repeats: usize, mut f: impl FnMut()) -> f64 {
     )
 }
 
-/// k=3, padding 1 convolution as one matmul: `w` is `[c_out, 3·c_in]` (tap-major), `b` `[c_out]`.
-fn matmul_conv(x: Tensor<3>, w: Tensor<2>, b: Tensor<1>, stride: usize) -> Tensor<3> {
-    let [batch, c_in, frames] = x.dims();
-    let c_out = w.dims()[0];
-    let device = x.device();
-    let zeros = Tensor::<3>::zeros([batch, c_in, 1], &device);
-    let padded = Tensor::cat(vec![zeros.clone(), x, zeros], 2);
-    let taps = (0..3).map(|k| padded.clone().narrow(2, k, frames)).collect();
-    let mut cols = Tensor::cat(taps, 1); // [B, 3C, T]
-    let mut out_frames = frames;
-    if stride == 2 {
-        out_frames = frames / 2;
-        cols = cols.reshape([batch, 3 * c_in, out_frames, 2]).narrow(3, 0, 1).reshape([batch, 3 * c_in, out_frames]);
-    }
-    let cols = cols.swap_dims(0, 1).reshape([3 * c_in, batch * out_frames]);
-    let out = w.matmul(cols) + b.reshape([c_out, 1]);
-    out.reshape([c_out, batch, out_frames]).swap_dims(0, 1)
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let batch: usize = args.get(1).map_or(128, |s| s.parse().expect("batch"));
@@ -76,45 +57,41 @@ fn main() {
     let device = Device::flex().autodiff();
     device.seed(1);
     println!("batch {batch}, median of {repeats}; ms per call (x n = per U-Net forward / forward+backward)");
-    println!("c_in c_out  T s  n | burn fwd  burn f+b  burn f+wgrad | matmul fwd  matmul f+b");
-    let mut totals = [0.0; 5];
+    println!("c_in c_out  T s  n | burn fwd  burn f+b  burn f+wgrad | gemm fwd  gemm f+b  gemm f+wgrad");
+    let mut totals = [0.0; 6];
     for (c_in, c_out, frames, stride, n) in LAYERS {
         let conv = Conv1dConfig::new(c_in, c_out, 3)
             .with_stride(stride)
             .with_padding(PaddingConfig1d::Explicit(1, 1))
             .init(&device);
         let x = Tensor::<3>::random([batch, c_in, frames], Distribution::Normal(0.0, 1.0), &device).require_grad();
-        let w = Tensor::<2>::random([c_out, 3 * c_in], Distribution::Normal(0.0, 0.05), &device).require_grad();
-        let b = Tensor::<1>::zeros([c_out], &device).require_grad();
         let out_frames = frames / stride;
         let g = Tensor::<3>::random([batch, c_out, out_frames], Distribution::Normal(0.0, 1.0), &device);
-        let burn_fwd = time(repeats, || {
-            let _ = conv.forward(x.clone()).sum().into_scalar::<f32>();
-        });
-        let burn_fb = time(repeats, || {
-            let grads = (conv.forward(x.clone()) * g.clone()).sum().backward();
-            let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
-        });
-        // Weight (and bias) gradients only: the input needs no gradient.
         let x_const = x.clone().detach();
-        let burn_wgrad = time(repeats, || {
-            let grads = (conv.forward(x_const.clone()) * g.clone()).sum().backward();
-            let _ = conv.weight.grad(&grads).expect("w grad").sum().into_scalar::<f32>();
-        });
-        let mm_fwd = time(repeats, || {
-            let _ = matmul_conv(x.clone(), w.clone(), b.clone(), stride).sum().into_scalar::<f32>();
-        });
-        let mm_fb = time(repeats, || {
-            let grads = (matmul_conv(x.clone(), w.clone(), b.clone(), stride) * g.clone()).sum().backward();
-            let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
-        });
+        let mut row = [0.0; 6];
+        for (i, path) in [ConvPath::Burn, ConvPath::Gemm].into_iter().enumerate() {
+            set_conv_path(path);
+            row[3 * i] = time(repeats, || {
+                let _ = conv1d(&conv, x.clone()).sum().into_scalar::<f32>();
+            });
+            row[3 * i + 1] = time(repeats, || {
+                let grads = (conv1d(&conv, x.clone()) * g.clone()).sum().backward();
+                let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
+            });
+            // Weight (and bias) gradients only: the input needs no gradient.
+            row[3 * i + 2] = time(repeats, || {
+                let grads = (conv1d(&conv, x_const.clone()) * g.clone()).sum().backward();
+                let _ = conv.weight.grad(&grads).expect("w grad").sum().into_scalar::<f32>();
+            });
+        }
+        let [bf, bfb, bw, gf, gfb, gw] = row;
         println!(
-            "{c_in:4} {c_out:4} {frames:2} {stride} {n:2} | {burn_fwd:8.2}  {burn_fb:8.2}  {burn_wgrad:12.2} | {mm_fwd:10.2}  {mm_fb:10.2}"
+            "{c_in:4} {c_out:4} {frames:2} {stride} {n:2} | {bf:8.2}  {bfb:8.2}  {bw:12.2} | {gf:8.2}  {gfb:8.2}  {gw:12.2}"
         );
-        for (t, v) in totals.iter_mut().zip([burn_fwd, burn_fb, burn_wgrad, mm_fwd, mm_fb]) {
+        for (t, v) in totals.iter_mut().zip(row) {
             *t += v * n as f64;
         }
     }
-    let [a, b, c, d, e] = totals;
-    println!("total x n         | {a:8.1}  {b:8.1}  {c:12.1} | {d:10.1}  {e:10.1}");
+    let [a, b, c, d, e, f] = totals;
+    println!("total x n         | {a:8.1}  {b:8.1}  {c:12.1} | {d:8.1}  {e:8.1}  {f:12.1}");
 }
