@@ -1,6 +1,6 @@
 //! Animated GIF previews: one panel per scene, side by side, on one clock (a shorter clip holds its
-//! last frame), drawn at twice the size and smoothed down, in one fixed palette. Frames are drawn
-//! on all cores and written in order.
+//! last frame), the figure drawn at twice the size and smoothed down over the floor, in one fixed
+//! palette. Frames are drawn on all cores and written in order.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -9,7 +9,7 @@ use std::sync::mpsc;
 
 use crate::look;
 use crate::palette::Palette;
-use crate::raster::Canvas;
+use crate::raster::{Canvas, CLEAR};
 use crate::render::Panel;
 use crate::View;
 
@@ -109,16 +109,19 @@ struct Sheet<'a> {
     fps: f64,
 }
 
-/// Canvases one drawing thread reuses from frame to frame.
+/// Canvases one drawing thread reuses from frame to frame: the floor, the layer drawn over it,
+/// and the whole frame.
 struct Scratch {
-    hi: Canvas,
+    floor: Canvas,
+    layer: Canvas,
     image: Canvas,
 }
 
 impl Sheet<'_> {
     fn scratch(&self) -> Scratch {
         Scratch {
-            hi: Canvas::new(self.width * SUPERSAMPLE, self.height * SUPERSAMPLE, look::BACKGROUND),
+            floor: Canvas::new(self.width, self.height, look::BACKGROUND),
+            layer: Canvas::new(self.width * SUPERSAMPLE, self.height * SUPERSAMPLE, CLEAR),
             image: Canvas::new(self.width * self.panels.len(), self.height, look::BACKGROUND),
         }
     }
@@ -130,8 +133,8 @@ impl Sheet<'_> {
         for (i, panel) in self.panels.iter().enumerate() {
             let scene = panel.scene;
             let f = ((t * scene.fps + 1e-6).floor() as usize).min(scene.frames - 1);
-            panel.draw(&mut scratch.hi, f, SUPERSAMPLE as f64);
-            scratch.image.paste(&scratch.hi.downsampled(SUPERSAMPLE), i * w);
+            panel.draw(&mut scratch.floor, &mut scratch.layer, f, SUPERSAMPLE as f64);
+            scratch.layer.composite(&scratch.floor, SUPERSAMPLE, &mut scratch.image, i * w);
             if i > 0 {
                 (0..self.height).for_each(|y| scratch.image.pixels[y * total_w + i * w] = look::DIVIDER);
             }

@@ -5,6 +5,7 @@
 
 mod animated;
 mod camera;
+mod floor;
 mod font;
 mod framing;
 mod html;

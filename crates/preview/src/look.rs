@@ -29,22 +29,12 @@ pub const DEPTH_LEVELS: usize = 4;
 /// How much of the background the farthest limbs take on.
 const FAR_FADE: f64 = 0.5;
 
-/// Which kind of floor pixel: the two tiles of the checkerboard, or a line between tiles.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FloorKind {
-    TileA,
-    TileB,
-    Line,
-}
-
-/// A floor pixel of the given kind at fade `level` (0 near, [`FLOOR_LEVELS`] is the background).
-pub fn floor(kind: FloorKind, level: usize) -> Rgb {
-    let base = match kind {
-        FloorKind::TileA => FLOOR_A,
-        FloorKind::TileB => FLOOR_B,
-        FloorKind::Line => FLOOR_LINE,
-    };
-    mix(base, BACKGROUND, level.min(FLOOR_LEVELS) as f64 / FLOOR_LEVELS as f64)
+/// A floor pixel: tile 0 or 1 of the checkerboard, covered by a line between tiles in `halves`
+/// halves (0 none, 1 half, 2 whole), at fade `level` (0 near, [`FLOOR_LEVELS`] the background).
+pub fn floor(tile: usize, halves: usize, level: usize) -> Rgb {
+    let base = if tile == 0 { FLOOR_A } else { FLOOR_B };
+    let covered = mix(base, FLOOR_LINE, halves.min(2) as f64 / 2.0);
+    mix(covered, BACKGROUND, level.min(FLOOR_LEVELS) as f64 / FLOOR_LEVELS as f64)
 }
 
 /// What a part of the figure is, for its colour.
@@ -77,7 +67,9 @@ pub fn mix(a: Rgb, b: Rgb, t: f64) -> Rgb {
 pub fn colours() -> Vec<Rgb> {
     let mut out = vec![BACKGROUND];
     for level in 0..FLOOR_LEVELS {
-        out.extend([FloorKind::TileA, FloorKind::TileB, FloorKind::Line].map(|k| floor(k, level)));
+        for tile in 0..2 {
+            out.extend((0..3).map(|halves| floor(tile, halves, level)));
+        }
     }
     out.extend([SHADOW, PATH_PAST, PATH_AHEAD, FOOTPRINT, CONTACT, TEXT, DIVIDER]);
     for p in [Part::Limb(Some(Side::Left)), Part::Limb(Some(Side::Right)), Part::Limb(None), Part::Head] {
@@ -92,7 +84,7 @@ pub fn colours() -> Vec<Rgb> {
 /// The colours that smoothed edges fall between: the figure's, the marks' and the text's against
 /// the background and the near floor, and each fill against its edge.
 pub fn edge_blends() -> Vec<Rgb> {
-    let grounds = [BACKGROUND, floor(FloorKind::TileA, 0), floor(FloorKind::TileB, 0), SHADOW];
+    let grounds = [BACKGROUND, floor(0, 0, 0), floor(1, 0, 0), SHADOW];
     let mut fronts = vec![PATH_PAST, PATH_AHEAD, FOOTPRINT, CONTACT, TEXT];
     let mut out = Vec::new();
     for p in [Part::Limb(Some(Side::Left)), Part::Limb(Some(Side::Right)), Part::Limb(None), Part::Head] {

@@ -1,18 +1,59 @@
-//! A small RGB canvas: capsules (thick lines with round ends), discs, ellipses and bitmap text,
-//! drawn at a multiple of the output size and box-filtered down so that edges are smooth.
+//! A small RGB canvas: capsules (thick lines with round ends), discs, ellipses and bitmap text.
+//! The figure and the marks are drawn on a clear layer at a multiple of the output size, then
+//! box-filtered down over the floor (drawn at the output size), so that edges are smooth; only
+//! the part of the layer drawn on is filtered.
 
 use crate::font::{descends, glyph, ADVANCE, DESCENT};
 use crate::look::Rgb;
+
+/// The colour of a layer's pixels that nothing was drawn on (never drawn itself).
+pub const CLEAR: Rgb = [255, 0, 255];
 
 pub struct Canvas {
     pub width: usize,
     pub height: usize,
     pub pixels: Vec<Rgb>,
+    /// Per row, the columns drawn on since the last [`Canvas::clear_drawn`] (end excluded; empty
+    /// when `start >= end`): the labels, the path and the figure cover a fraction of each row.
+    drawn: Vec<(usize, usize)>,
 }
 
 impl Canvas {
     pub fn new(width: usize, height: usize, background: Rgb) -> Canvas {
-        Canvas { width, height, pixels: vec![background; width * height] }
+        Canvas { width, height, pixels: vec![background; width * height], drawn: vec![(width, 0); height] }
+    }
+
+    /// Makes the pixels drawn on since the last call [`CLEAR`] again.
+    pub fn clear_drawn(&mut self) {
+        for (row, span) in self.pixels.chunks_mut(self.width).zip(&mut self.drawn) {
+            if span.0 < span.1 {
+                row[span.0..span.1].fill(CLEAR);
+            }
+            *span = (self.width, 0);
+        }
+    }
+
+    /// Puts this layer, `factor` times the size of `under`, over `under` into `out` at column
+    /// `x`: each output pixel the mean of its block, where the layer's [`CLEAR`] pixels show
+    /// `under`'s pixel.
+    pub fn composite(&self, under: &Canvas, factor: usize, out: &mut Canvas, x: usize) {
+        out.paste(under, x);
+        let n = (factor * factor) as u32;
+        for oy in 0..under.height.min(self.height / factor) {
+            let rows = &self.drawn[oy * factor..(oy + 1) * factor];
+            let (start, end) = rows.iter().fold((usize::MAX, 0), |(a, b), &(s, e)| (a.min(s), b.max(e)));
+            for ox in start / factor..end.div_ceil(factor).min(under.width) {
+                let below = under.pixels[oy * under.width + ox];
+                let mut sum = [0u32; 3];
+                for sy in oy * factor..(oy + 1) * factor {
+                    for &p in &self.pixels[sy * self.width + ox * factor..sy * self.width + (ox + 1) * factor] {
+                        let p = if p == CLEAR { below } else { p };
+                        (0..3).for_each(|i| sum[i] += p[i] as u32);
+                    }
+                }
+                out.pixels[oy * out.width + x + ox] = sum.map(|s| ((s + n / 2) / n) as u8);
+            }
+        }
     }
 
     /// Hands each row to `fill`, with the height of its pixels' centres.
@@ -87,6 +128,12 @@ impl Canvas {
         let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
         let (xa, xb) = (clamp((x0 - 0.5).ceil(), self.width), clamp((x1 - 0.5).floor() + 1.0, self.width));
         let (ya, yb) = (clamp((y0 - 0.5).ceil(), self.height), clamp((y1 - 0.5).floor() + 1.0, self.height));
+        if xa >= xb {
+            return;
+        }
+        for span in &mut self.drawn[ya..yb] {
+            *span = (span.0.min(xa), span.1.max(xb));
+        }
         for py in ya..yb {
             for px in xa..xb {
                 if inside(px as f64 + 0.5, py as f64 + 0.5) {
@@ -94,30 +141,6 @@ impl Canvas {
                 }
             }
         }
-    }
-
-    /// The canvas shrunk by `factor` in each direction, each output pixel the mean of its block.
-    pub fn downsampled(&self, factor: usize) -> Canvas {
-        let (w, h) = (self.width / factor, self.height / factor);
-        let mut out = Canvas::new(w, h, [0; 3]);
-        let n = (factor * factor) as u32;
-        let mut sums = vec![[0u32; 3]; w];
-        for (y, out_row) in out.pixels.chunks_mut(w).enumerate() {
-            sums.fill([0; 3]);
-            for row in self.pixels[y * factor * self.width..].chunks(self.width).take(factor) {
-                for (sum, block) in sums.iter_mut().zip(row.chunks(factor)) {
-                    for p in block {
-                        sum[0] += p[0] as u32;
-                        sum[1] += p[1] as u32;
-                        sum[2] += p[2] as u32;
-                    }
-                }
-            }
-            for (o, s) in out_row.iter_mut().zip(&sums) {
-                *o = s.map(|s| ((s + n / 2) / n) as u8);
-            }
-        }
-        out
     }
 
     /// Copies `other` into this canvas with its top-left corner at column `x`.
@@ -156,13 +179,21 @@ mod tests {
     }
 
     #[test]
-    fn downsampling_averages_blocks() {
-        let mut c = Canvas::new(4, 2, BG);
-        c.pixels[0] = [200, 200, 200];
-        c.pixels[1] = [200, 200, 200];
-        let small = c.downsampled(2);
-        assert_eq!((small.width, small.height), (2, 1));
-        assert_eq!(small.pixels, vec![[100, 100, 100], BG]);
+    fn a_layer_is_averaged_over_what_lies_under_it_where_drawn() {
+        let mut under = Canvas::new(3, 2, [100, 100, 100]);
+        under.pixels[1] = [40, 40, 40];
+        let mut layer = Canvas::new(6, 4, CLEAR);
+        // Two of the four sub-pixels of output pixel (1, 0) are drawn white.
+        layer.capsule((2.5, 0.5), (3.5, 0.5), 0.4, [200, 200, 200]);
+        let mut out = Canvas::new(4, 2, BG);
+        layer.composite(&under, 2, &mut out, 1);
+        assert_eq!(out.pixels[0], BG, "left of the pasted panel");
+        assert_eq!(out.pixels[2], [120, 120, 120], "half white over the dark pixel");
+        assert_eq!(out.pixels[1], [100, 100, 100]);
+        assert_eq!(out.pixels[4 + 3], [100, 100, 100]);
+        // Cleared, the layer shows the floor alone.
+        layer.clear_drawn();
+        assert!(layer.pixels.iter().all(|&p| p == CLEAR));
     }
 
     #[test]

@@ -1,23 +1,16 @@
-//! Draws one frame of a scene: the floor (a checkerboard that fades out with distance from the
-//! figure), the root path (walked part darker), the last few seconds' footprints, the shadow, the
+//! Draws one frame of a scene: the floor ([`crate::floor`]), the root path (walked part darker), the last few seconds' footprints, the shadow, the
 //! feet planted now, the figure far parts first (paler with depth) with its head, then the label
 //! and the frame counter.
 
 use stylemotion_motion::{Side, Vec3};
 
 use crate::camera::Camera;
+use crate::floor::draw_floor;
 use crate::framing::Shot;
-use crate::look::{self, FloorKind, Part, Rgb};
+use crate::look::{self, Part, Rgb};
 use crate::raster::Canvas;
 use crate::scene::{Scene, Step};
 
-/// Floor tiles, in metres.
-const TILE_M: f64 = 1.0;
-/// The floor is drawn in full up to this far from the figure, and fades out over the next span.
-const FLOOR_CLEAR_M: f64 = 1.5;
-const FLOOR_FADE_M: f64 = 4.0;
-/// An even number of tiles, more than any clip travels, added to floor coordinates.
-const TILE_SHIFT: f64 = (1u64 << 20) as f64;
 /// Half-thickness of the figure's bones (limbs, spine) and of the path on the floor, in metres.
 const LIMB_M: f64 = 0.032;
 const TRUNK_M: f64 = 0.045;
@@ -65,11 +58,14 @@ impl<'a> Panel<'a> {
         (x, x - 2.0 * MARGIN_PX * ss)
     }
 
-    /// Draws frame `f` on `canvas`, where one output pixel is `ss` canvas pixels.
-    pub fn draw(&self, canvas: &mut Canvas, f: usize, ss: f64) {
+    /// Draws frame `f`: the floor on `under`, at the output size, and everything on it on the
+    /// clear `canvas`, `ss` times larger (see [`Canvas::composite`]).
+    pub fn draw(&self, under: &mut Canvas, canvas: &mut Canvas, f: usize, ss: f64) {
+        let floor_cam = self.shot.camera(f, under.width as f64, under.height as f64);
+        draw_floor(under, &floor_cam, self.scene, self.shot.targets[f]);
+        canvas.clear_drawn();
         let cam = self.shot.camera(f, canvas.width as f64, canvas.height as f64);
         let upm = self.scene.units_per_metre;
-        draw_floor(canvas, &cam, self.scene, self.shot.targets[f]);
         let floor = Floor { cam: &cam, upm, ss };
         // The root path: walked part darker, the part still ahead lighter; a few seconds either
         // side, so that a long clip that keeps to one spot does not scribble over the floor.
@@ -166,48 +162,6 @@ impl Floor<'_> {
         let ry = 0.5 * (near.1 - far.1).abs();
         canvas.ellipse(c, rx.max(0.8 * self.ss), ry.max(0.6 * self.ss), colour);
     }
-}
-
-/// Each pixel below the horizon shows the floor point its ray meets: checkerboard tiles with
-/// thin lines between them, fading into the background with distance from the figure.
-fn draw_floor(canvas: &mut Canvas, cam: &Camera, scene: &Scene, target: Vec3) {
-    let upm = scene.units_per_metre;
-    let tile = TILE_M * upm;
-    // The squared distances from the figure at which the floor steps to its next fade level.
-    let fades: [f64; look::FLOOR_LEVELS] = std::array::from_fn(|k| {
-        let d = (FLOOR_CLEAR_M + FLOOR_FADE_M * (k as f64 + 0.5) / look::FLOOR_LEVELS as f64) * upm;
-        d * d
-    });
-    let shades = [FloorKind::TileA, FloorKind::TileB, FloorKind::Line]
-        .map(|kind| -> [Rgb; look::FLOOR_LEVELS] { std::array::from_fn(|level| look::floor(kind, level)) });
-    canvas.fill_rows(|y, row| {
-        let Some((start, step, depth)) = cam.floor_row(y, scene.floor) else {
-            row.fill(look::BACKGROUND);
-            return;
-        };
-        // Lines a centimetre wide, or a pixel where the floor is far.
-        let half_line = (0.006 * upm).max(0.5 / cam.scale_at(depth)) / tile;
-        // Plain numbers in the loop: `Vec3`'s methods live in another crate and are not inlined.
-        let (x0, z0, sx, sz, tx, tz) = (start.x(), start.z(), step.x(), step.z(), target.x(), target.z());
-        for (x, px) in row.iter_mut().enumerate() {
-            let (hx, hz) = (x0 + sx * (x as f64 + 0.5), z0 + sz * (x as f64 + 0.5));
-            let (dx, dz) = (hx - tx, hz - tz);
-            let d2 = dx * dx + dz * dz;
-            let level = fades.iter().map(|&t| (d2 > t) as usize).sum::<usize>();
-            if level >= look::FLOOR_LEVELS {
-                *px = look::BACKGROUND;
-                continue;
-            }
-            // Tile coordinates shifted positive by an even number of tiles, so that truncation
-            // floors them (and keeps the checkerboard's parity) without a libm call.
-            let (u, v) = (hx / tile + TILE_SHIFT, hz / tile + TILE_SHIFT);
-            let (iu, iv) = (u as i64, v as i64);
-            let (fu, fv) = (u - iu as f64, v - iv as f64);
-            let on_line = |f: f64| f < half_line || f > 1.0 - half_line;
-            let kind = if on_line(fu) || on_line(fv) { 2 } else { ((iu + iv) & 1) as usize };
-            *px = shades[kind][level];
-        }
-    });
 }
 
 /// Half-thickness of a bone, in metres: the spine and neck thicker than the limbs.
