@@ -38,7 +38,7 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         inputs.iter().enumerate().map(|(i, p)| args.label.get(i).cloned().unwrap_or_else(|| file_label(p))).collect();
     let views: Vec<View> = scenes.iter().zip(&labels).map(|(scene, label)| View { scene, label }).collect();
     let title = labels.join(" | ");
-    if !(16..=4096).contains(&args.size) || !(args.max_fps >= 1.0) {
+    if !(16..=4096).contains(&args.size) || args.max_fps.is_nan() || args.max_fps < 1.0 {
         bail!("--size must be 16 to 4096 pixels and --max-fps at least 1");
     }
     let gif = GifOptions { width: args.size, height: args.size, max_fps: args.max_fps };
