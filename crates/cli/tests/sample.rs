@@ -81,7 +81,8 @@ fn sample_labels_and_transfer() {
     other.joints[2].name = "Tail".into();
     std::fs::write(d.join("other.bvh"), to_bvh_string(&wavy_motion(&other, 40, 30.0, 1).to_bvh())).unwrap();
     let e = failed(&run(&d, &["transfer", &s("other.bvh"), "--model", &model, "--style", "old"]));
-    assert!(e.contains("skeleton is not the model's"), "{e}");
+    // Another rig is retargeted when it can be mapped; this one has no head to map.
+    assert!(e.contains("skeleton is not the model's") && e.contains("no head joint"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -28,7 +28,7 @@ impl UserRig {
             Some(path) => read_map_file(path, sk),
             None => RigMap::find(sk).map_err(|e| format!("{e}; a map file (--rig-map) can name the joints")),
         }
-        .map_err(|e| anyhow!("the input's rig: {e}"))?;
+        .map_err(|e| anyhow!("the input's skeleton is not the model's, and its rig cannot be mapped onto it: {e}"))?;
         let user = Rig::new(sk, map, first_frame(clip)).map_err(|e| anyhow!("the input's rig: {e}"))?;
         let model = model_rig(loaded)?;
         let into_model = Retargeter::new(&user, &model).map_err(anyhow::Error::msg)?;
