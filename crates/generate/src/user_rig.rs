@@ -66,6 +66,11 @@ impl UserRig {
         self.out_of_model.retarget(motion, None).map_err(anyhow::Error::msg)
     }
 
+    /// Which of the user's joints plays which role.
+    pub fn user_map(&self) -> &RigMap {
+        &self.user.map
+    }
+
     pub fn skeleton(&self) -> &Skeleton {
         &self.user.skeleton
     }

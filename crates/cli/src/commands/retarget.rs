@@ -45,10 +45,8 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
     let stem = args.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let sk = &input.skeleton;
-    let units = sk
-        .key_joints()
-        .map(|k| sk.estimate_units_per_metre(&k))
-        .map_err(|e| anyhow!("{}: {e}", args.input.display()))?;
+    let keys = sk.key_joints().map_err(|e| anyhow!("{}: {e}", args.input.display()))?;
+    let units = sk.estimate_units_per_metre(&keys);
     let (there, back, joints, feet) = match &args.to {
         None => {
             let loaded = load_model(args.model.as_deref(), &backend::device("flex")?)?;
@@ -61,7 +59,7 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
             let decoded =
                 Clip { frames: encoded.frames, rows: encoded.rows.clone(), start: encoded.start }.decode(&loaded);
             let through = bridge.from_model(&decoded, &input)?;
-            let (joints, feet) = body_joints(&input, args.rig_map.as_ref())?;
+            let (joints, feet) = (mapped_joints(bridge.user_map()), keys.feet);
             let via = round_trip(&input, &through, &joints, &feet, units);
             println!(
                 "through the model's representation ({} fps) and back: {}",
@@ -90,7 +88,7 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
                 .map_err(anyhow::Error::msg)?
                 .retarget(&there, Some(&input))
                 .map_err(anyhow::Error::msg)?;
-            let (joints, feet) = body_joints(&input, args.rig_map.as_ref())?;
+            let (joints, feet) = (mapped_joints(&from.map), keys.feet);
             (there, back, joints, feet)
         }
     };
@@ -111,16 +109,9 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
     Ok(())
 }
 
-/// The input's joints that play a role (the body the comparison is about) and its foot joints.
-fn body_joints(input: &Motion, map_file: Option<&PathBuf>) -> Result<(Vec<usize>, [usize; 4])> {
-    let sk = &input.skeleton;
-    let map = match map_file {
-        Some(f) => read_map_file(f, sk),
-        None => RigMap::find(sk),
-    }
-    .map_err(anyhow::Error::msg)?;
-    let keys = sk.key_joints().map_err(anyhow::Error::msg)?;
-    Ok((map.map.pairs().map(|(_, j)| j).collect(), keys.feet))
+/// The joints that play a role: the body the round trip is measured on.
+fn mapped_joints(map: &RigMap) -> Vec<usize> {
+    map.map.pairs().map(|(_, j)| j).collect()
 }
 
 fn describe(r: &RoundTrip) -> String {
