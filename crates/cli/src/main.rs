@@ -130,24 +130,29 @@ impl PrepArgs {
     }
 }
 
-/// `STYLEMOTION_CONV=burn` runs burn's own conv1d instead of the one-GEMM weight gradient
+/// `STYLEMOTION_CONV=burn` runs burn's own conv1d instead of the one-GEMM weight gradient, and
+/// `STYLEMOTION_NORM=burn` burn's GroupNorm and element-wise ops instead of the fused GroupNorm
 /// (docs/performance.md), so that old and new paths can be compared on whole training runs.
-fn conv_path_from_env() -> anyhow::Result<()> {
+fn kernels_from_env() -> anyhow::Result<()> {
     use stylemotion_model::conv::{set_conv_path, ConvPath};
+    use stylemotion_model::norm::{set_norm_path, NormPath};
     match std::env::var("STYLEMOTION_CONV").as_deref() {
-        Err(_) | Ok("") | Ok("gemm") => Ok(()),
-        Ok("burn") => {
-            set_conv_path(ConvPath::Burn);
-            Ok(())
-        }
+        Err(_) | Ok("") | Ok("gemm") => {}
+        Ok("burn") => set_conv_path(ConvPath::Burn),
         Ok(other) => anyhow::bail!("STYLEMOTION_CONV must be `gemm` or `burn`, not `{other}`"),
     }
+    match std::env::var("STYLEMOTION_NORM").as_deref() {
+        Err(_) | Ok("") | Ok("fused") => {}
+        Ok("burn") => set_norm_path(NormPath::Burn),
+        Ok(other) => anyhow::bail!("STYLEMOTION_NORM must be `fused` or `burn`, not `{other}`"),
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
     quiet_on_closed_pipe();
     let cli = Cli::parse();
-    if let Err(e) = conv_path_from_env() {
+    if let Err(e) = kernels_from_env() {
         eprintln!("error: {e:#}");
         return ExitCode::FAILURE;
     }

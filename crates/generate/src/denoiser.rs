@@ -2,6 +2,7 @@
 //! trait lets the sampler tests run on a toy ε-model with a closed form.
 
 use burn::prelude::*;
+use stylemotion_model::shards::forward_in_shards;
 use stylemotion_model::{Model, ModelOutput};
 
 /// Per-sample conditions: a content index (`n_contents` = "none") and a row of style weights over
@@ -70,7 +71,19 @@ impl Denoiser for Model {
         let content: Vec<i64> = cond.content.iter().map(|&c| c as i64).collect();
         let content = Tensor::<1, Int>::from_data(TensorData::new(content, [b]), &device);
         let t = Tensor::<1, Int>::from_data(TensorData::new(vec![t as i64; b], [b]), &device);
-        self.forward_with_style_weights(x_t, t, content, style)
+        if device.is_autodiff() {
+            // Gradients through the network (path guidance) want one graph.
+            return self.forward_with_style_weights(x_t, t, content, style);
+        }
+        forward_in_shards(b, |r| {
+            let (start, len) = (r.start, r.len());
+            self.forward_with_style_weights(
+                x_t.clone().narrow(0, start, len),
+                t.clone().narrow(0, start, len),
+                content.clone().narrow(0, start, len),
+                style.clone().narrow(0, start, len),
+            )
+        })
     }
 
     fn none_content(&self) -> usize {

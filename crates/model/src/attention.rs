@@ -4,6 +4,8 @@ use burn::nn::attention::{MhaInput, MultiHeadAttention, MultiHeadAttentionConfig
 use burn::nn::{GroupNorm, GroupNormConfig};
 use burn::prelude::*;
 
+use crate::norm::{group_norm_act, Activation};
+
 /// GN → multi-head self-attention over frames → residual add. `[B, C, T] -> [B, C, T]`.
 #[derive(Module, Debug)]
 pub struct AttentionBlock {
@@ -21,7 +23,7 @@ impl AttentionBlock {
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let h = self.norm.forward(x.clone()).swap_dims(1, 2);
+        let h = group_norm_act(&self.norm, x.clone(), None, Activation::Identity).swap_dims(1, 2);
         let h = self.mha.forward(MhaInput::self_attn(h)).context;
         x + h.swap_dims(1, 2)
     }

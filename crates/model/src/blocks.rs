@@ -6,6 +6,7 @@ use burn::prelude::*;
 use burn::tensor::activation::silu;
 
 use crate::conv::conv1d;
+use crate::norm::{group_norm_act, Activation};
 
 /// A k=3, padding-1 convolution (keeps the length).
 pub fn conv3(c_in: usize, c_out: usize, device: &Device) -> Conv1d {
@@ -39,13 +40,12 @@ impl ResBlock {
 
     /// `x: [B, c_in, T]`, `cond: [B, cond_dim]` → `[B, c_out, T]`.
     pub fn forward(&self, x: Tensor<3>, cond: Tensor<2>) -> Tensor<3> {
-        let h = conv1d(&self.conv1, silu(self.norm1.forward(x.clone())));
+        let h = conv1d(&self.conv1, group_norm_act(&self.norm1, x.clone(), None, Activation::Silu));
         let c_out = h.dims()[1];
-        let ss = self.cond.forward(cond).unsqueeze_dim::<3>(2);
+        let ss = self.cond.forward(cond);
         let scale = ss.clone().narrow(1, 0, c_out);
         let shift = ss.narrow(1, c_out, c_out);
-        let h = self.norm2.forward(h) * (scale + 1.0) + shift;
-        let h = conv1d(&self.conv2, silu(h));
+        let h = conv1d(&self.conv2, group_norm_act(&self.norm2, h, Some((scale, shift)), Activation::Silu));
         let skip = match &self.skip {
             Some(conv) => conv1d(conv, x),
             None => x,
@@ -115,7 +115,7 @@ impl Head {
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let h = conv1d(&self.conv1, silu(self.norm.forward(x)));
+        let h = conv1d(&self.conv1, group_norm_act(&self.norm, x, None, Activation::Silu));
         conv1d(&self.conv2, silu(h))
     }
 }

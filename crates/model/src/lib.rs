@@ -76,6 +76,7 @@ pub mod backend;
 pub mod blocks;
 pub mod config;
 pub mod conv;
+pub mod norm;
 pub mod diffusion;
 pub mod discriminator;
 pub mod ema;
@@ -85,6 +86,7 @@ pub mod geometric;
 pub mod io;
 pub mod losses;
 pub mod rng;
+pub mod shards;
 pub mod step;
 pub mod unet;
 

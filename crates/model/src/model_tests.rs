@@ -692,3 +692,67 @@ fn model_files_refuse_mismatches_and_say_what_differs() {
     assert!(load_model(&path, "model", &device).is_err());
     std::fs::remove_file(&path).unwrap();
 }
+
+/// A step with the batch cut into 1, 2 and 3 shards: the same losses and the same updates,
+/// up to float rounding, with every term on (discriminator, ᾱ_t weighting of the physical terms,
+/// Min-SNR weighting of the denoising term, geometric terms). Adam's ε is made large so that an
+/// update is proportional to the gradient (Adam's normalisation would turn the rounding of
+/// near-zero gradients into steps of the full learning rate).
+#[test]
+fn sharded_steps_equal_the_whole_batch_step() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let mut config = random_output();
+    config.train.alpha_bar_weighting = true;
+    config.train.denoise_weighting = crate::config::DenoiseWeighting::MinSnr;
+    (config.train.lr, config.train.disc_lr, config.train.adam_eps) = (1e3, 1e3, 1e3);
+    assert!(config.terms.disc && config.terms.geometric && config.terms.physical);
+    let run = |shards: usize| {
+        let mut trainer = new_trainer(&config, &device, 3);
+        trainer.shards = shards;
+        let start: Vec<Vec<f32>> = values(&trainer.model).into_iter().chain(values(trainer.disc.as_ref().unwrap())).collect();
+        let b = batch(&config, 7, 32, 4, &device);
+        let mut rng = SplitMix64::new(2);
+        let losses = trainer.step(&b, &mut rng);
+        let end = values(&trainer.model).into_iter().chain(values(trainer.disc.as_ref().unwrap()));
+        let updates: Vec<f32> = end.zip(start).flat_map(|(e, s)| e.into_iter().zip(s).map(|(e, s)| e - s)).collect();
+        (losses, updates)
+    };
+    let (whole, updates) = run(1);
+    let largest = updates.iter().fold(0.0f32, |m, u| m.max(u.abs()));
+    assert!(largest > 1e-3, "the steps moved the weights ({largest})");
+    for shards in [2, 3] {
+        let (losses, sharded_updates) = run(shards);
+        let (a, b) = (serde_json::to_value(whole).unwrap(), serde_json::to_value(losses).unwrap());
+        for (name, x) in a.as_object().unwrap() {
+            let (x, y) = (x.as_f64().unwrap(), b[name].as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-4 * x.abs().max(1e-3), "{shards} shards, {name}: {x} vs {y}");
+        }
+        assert_close(&sharded_updates, &updates, 1e-4 * largest);
+    }
+}
+
+/// A forward pass cut into shards on two threads gives the whole batch's outputs: every layer
+/// treats its samples independently.
+#[test]
+fn a_forward_in_shards_equals_the_whole_batch() {
+    let _rng = rng_lock();
+    let device = crate::testutil::plain();
+    let config = random_output();
+    let model = seeded_model(&config, 6, &device);
+    let b = 20;
+    let x = Tensor::<3>::random([b, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
+    let labels = |n: usize, k: usize| ints(&(0..b as i64).map(|i| i % (k as i64 + n as i64)).collect::<Vec<_>>(), &device);
+    let (t, content, style) = (labels(0, 999), labels(1, N_CONTENTS), labels(1, N_STYLES));
+    let whole = model.forward(x.clone(), t.clone(), content.clone(), style.clone());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let sharded = pool.install(|| {
+        crate::shards::forward_in_shards(b, |r| {
+            let n = |v: &Tensor<1, Int>| v.clone().narrow(0, r.start, r.len());
+            model.forward(x.clone().narrow(0, r.start, r.len()), n(&t), n(&content), n(&style))
+        })
+    });
+    assert_close(&floats(sharded.pred), &floats(whole.pred), 1e-5);
+    assert_close(&floats(sharded.root.unwrap()), &floats(whole.root.unwrap()), 1e-5);
+    assert_close(&floats(sharded.contacts.unwrap()), &floats(whole.contacts.unwrap()), 1e-5);
+}

@@ -20,6 +20,7 @@ use crate::losses::{
     acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse, velocity_loss,
 };
 use crate::rng::SplitMix64;
+use crate::shards::shard_ranges;
 use crate::unet::{Model, ModelOutput};
 
 /// One batch of training windows, all on the training (autodiff) device, `[B, C, T]`.
@@ -123,6 +124,9 @@ pub struct Trainer {
     pub steps: u64,
     /// The skeleton for the geometric terms; they need it when `config.terms.geometric` is on.
     pub body: Option<Body>,
+    /// Shards of each batch run in parallel (`shards.rs`); 1 runs the whole batch at once. The
+    /// result is the same up to float rounding.
+    pub shards: usize,
 }
 
 /// Adam with the config's β1, β2 and ε (burn's default ε of 1e-5 is never used).
@@ -158,12 +162,17 @@ impl Trainer {
             opt_model: adam(config),
             steps: 0,
             body: None,
+            shards: 1,
         }
     }
 
     /// One step on `batch`; `rng` drives condition dropout.
     pub fn step(&mut self, batch: &Batch, rng: &mut SplitMix64) -> StepLosses {
         let (content, style) = drop_conditions(&self.config, &batch.content, &batch.style, rng);
+        let ranges = shard_ranges(batch.content.len(), self.shards);
+        if ranges.len() > 1 {
+            return self.sharded_step(batch, &content, &style, ranges);
+        }
         let prediction = self.predict(batch, &content, &style);
         let disc = self.disc_step(&prediction, batch);
         let mut losses = self.generator_step(prediction, batch);
@@ -173,43 +182,27 @@ impl Trainer {
 
     /// The generator's forward pass on `batch` with the given (already dropped-out) labels.
     pub fn predict(&self, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
-        let cfg = &self.config;
-        batch.check(cfg);
-        let device = batch.x0.device();
-        let ints = |v: &[usize]| {
-            let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();
-            Tensor::<1, Int>::from_ints(v.as_slice(), &device)
-        };
-        let clean = if cfg.has_heads() {
-            batch.x0.clone()
-        } else {
-            Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone() * 2.0 - 1.0], 1)
-        };
-        let x_t = self.diffusion.q_sample(clean.clone(), batch.eps.clone(), &batch.t);
-        let output = self.model.forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
-        let target_hat = self.diffusion.predicted_target(&x_t, output.pred.clone(), &batch.t);
-        let target = self.diffusion.target(clean, batch.eps.clone(), &batch.t);
-        let (x0_hat, _) = self.diffusion.from_target(x_t, target_hat.clone(), &batch.t);
-        let fake = match (&output.root, &output.contacts) {
-            (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
-            // Baselines: the diffused tensor already holds root and ±1 contacts.
-            _ => {
-                let n = cfg.n_rot + cfg.n_root;
-                let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
-                Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
-            }
-        };
-        Prediction { output, target_hat, target, x0_hat, fake }
+        predict(&self.losses(), &self.model, batch, content, style)
+    }
+
+    /// What the generator's terms read besides the prediction and the batch.
+    pub(crate) fn losses(&self) -> Losses<'_> {
+        Losses { config: &self.config, diffusion: &self.diffusion, body: self.body.as_ref() }
     }
 
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
     /// (0 when the discriminator is off). Touches only the discriminator and its optimiser.
     pub fn disc_step(&mut self, prediction: &Prediction, batch: &Batch) -> f32 {
+        self.disc_step_on(prediction.fake.clone(), batch)
+    }
+
+    /// [`Trainer::disc_step`] on D's input for the generated clips, `fake`.
+    pub(crate) fn disc_step_on(&mut self, fake: Tensor<3>, batch: &Batch) -> f32 {
         let (Some(disc), Some(opt)) = (self.disc.take(), self.opt_disc.as_mut()) else {
             return 0.0;
         };
         let real = Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()], 1);
-        let loss = discriminator_loss(disc.forward(real), disc.forward(prediction.fake.clone().detach()));
+        let loss = discriminator_loss(disc.forward(real), disc.forward(fake.detach()));
         let value = scalar(&loss);
         let grads = GradientsParams::from_grads(loss.backward(), &disc);
         self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
@@ -219,48 +212,189 @@ impl Trainer {
     /// The generator's step: every switched-on term of eq. 11, one backward, an Adam step on
     /// the model only, then the EMA update. `disc` in the result is left 0.
     pub fn generator_step(&mut self, prediction: Prediction, batch: &Batch) -> StepLosses {
-        let cfg = &self.config;
+        let frozen = self.disc.as_ref().map(|d| d.clone().no_grad());
+        let logged = self.losses().generator_terms(prediction, batch, frozen.as_ref(), Reduction::Mean);
+        let total = logged.last().expect("the total is logged last").1.clone();
+        let grads = GradientsParams::from_grads(total.backward(), &self.model);
+        self.apply(grads);
+        let values = Tensor::cat(logged.iter().map(|(_, t)| t.clone().detach()).collect(), 0);
+        let values = values.into_data().try_into_vec::<f32>().expect("f32 losses");
+        StepLosses::from_terms(logged.iter().map(|(term, _)| *term).zip(values))
+    }
+
+    /// The generator's Adam step on `grads`, then the EMA update.
+    pub(crate) fn apply(&mut self, grads: GradientsParams) {
+        self.model = self.opt_model.step(self.config.train.lr, self.model.clone(), grads);
+        self.ema.update(&self.model);
+        self.steps += 1;
+    }
+}
+
+/// What the generator's forward pass and terms read: the config, the diffusion and the skeleton.
+/// Shared by the shards of a batch, each on its own thread.
+#[derive(Clone, Copy)]
+pub(crate) struct Losses<'a> {
+    pub config: &'a ModelConfig,
+    pub diffusion: &'a Diffusion,
+    pub body: Option<&'a Body>,
+}
+
+/// The generator's forward pass on `batch` with `model` and the given (already dropped-out)
+/// labels.
+pub(crate) fn predict(losses: &Losses, model: &Model, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
+    let (cfg, diffusion) = (losses.config, losses.diffusion);
+    batch.check(cfg);
+    let device = batch.x0.device();
+    let ints = |v: &[usize]| {
+        let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();
+        Tensor::<1, Int>::from_ints(v.as_slice(), &device)
+    };
+    let clean = if cfg.has_heads() {
+        batch.x0.clone()
+    } else {
+        Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone() * 2.0 - 1.0], 1)
+    };
+    let x_t = diffusion.q_sample(clean.clone(), batch.eps.clone(), &batch.t);
+    let output = model.forward(x_t.clone(), ints(&batch.t), ints(content), ints(style));
+    let target_hat = diffusion.predicted_target(&x_t, output.pred.clone(), &batch.t);
+    let target = diffusion.target(clean, batch.eps.clone(), &batch.t);
+    let (x0_hat, _) = diffusion.from_target(x_t, target_hat.clone(), &batch.t);
+    let fake = match (&output.root, &output.contacts) {
+        (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
+        // Baselines: the diffused tensor already holds root and ±1 contacts.
+        _ => {
+            let n = cfg.n_rot + cfg.n_root;
+            let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
+            Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
+        }
+    };
+    Prediction { output, target_hat, target, x0_hat, fake }
+}
+
+/// How a generator term's per-sample values become the batch's loss, or one shard's share of it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Reduction {
+    /// The whole batch: the (weighted) mean over its samples.
+    Mean,
+    /// One shard of a batch: its samples' (weighted) sum over the whole batch's denominators, so
+    /// that the shards' shares add up to the batch's mean.
+    Share(Denominators),
+}
+
+/// The whole batch's denominator for each kind of term weighting.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Denominators {
+    /// Unweighted terms: the number of samples.
+    samples: f32,
+    /// The ᾱ_t-weighted physical, geometric and adversarial terms: Σ ᾱ_t.
+    physical: f32,
+    /// The denoising term: Σ of its weighting.
+    denoise: f32,
+}
+
+/// One weighting of the per-sample terms: the weights (`None`: all equal) and, for a shard, the
+/// whole batch's denominator.
+struct Weighting {
+    weights: Option<Tensor<1>>,
+    denominator: Option<f32>,
+}
+
+impl Weighting {
+    fn reduce(&self, per_sample: Tensor<1>) -> Tensor<1> {
+        match (self.denominator, &self.weights) {
+            (None, weights) => batch_mean(per_sample, weights.clone()),
+            (Some(d), None) => per_sample.sum() / d,
+            (Some(d), Some(w)) => (per_sample * w.clone()).sum() / d,
+        }
+    }
+}
+
+impl Losses<'_> {
+    /// Per-sample denoising weights as host values, `None` for uniform.
+    fn denoise_weight(&self, t: usize) -> Option<f64> {
+        match self.config.train.denoise_weighting {
+            DenoiseWeighting::Uniform => None,
+            DenoiseWeighting::AlphaBar => Some(self.diffusion.alpha_bars()[t]),
+            DenoiseWeighting::MinSnr => Some(self.diffusion.min_snr_weight(t, self.config.train.min_snr_gamma)),
+        }
+    }
+
+    /// The denominators of the whole batch whose steps are `t`.
+    pub fn denominators(&self, t: &[usize]) -> Denominators {
+        let sum = |f: &dyn Fn(usize) -> f64| t.iter().map(|&i| f(i) as f32 as f64).sum::<f64>() as f32;
+        let samples = t.len() as f32;
+        Denominators {
+            samples,
+            physical: if self.config.train.alpha_bar_weighting {
+                sum(&|i| self.diffusion.alpha_bars()[i])
+            } else {
+                samples
+            },
+            denoise: match self.config.train.denoise_weighting {
+                DenoiseWeighting::Uniform => samples,
+                _ => sum(&|i| self.denoise_weight(i).expect("a weighted denoising term")),
+            },
+        }
+    }
+
+    /// Every switched-on term of eq. 11 on `batch` (a whole batch, or a shard of one under
+    /// [`Reduction::Share`]), the weighted total last. L_adv is scored by `frozen`, a copy of D
+    /// that tracks no weight gradients.
+    pub fn generator_terms(
+        &self,
+        prediction: Prediction,
+        batch: &Batch,
+        frozen: Option<&Discriminator>,
+        reduction: Reduction,
+    ) -> Vec<(Term, Tensor<1>)> {
+        let cfg = self.config;
         let w = &cfg.weights;
         let Prediction { output, target_hat, target, x0_hat, fake } = prediction;
         let rot_hat = x0_hat.narrow(1, 0, cfg.n_rot);
         let device = batch.x0.device();
-        let weights = cfg.train.alpha_bar_weighting.then(|| self.diffusion.alpha_bar_tensor(&batch.t, &device));
-        let denoise_weights = match cfg.train.denoise_weighting {
-            DenoiseWeighting::Uniform => None,
-            DenoiseWeighting::AlphaBar => Some(self.diffusion.alpha_bar_tensor(&batch.t, &device)),
-            DenoiseWeighting::MinSnr => {
-                let gamma = cfg.train.min_snr_gamma;
-                Some(self.diffusion.per_sample(&batch.t, |t| self.diffusion.min_snr_weight(t, gamma), &device))
-            }
+        let shares = match reduction {
+            Reduction::Mean => None,
+            Reduction::Share(d) => Some(d),
+        };
+        let plain = Weighting { weights: None, denominator: shares.map(|d| d.samples) };
+        let physical = Weighting {
+            weights: cfg.train.alpha_bar_weighting.then(|| self.diffusion.alpha_bar_tensor(&batch.t, &device)),
+            denominator: shares.map(|d| d.physical),
+        };
+        let denoise = Weighting {
+            weights: (cfg.train.denoise_weighting != DenoiseWeighting::Uniform).then(|| {
+                self.diffusion.per_sample(&batch.t, |t| self.denoise_weight(t).expect("weighted"), &device)
+            }),
+            denominator: shares.map(|d| d.denoise),
         };
 
         // Terms are read back together after the backward pass: one device sync per step.
         let mut logged: Vec<(Term, Tensor<1>)> = Vec::new();
-        let l_noise = batch_mean(per_sample_mse(target_hat, target), denoise_weights);
+        let l_noise = denoise.reduce(per_sample_mse(target_hat, target));
         logged.push((Term::Noise, l_noise.clone()));
         let mut total = l_noise * w.noise;
 
         if let (true, Some(contacts_hat)) = (cfg.terms.foot, output.contacts) {
-            let l = batch_mean(per_sample_mse(contacts_hat, batch.contacts.clone()), None);
+            let l = plain.reduce(per_sample_mse(contacts_hat, batch.contacts.clone()));
             logged.push((Term::Foot, l.clone()));
             total = total + l * w.foot;
         }
         let root_hat = output.root;
         if let (true, Some(root_hat)) = (cfg.terms.root, root_hat.clone()) {
-            let l = batch_mean(per_sample_mse(root_hat, batch.root.clone()), None);
+            let l = plain.reduce(per_sample_mse(root_hat, batch.root.clone()));
             logged.push((Term::Root, l.clone()));
             total = total + l * w.root;
         }
         if cfg.terms.physical {
             let form = cfg.physical_form;
-            let vel = batch_mean(velocity_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
-            let acc = batch_mean(acceleration_loss(rot_hat.clone(), batch.x0.clone(), form), weights.clone());
+            let vel = physical.reduce(velocity_loss(rot_hat.clone(), batch.x0.clone(), form));
+            let acc = physical.reduce(acceleration_loss(rot_hat.clone(), batch.x0.clone(), form));
             logged.push((Term::Vel, vel.clone()));
             logged.push((Term::Acc, acc.clone()));
             total = total + vel * w.vel + acc * w.acc;
         }
         if cfg.terms.geometric {
-            let body = self.body.as_ref().expect("the geometric terms need the skeleton (set Trainer::body)");
+            let body = self.body.expect("the geometric terms need the skeleton (set Trainer::body)");
             let root_for_feet = root_hat.unwrap_or_else(|| batch.root.clone());
             let g = geometric_losses(
                 body,
@@ -275,30 +409,27 @@ impl Trainer {
                 (Term::JointVelocity, g.velocity, w.joint_velocity),
                 (Term::FootVelocity, g.foot, w.foot_velocity),
             ] {
-                let l = batch_mean(per_sample, weights.clone());
+                let l = physical.reduce(per_sample);
                 logged.push((term, l.clone()));
                 total = total + l * weight;
             }
         }
-        if let Some(disc) = &self.disc {
-            // A copy of D that tracks no weight gradients: L_adv reaches the generator through
-            // D's input, and D's own step has already been taken.
-            let frozen = disc.clone().no_grad();
-            let adv = batch_mean(generator_adv_loss(frozen.forward(fake)), weights);
+        if let Some(frozen) = frozen {
+            // L_adv reaches the generator through D's input; D's own step has already been taken.
+            let adv = physical.reduce(generator_adv_loss(frozen.forward(fake)));
             logged.push((Term::Adv, adv.clone()));
             total = total + adv * w.adv;
         }
-        logged.push((Term::Total, total.clone()));
+        logged.push((Term::Total, total));
+        logged
+    }
+}
 
-        let grads = GradientsParams::from_grads(total.backward(), &self.model);
-        self.model = self.opt_model.step(cfg.train.lr, self.model.clone(), grads);
-        self.ema.update(&self.model);
-        self.steps += 1;
-
-        let values = Tensor::cat(logged.iter().map(|(_, t)| t.clone().detach()).collect(), 0);
-        let values = values.into_data().try_into_vec::<f32>().expect("f32 losses");
+impl StepLosses {
+    /// The logged terms by name; a term that is not there stays 0.
+    pub(crate) fn from_terms(terms: impl IntoIterator<Item = (Term, f32)>) -> Self {
         let mut losses = StepLosses::default();
-        for ((term, _), value) in logged.iter().zip(values) {
+        for (term, value) in terms {
             *match term {
                 Term::Noise => &mut losses.noise,
                 Term::Foot => &mut losses.foot,
@@ -317,8 +448,8 @@ impl Trainer {
 }
 
 /// The logged terms of a generator step.
-#[derive(Debug, Clone, Copy)]
-enum Term {
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Term {
     Noise,
     Foot,
     Root,

@@ -12,12 +12,13 @@
 use burn::nn::conv::{Conv1d, Conv1dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, Initializer, PaddingConfig1d};
 use burn::prelude::*;
-use burn::tensor::activation::{sigmoid, silu};
+use burn::tensor::activation::sigmoid;
 
 use crate::attention::AttentionBlock;
 use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
 use crate::config::ModelConfig;
 use crate::conv::conv1d;
+use crate::norm::{group_norm_act, Activation};
 use crate::embedding::Conditioning;
 
 /// What one forward pass predicts, all `[B, C, T]`.
@@ -200,8 +201,8 @@ impl Model {
             h = Tensor::cat(vec![up.forward(h), skip], 1);
             h = level.forward(h, &cond);
         }
-        let normed = self.out_norm.forward(h.clone());
-        let pred = conv1d(&self.out_conv, if self.linear_output { normed } else { silu(normed) });
+        let act = if self.linear_output { Activation::Identity } else { Activation::Silu };
+        let pred = conv1d(&self.out_conv, group_norm_act(&self.out_norm, h.clone(), None, act));
         let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
         let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
         ModelOutput { pred, root, contacts }

@@ -99,6 +99,9 @@ pub struct TrainOptions {
     /// `flex`, `wgpu` or `cuda`.
     pub device: String,
     pub checkpoint_every: u64,
+    /// Shards of each batch trained in parallel (`Trainer::shards`); 1 trains the whole batch
+    /// at once. The losses are the same up to float rounding.
+    pub shards: usize,
     /// Show the progress bar (hidden anyway when stderr is not a terminal).
     pub progress: bool,
 }

@@ -72,6 +72,7 @@ pub fn train(opts: &TrainOptions) -> Result<Summary> {
     let info = RunInfo::of(&ds);
     let device = backend::training_device(&opts.device)?;
     let (mut trainer, seed) = start(opts, &paths, &ds, &info, &device)?;
+    trainer.shards = opts.shards.max(1);
     write_atomic(&paths.config, trainer.config.to_toml().as_bytes())?;
     let started_at = trainer.steps;
     let mut summary = Summary { started_at, finished_at: started_at, first: None, last: None, seconds: 0.0 };

@@ -15,6 +15,7 @@ use burn::prelude::*;
 use burn::tensor::Distribution;
 use clap::{Args, Subcommand};
 use stylemotion_model::conv::{set_conv_path, ConvPath};
+use stylemotion_model::norm::{set_norm_path, NormPath};
 use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
 
 use crate::commands::torch_ref::{TorchReference, TorchRun};
@@ -34,9 +35,14 @@ pub enum BenchCommand {
         /// Windows per batch, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "128")]
         batch: Vec<usize>,
-        /// Also time each phase of our step (forward, D step, G losses + backward + Adam, EMA).
+        /// Also time each phase of our step (forward, D step, G losses + backward + Adam, EMA),
+        /// unsharded.
         #[arg(long)]
         phases: bool,
+        /// Shard counts, comma-separated, each in its own rows: the batch cut into that many
+        /// shards whose forward and backward passes run in parallel (1: the whole batch at once).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        shards: Vec<usize>,
         #[command(flatten)]
         common: Common,
     },
@@ -66,18 +72,53 @@ pub struct Common {
     /// The reference script.
     #[arg(long, default_value_os_t = default_script())]
     torch_script: PathBuf,
-    /// Threads, for both sides: burn/flex's rayon pool and PyTorch's intra-op pool.
-    #[arg(long, default_value_t = cores())]
-    threads: usize,
+    /// Thread counts, comma-separated, each in its own rows, for both sides: a rayon pool of that
+    /// size for burn/flex and PyTorch's intra-op pool.
+    #[arg(long, value_delimiter = ',', default_values_t = [cores()])]
+    threads: Vec<usize>,
     /// Convolution paths to time, comma-separated, each in its own rows: `gemm` (flex's forward,
     /// the one-GEMM weight gradient; what training uses) and `burn` (burn's Conv1d as it is).
     #[arg(long, value_delimiter = ',', default_value = "gemm")]
     conv: Vec<String>,
+    /// GroupNorm paths to time, comma-separated, each in its own rows: `fused` (GroupNorm, scale,
+    /// shift and SiLU as one op with its own backward; what training uses) and `burn` (burn's
+    /// GroupNorm and separate element-wise ops).
+    #[arg(long, value_delimiter = ',', default_value = "fused")]
+    norm: Vec<String>,
 }
 
-/// The `--conv` paths, refused when unknown.
-fn conv_paths(common: &Common) -> Result<Vec<ConvPath>> {
-    common
+/// The kernels one row runs on.
+#[derive(Clone, Copy)]
+struct Kernels {
+    conv: ConvPath,
+    norm: NormPath,
+}
+
+impl Kernels {
+    /// Makes this process run these kernels.
+    fn select(self) {
+        set_conv_path(self.conv);
+        set_norm_path(self.norm);
+    }
+
+    fn name(self) -> String {
+        let conv = match self.conv {
+            ConvPath::Gemm => "gemm",
+            ConvPath::Burn => "burn",
+        };
+        let norm = match self.norm {
+            NormPath::Fused => "fused",
+            NormPath::Burn => "burn",
+        };
+        format!("{conv}/{norm}")
+    }
+
+    const DEFAULT: Kernels = Kernels { conv: ConvPath::Gemm, norm: NormPath::Fused };
+}
+
+/// Every `--conv` × `--norm` pair, refused when a name is unknown.
+fn kernel_rows(common: &Common) -> Result<Vec<Kernels>> {
+    let convs = common
         .conv
         .iter()
         .map(|name| match name.as_str() {
@@ -85,14 +126,26 @@ fn conv_paths(common: &Common) -> Result<Vec<ConvPath>> {
             "burn" => Ok(ConvPath::Burn),
             other => bail!("unknown --conv `{other}` (gemm, burn)"),
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    let norms = common
+        .norm
+        .iter()
+        .map(|name| match name.as_str() {
+            "fused" => Ok(NormPath::Fused),
+            "burn" => Ok(NormPath::Burn),
+            other => bail!("unknown --norm `{other}` (fused, burn)"),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(convs.iter().flat_map(|&conv| norms.iter().map(move |&norm| Kernels { conv, norm })).collect())
 }
 
-fn conv_name(path: ConvPath) -> &'static str {
-    match path {
-        ConvPath::Gemm => "gemm",
-        ConvPath::Burn => "burn",
+/// A rayon pool of `threads` threads: flex's parallel loops and its GEMMs run on the pool they are
+/// called from.
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    if threads == 0 {
+        bail!("--threads must be at least 1");
     }
+    Ok(rayon::ThreadPoolBuilder::new().num_threads(threads).build()?)
 }
 
 fn default_script() -> PathBuf {
@@ -104,13 +157,14 @@ fn cores() -> usize {
 }
 
 pub fn run(command: BenchCommand) -> Result<()> {
-    let (BenchCommand::Train { common, .. } | BenchCommand::Infer { common, .. }) = &command;
-    // flex runs on rayon's global pool, which reads this when it is first used (below).
-    std::env::set_var("RAYON_NUM_THREADS", common.threads.to_string());
-    match command {
-        BenchCommand::Train { presets, batch, phases, common } => train(&presets, &batch, phases, &common),
+    let result = match command {
+        BenchCommand::Train { presets, batch, phases, shards, common } => {
+            train(&presets, &batch, &shards, phases, &common)
+        }
         BenchCommand::Infer { presets, batches, common } => infer(&presets, &batches, &common),
-    }
+    };
+    Kernels::DEFAULT.select();
+    result
 }
 
 fn config(preset: &str) -> Result<ModelConfig> {
@@ -122,7 +176,7 @@ fn reference(common: &Common) -> Result<Option<TorchReference>> {
     if !common.torch {
         return Ok(None);
     }
-    match TorchReference::find(&common.torch_script, common.threads)? {
+    match TorchReference::find(&common.torch_script)? {
         Ok(reference) => Ok(Some(reference)),
         Err(why) => {
             eprintln!("PyTorch reference skipped: {why}; printing ours only");
@@ -133,55 +187,83 @@ fn reference(common: &Common) -> Result<Option<TorchReference>> {
 
 fn header(reference: &Option<TorchReference>, common: &Common) {
     println!("CPU: {}, {} cores; load average {}", cpu_model(), cores(), load_average());
-    println!("threads: {} for burn/flex and for PyTorch", common.threads);
+    let threads: Vec<String> = common.threads.iter().map(usize::to_string).collect();
+    println!("threads: {} (each row's count for burn/flex and for PyTorch)", threads.join(", "));
     if let Some(r) = reference {
         println!("PyTorch {} ({})", r.version, r.python.display());
     }
     println!("median of {} steps after {} warm-up steps\n", common.steps, common.warmup);
 }
 
-fn train(presets: &[String], batches: &[usize], phases: bool, common: &Common) -> Result<()> {
-    let paths = conv_paths(common)?;
+const COLUMNS: [&str; 9] =
+    ["preset", "kernels", "threads", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"];
+
+fn train(presets: &[String], batches: &[usize], shard_counts: &[usize], phases: bool, common: &Common) -> Result<()> {
+    let rows = kernel_rows(common)?;
+    if shard_counts.contains(&0) {
+        bail!("--shards must be at least 1");
+    }
     let reference = reference(common)?;
     header(&reference, common);
-    let mut table =
-        Table::new(["preset", "conv", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
-    let mut phase_table =
-        Table::new(["preset", "conv", "batch", "forward", "D step", "G losses+backward+Adam+EMA", "EMA alone"]);
+    let mut columns = COLUMNS.to_vec();
+    columns.insert(3, "shards");
+    let mut table = Table::new(columns);
+    let mut phase_table = Table::new([
+        "preset",
+        "kernels",
+        "threads",
+        "batch",
+        "forward",
+        "D step",
+        "G losses+backward+Adam+EMA",
+        "EMA alone",
+    ]);
     for preset in presets {
         let config = config(preset)?;
         for &batch in batches {
-            let mut torch = None;
-            for &path in &paths {
-                set_conv_path(path);
-                let ours = ours_train(&config, batch, common)?;
-                let conv = conv_name(path);
-                eprintln!("{preset} train b{batch} conv {conv}: ours {}", spread(&ours.times));
-                // PyTorch runs once per preset and batch; every conv path is set against it.
-                if torch.is_none() {
-                    if let Some(r) = &reference {
-                        let t = r.run(&config, "train", batch, common.steps, common.warmup, ours.params)?;
-                        eprintln!("{preset} train b{batch}: torch {}", spread(&t.times_ms));
-                        torch = Some(t);
+            for &threads in &common.threads {
+                let pool = pool(threads)?;
+                let mut torch = None;
+                for &kernels in &rows {
+                    kernels.select();
+                    let name = kernels.name();
+                    for &shards in shard_counts {
+                        let ours = pool.install(|| ours_train(&config, batch, shards, common))?;
+                        eprintln!(
+                            "{preset} train b{batch} {threads} threads {name} {shards} shards: ours {}",
+                            spread(&ours.times)
+                        );
+                        // PyTorch runs once per preset, batch and thread count; every row of ours
+                        // is set against it.
+                        if torch.is_none() {
+                            if let Some(r) = &reference {
+                                let t =
+                                    r.run(&config, "train", batch, threads, common.steps, common.warmup, ours.params)?;
+                                eprintln!("{preset} train b{batch} {threads} threads: torch {}", spread(&t.times_ms));
+                                torch = Some(t);
+                            }
+                        }
+                        let mut cells = row(preset, &name, threads, &ours, torch.as_ref(), batch);
+                        cells.insert(3, shards.to_string());
+                        table.row(cells);
                     }
-                }
-                table.row(row(preset, conv, &ours, torch.as_ref(), batch));
-                if phases {
-                    let p = ours_phases(&config, batch, common)?;
-                    phase_table.row([
-                        preset.clone(),
-                        conv.into(),
-                        batch.to_string(),
-                        ms(p[0]),
-                        ms(p[1]),
-                        ms(p[2]),
-                        ms(p[3]),
-                    ]);
+                    if phases {
+                        let p = pool.install(|| ours_phases(&config, batch, common))?;
+                        phase_table.row([
+                            preset.clone(),
+                            name,
+                            threads.to_string(),
+                            batch.to_string(),
+                            ms(p[0]),
+                            ms(p[1]),
+                            ms(p[2]),
+                            ms(p[3]),
+                        ]);
+                    }
                 }
             }
         }
     }
-    set_conv_path(ConvPath::Gemm);
     print!("{}", table.render());
     if phases {
         println!("\nour step by phase, ms (median of each phase over the timed steps)");
@@ -191,33 +273,34 @@ fn train(presets: &[String], batches: &[usize], phases: bool, common: &Common) -
 }
 
 fn infer(presets: &[String], batches: &[usize], common: &Common) -> Result<()> {
-    let paths = conv_paths(common)?;
+    let rows = kernel_rows(common)?;
     let reference = reference(common)?;
     header(&reference, common);
-    let mut table =
-        Table::new(["preset", "conv", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"]);
+    let mut table = Table::new(COLUMNS);
     for preset in presets {
         let config = config(preset)?;
         for &batch in batches {
-            let mut torch = None;
-            for &path in &paths {
-                set_conv_path(path);
-                let ours = ours_infer(&config, batch, common)?;
-                let conv = conv_name(path);
-                eprintln!("{preset} infer b{batch} conv {conv}: ours {}", spread(&ours.times));
-                if torch.is_none() {
-                    if let Some(r) = &reference {
-                        // The script builds the discriminator too; inference uses the model alone.
-                        let t = r.run(&config, "infer", batch, common.steps, common.warmup, ours.params)?;
-                        eprintln!("{preset} infer b{batch}: torch {}", spread(&t.times_ms));
-                        torch = Some(TorchRun { params: (t.params.0, 0), ..t });
+            for &threads in &common.threads {
+                let pool = pool(threads)?;
+                let mut torch = None;
+                for &kernels in &rows {
+                    kernels.select();
+                    let ours = pool.install(|| ours_infer(&config, batch, common))?;
+                    let name = kernels.name();
+                    eprintln!("{preset} infer b{batch} {threads} threads {name}: ours {}", spread(&ours.times));
+                    if torch.is_none() {
+                        if let Some(r) = &reference {
+                            // The script builds the discriminator too; inference uses the model alone.
+                            let t = r.run(&config, "infer", batch, threads, common.steps, common.warmup, ours.params)?;
+                            eprintln!("{preset} infer b{batch} {threads} threads: torch {}", spread(&t.times_ms));
+                            torch = Some(TorchRun { params: (t.params.0, 0), ..t });
+                        }
                     }
+                    table.row(row(preset, &name, threads, &ours, torch.as_ref(), batch));
                 }
-                table.row(row(preset, conv, &ours, torch.as_ref(), batch));
             }
         }
     }
-    set_conv_path(ConvPath::Gemm);
     print!("{}", table.render());
     Ok(())
 }
@@ -228,7 +311,14 @@ struct Measured {
     times: Vec<f64>,
 }
 
-fn row(preset: &str, conv: &str, ours: &Measured, torch: Option<&TorchRun>, batch: usize) -> Vec<String> {
+fn row(
+    preset: &str,
+    kernels: &str,
+    threads: usize,
+    ours: &Measured,
+    torch: Option<&TorchRun>,
+    batch: usize,
+) -> Vec<String> {
     let params = |(m, d): (usize, usize)| if d == 0 { m.to_string() } else { format!("{m} + {d}") };
     let ours_ms = median(&ours.times);
     let (torch_params, torch_ms, ratio) = match torch {
@@ -240,7 +330,8 @@ fn row(preset: &str, conv: &str, ours: &Measured, torch: Option<&TorchRun>, batc
     };
     vec![
         preset.to_string(),
-        conv.to_string(),
+        kernels.to_string(),
+        threads.to_string(),
         params(ours.params),
         torch_params,
         batch.to_string(),
@@ -267,10 +358,11 @@ fn random_batch(config: &ModelConfig, b: usize, device: &Device, rng: &mut Split
     Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, rng)
 }
 
-fn ours_train(config: &ModelConfig, batch: usize, common: &Common) -> Result<Measured> {
+fn ours_train(config: &ModelConfig, batch: usize, shards: usize, common: &Common) -> Result<Measured> {
     let total = steps_of(common)?;
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(config, &device, 1);
+    trainer.shards = shards;
     trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
     let params = (trainer.model.num_params(), trainer.disc.as_ref().map_or(0, |d| d.num_params()));
     let mut rng = SplitMix64::new(2);

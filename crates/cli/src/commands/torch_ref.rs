@@ -16,7 +16,6 @@ pub struct TorchReference {
     pub python: PathBuf,
     pub script: PathBuf,
     pub version: String,
-    pub threads: usize,
 }
 
 /// What the script measured.
@@ -28,7 +27,7 @@ pub struct TorchRun {
 
 impl TorchReference {
     /// `Ok(Err(why))` when the reference cannot run here (no interpreter, no torch, no script).
-    pub fn find(script: &Path, threads: usize) -> Result<Result<Self, String>> {
+    pub fn find(script: &Path) -> Result<Result<Self, String>> {
         let python = PathBuf::from(PYTHON);
         if !script.is_file() {
             return Ok(Err(format!("no reference script at {}", script.display())));
@@ -43,16 +42,19 @@ impl TorchReference {
             }
             Err(e) => return Ok(Err(format!("cannot run {PYTHON}: {e}"))),
         };
-        Ok(Ok(Self { python, script: script.to_path_buf(), version, threads }))
+        Ok(Ok(Self { python, script: script.to_path_buf(), version }))
     }
 
-    /// Times `mode` (`train` or `infer`) of `config` at `batch`; fails when the parameter counts
-    /// differ from `expect` (model, discriminator), i.e. when the two networks are not the same.
+    /// Times `mode` (`train` or `infer`) of `config` at `batch` on `threads` threads; fails when
+    /// the parameter counts differ from `expect` (model, discriminator), i.e. when the two
+    /// networks are not the same.
+    #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
         config: &ModelConfig,
         mode: &str,
         batch: usize,
+        threads: usize,
         steps: usize,
         warmup: usize,
         expect: (usize, usize),
@@ -61,7 +63,7 @@ impl TorchReference {
         std::fs::write(&path, serde_json::to_string(config)?).with_context(|| format!("writing {}", path.display()))?;
         let mut cmd = Command::new(&self.python);
         cmd.arg(&self.script).arg("--config").arg(&path).args(["--mode", mode]);
-        for (flag, value) in [("--batch", batch), ("--steps", steps), ("--warmup", warmup), ("--threads", self.threads)]
+        for (flag, value) in [("--batch", batch), ("--steps", steps), ("--warmup", warmup), ("--threads", threads)]
         {
             cmd.arg(flag).arg(value.to_string());
         }
@@ -69,7 +71,7 @@ impl TorchReference {
         if mode == "train" {
             cmd.arg("--expect-disc-params").arg(expect.1.to_string());
         }
-        let threads = self.threads.to_string();
+        let threads = threads.to_string();
         cmd.env("OMP_NUM_THREADS", &threads).env("MKL_NUM_THREADS", &threads);
         let out = cmd.output().with_context(|| format!("running {}", self.script.display()));
         let _ = std::fs::remove_file(&path);

@@ -71,6 +71,11 @@ pub struct TrainArgs {
     /// Write a checkpoint every N steps (and always at the end).
     #[arg(long, default_value_t = 500)]
     checkpoint_every: u64,
+    /// Cut each batch into N shards whose forward and backward passes run in parallel, one per
+    /// core (default: the number of cores on the CPU device, 1 on a GPU). The losses are the same
+    /// up to float rounding; 1 trains the whole batch at once.
+    #[arg(long)]
+    shards: Option<usize>,
     #[command(flatten)]
     prep: crate::PrepArgs,
 }
@@ -105,6 +110,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         seed: args.seed,
         device: args.device.clone(),
         checkpoint_every: args.checkpoint_every,
+        shards: match args.shards {
+            Some(0) => anyhow::bail!("--shards must be at least 1"),
+            Some(n) => n,
+            None if args.device == "flex" => std::thread::available_parallelism().map_or(1, usize::from),
+            None => 1,
+        },
         progress: std::io::stderr().is_terminal(),
     };
     let summary = train(&opts)?;

@@ -45,6 +45,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
         seed: Some(11),
         device: "flex".into(),
         checkpoint_every: every,
+        shards: 2,
         progress: false,
     }
 }
