@@ -50,7 +50,8 @@ fn main() {
                 let _ = group_norm_act(&norm, x.clone(), modulation(), Activation::Silu).sum().into_scalar::<f32>();
                 samples[2 * i].push(start.elapsed().as_secs_f64() * 1e3);
                 let start = Instant::now();
-                let grads = (group_norm_act(&norm, x.clone(), modulation(), Activation::Silu) * g.clone()).sum().backward();
+                let grads =
+                    (group_norm_act(&norm, x.clone(), modulation(), Activation::Silu) * g.clone()).sum().backward();
                 let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
                 samples[2 * i + 1].push(start.elapsed().as_secs_f64() * 1e3);
             }

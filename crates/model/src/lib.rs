@@ -20,6 +20,10 @@
 //! - [`geometric`]: differentiable forward kinematics and the geometric terms on x̂0.
 //! - [`ema`]: [`Ema`], the warm-up EMA of the weights, and [`init_params`].
 //! - [`step`]: [`Trainer`] and [`Batch`]: one D step + one G step, with condition dropout.
+//! - [`shards`]: the step with its batch cut into shards on their own cores, gradients summed;
+//!   forward passes in shards for sampling.
+//! - [`conv`], [`norm`]: the CPU's conv1d with a one-GEMM weight gradient and the fused GroupNorm +
+//!   scale/shift + SiLU, each a burn backend extension with its own backward.
 //! - [`backend`]: the device by name (`flex`, `wgpu`, `cuda`).
 //! - [`io`]: model files (JSON header with config and format version + burnpack weights).
 //!
@@ -76,7 +80,6 @@ pub mod backend;
 pub mod blocks;
 pub mod config;
 pub mod conv;
-pub mod norm;
 pub mod diffusion;
 pub mod discriminator;
 pub mod ema;
@@ -85,6 +88,7 @@ pub mod error;
 pub mod geometric;
 pub mod io;
 pub mod losses;
+pub mod norm;
 pub mod rng;
 pub mod shards;
 pub mod step;

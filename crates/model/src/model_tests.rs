@@ -710,7 +710,8 @@ fn sharded_steps_equal_the_whole_batch_step() {
     let run = |shards: usize| {
         let mut trainer = new_trainer(&config, &device, 3);
         trainer.shards = shards;
-        let start: Vec<Vec<f32>> = values(&trainer.model).into_iter().chain(values(trainer.disc.as_ref().unwrap())).collect();
+        let start: Vec<Vec<f32>> =
+            values(&trainer.model).into_iter().chain(values(trainer.disc.as_ref().unwrap())).collect();
         let b = batch(&config, 7, 32, 4, &device);
         let mut rng = SplitMix64::new(2);
         let losses = trainer.step(&b, &mut rng);
@@ -742,7 +743,8 @@ fn a_forward_in_shards_equals_the_whole_batch() {
     let model = seeded_model(&config, 6, &device);
     let b = 20;
     let x = Tensor::<3>::random([b, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device);
-    let labels = |n: usize, k: usize| ints(&(0..b as i64).map(|i| i % (k as i64 + n as i64)).collect::<Vec<_>>(), &device);
+    let labels =
+        |n: usize, k: usize| ints(&(0..b as i64).map(|i| i % (k as i64 + n as i64)).collect::<Vec<_>>(), &device);
     let (t, content, style) = (labels(0, 999), labels(1, N_CONTENTS), labels(1, N_STYLES));
     let whole = model.forward(x.clone(), t.clone(), content.clone(), style.clone());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();

@@ -279,6 +279,9 @@ fn exp(x: f32) -> f32 {
     // integer in the low mantissa bits (`round`/`floor` are library calls on the baseline x86-64
     // target, and a float-to-int cast checks for overflow), so 2^n is built from the bits.
     const ROUND: f32 = 12_582_912.0;
+    // max/min rather than clamp: they compile to single min/max instructions, clamp's NaN
+    // handling to compares and blends.
+    #[allow(clippy::manual_clamp)]
     let x = x.max(-87.0).min(88.0);
     let shifted = x * std::f32::consts::LOG2_E + ROUND;
     let n = shifted - ROUND;
@@ -507,7 +510,13 @@ impl Row {
     }
 
     #[inline(always)]
-    fn backward_with(&self, x: &[f32], dy: &[f32], dn: &mut [f32], du_of: fn(&Row, f32, f32) -> (f32, f32)) -> (f32, f32) {
+    fn backward_with(
+        &self,
+        x: &[f32],
+        dy: &[f32],
+        dn: &mut [f32],
+        du_of: fn(&Row, f32, f32) -> (f32, f32),
+    ) -> (f32, f32) {
         let to_dn = self.gain * self.gamma;
         let (mut s_du, mut s_du_n) = ([0.0f32; LANES], [0.0f32; LANES]);
         let whole = x.len() / LANES * LANES;
@@ -569,7 +578,8 @@ mod tests {
             let beta = Tensor::<1>::random([channels], Distribution::Normal(0.0, 0.3), &device);
             norm.gamma = Some(burn::module::Param::from_tensor(gamma));
             norm.beta = Some(burn::module::Param::from_tensor(beta));
-            let x = Tensor::<3>::random([batch, channels, frames], Distribution::Normal(0.5, 2.0), &device).require_grad();
+            let x =
+                Tensor::<3>::random([batch, channels, frames], Distribution::Normal(0.5, 2.0), &device).require_grad();
             let scale = Tensor::<2>::random([batch, channels], Distribution::Normal(0.0, 0.5), &device).require_grad();
             let shift = Tensor::<2>::random([batch, channels], Distribution::Normal(0.0, 0.5), &device).require_grad();
             let weights = Tensor::<3>::random([batch, channels, frames], Distribution::Normal(0.0, 1.0), &device);

@@ -90,7 +90,11 @@ impl Trainer {
             let prediction = predict(&losses, &s.model, &s.batch, &s.content, &s.style);
             let disc = s.disc.as_ref().map(|disc| {
                 let real = Tensor::cat(vec![s.batch.x0.clone(), s.batch.root.clone(), s.batch.contacts.clone()], 1);
-                let loss = discriminator_loss_share(disc.forward(real), disc.forward(prediction.fake.clone().detach()), windows);
+                let loss = discriminator_loss_share(
+                    disc.forward(real),
+                    disc.forward(prediction.fake.clone().detach()),
+                    windows,
+                );
                 let value = loss.clone().into_scalar::<f32>();
                 (GradientsParams::from_grads(loss.backward(), disc), value)
             });

@@ -362,9 +362,8 @@ impl Losses<'_> {
             denominator: shares.map(|d| d.physical),
         };
         let denoise = Weighting {
-            weights: (cfg.train.denoise_weighting != DenoiseWeighting::Uniform).then(|| {
-                self.diffusion.per_sample(&batch.t, |t| self.denoise_weight(t).expect("weighted"), &device)
-            }),
+            weights: (cfg.train.denoise_weighting != DenoiseWeighting::Uniform)
+                .then(|| self.diffusion.per_sample(&batch.t, |t| self.denoise_weight(t).expect("weighted"), &device)),
             denominator: shares.map(|d| d.denoise),
         };
 

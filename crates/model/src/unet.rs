@@ -18,8 +18,8 @@ use crate::attention::AttentionBlock;
 use crate::blocks::{conv3, Downsample, Head, ResBlock, Upsample};
 use crate::config::ModelConfig;
 use crate::conv::conv1d;
-use crate::norm::{group_norm_act, Activation};
 use crate::embedding::Conditioning;
+use crate::norm::{group_norm_act, Activation};
 
 /// What one forward pass predicts, all `[B, C, T]`.
 #[derive(Debug, Clone)]

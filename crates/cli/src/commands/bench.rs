@@ -195,8 +195,20 @@ fn header(reference: &Option<TorchReference>, common: &Common) {
     println!("median of {} steps after {} warm-up steps\n", common.steps, common.warmup);
 }
 
-const COLUMNS: [&str; 9] =
-    ["preset", "kernels", "threads", "params (ours)", "params (torch)", "batch", "ours ms", "torch ms", "ours/torch"];
+/// `ours ms` and `torch ms` are medians; `ours min` is the fastest step, the figure that
+/// other work on a shared machine can only make slower.
+const COLUMNS: [&str; 10] = [
+    "preset",
+    "kernels",
+    "threads",
+    "params (ours)",
+    "params (torch)",
+    "batch",
+    "ours ms",
+    "ours min",
+    "torch ms",
+    "ours/torch",
+];
 
 fn train(presets: &[String], batches: &[usize], shard_counts: &[usize], phases: bool, common: &Common) -> Result<()> {
     let rows = kernel_rows(common)?;
@@ -221,37 +233,46 @@ fn train(presets: &[String], batches: &[usize], shard_counts: &[usize], phases: 
     for preset in presets {
         let config = config(preset)?;
         for &batch in batches {
+            // Every row of this preset and batch takes its steps in turn, one step each per
+            // round, so that a busier or quieter minute of the machine falls on all of them alike.
+            let mut specs = Vec::new();
             for &threads in &common.threads {
-                let pool = pool(threads)?;
-                let mut torch = None;
                 for &kernels in &rows {
-                    kernels.select();
-                    let name = kernels.name();
                     for &shards in shard_counts {
-                        let ours = pool.install(|| ours_train(&config, batch, shards, common))?;
-                        eprintln!(
-                            "{preset} train b{batch} {threads} threads {name} {shards} shards: ours {}",
-                            spread(&ours.times)
-                        );
-                        // PyTorch runs once per preset, batch and thread count; every row of ours
-                        // is set against it.
-                        if torch.is_none() {
-                            if let Some(r) = &reference {
-                                let t =
-                                    r.run(&config, "train", batch, threads, common.steps, common.warmup, ours.params)?;
-                                eprintln!("{preset} train b{batch} {threads} threads: torch {}", spread(&t.times_ms));
-                                torch = Some(t);
-                            }
-                        }
-                        let mut cells = row(preset, &name, threads, &ours, torch.as_ref(), batch);
-                        cells.insert(3, shards.to_string());
-                        table.row(cells);
+                        specs.push(TrainRow { threads, kernels, shards });
                     }
-                    if phases {
+                }
+            }
+            let measured = ours_train_interleaved(&config, batch, &specs, common)?;
+            let mut torch: Vec<(usize, TorchRun)> = Vec::new();
+            for (spec, ours) in specs.iter().zip(&measured) {
+                let name = spec.kernels.name();
+                let (threads, shards) = (spec.threads, spec.shards);
+                eprintln!(
+                    "{preset} train b{batch} {threads} threads {name} {shards} shards: ours {}",
+                    spread(&ours.times)
+                );
+                // PyTorch runs once per preset, batch and thread count; every row of ours is set
+                // against it.
+                if let Some(r) = reference.as_ref().filter(|_| !torch.iter().any(|(t, _)| *t == threads)) {
+                    let t = r.run(&config, "train", batch, threads, common.steps, common.warmup, ours.params)?;
+                    eprintln!("{preset} train b{batch} {threads} threads: torch {}", spread(&t.times_ms));
+                    torch.push((threads, t));
+                }
+                let theirs = torch.iter().find(|(t, _)| *t == threads).map(|(_, run)| run);
+                let mut cells = row(preset, &name, threads, ours, theirs, batch);
+                cells.insert(3, shards.to_string());
+                table.row(cells);
+            }
+            if phases {
+                for &threads in &common.threads {
+                    let pool = pool(threads)?;
+                    for &kernels in &rows {
+                        kernels.select();
                         let p = pool.install(|| ours_phases(&config, batch, common))?;
                         phase_table.row([
                             preset.clone(),
-                            name,
+                            kernels.name(),
                             threads.to_string(),
                             batch.to_string(),
                             ms(p[0]),
@@ -291,7 +312,8 @@ fn infer(presets: &[String], batches: &[usize], common: &Common) -> Result<()> {
                     if torch.is_none() {
                         if let Some(r) = &reference {
                             // The script builds the discriminator too; inference uses the model alone.
-                            let t = r.run(&config, "infer", batch, threads, common.steps, common.warmup, ours.params)?;
+                            let t =
+                                r.run(&config, "infer", batch, threads, common.steps, common.warmup, ours.params)?;
                             eprintln!("{preset} infer b{batch} {threads} threads: torch {}", spread(&t.times_ms));
                             torch = Some(TorchRun { params: (t.params.0, 0), ..t });
                         }
@@ -336,6 +358,7 @@ fn row(
         torch_params,
         batch.to_string(),
         ms(ours_ms),
+        ms(ours.times.iter().copied().fold(f64::INFINITY, f64::min)),
         torch_ms,
         ratio,
     ]
@@ -358,29 +381,64 @@ fn random_batch(config: &ModelConfig, b: usize, device: &Device, rng: &mut Split
     Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, rng)
 }
 
-fn ours_train(config: &ModelConfig, batch: usize, shards: usize, common: &Common) -> Result<Measured> {
+/// One row of `bench train`: the thread count, the kernels and the shards of a step.
+#[derive(Clone, Copy)]
+struct TrainRow {
+    threads: usize,
+    kernels: Kernels,
+    shards: usize,
+}
+
+/// Each row's step times, the rows taking their steps in turn (round-robin).
+fn ours_train_interleaved(
+    config: &ModelConfig,
+    batch: usize,
+    rows: &[TrainRow],
+    common: &Common,
+) -> Result<Vec<Measured>> {
     let total = steps_of(common)?;
     let device = Device::flex().autodiff();
-    let mut trainer = Trainer::new(config, &device, 1);
-    trainer.shards = shards;
-    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
-    let params = (trainer.model.num_params(), trainer.disc.as_ref().map_or(0, |d| d.num_params()));
-    let mut rng = SplitMix64::new(2);
-    let mut times = Vec::new();
-    for i in 0..total {
-        let batch = random_batch(config, batch, &device, &mut rng);
-        let start = Instant::now();
-        // Every loss is read back inside the step, and flex runs eagerly.
-        let losses = trainer.step(&batch, &mut rng);
-        let elapsed = start.elapsed().as_secs_f64() * 1e3;
-        if !losses.total.is_finite() {
-            bail!("{losses:?}: the loss is not finite");
-        }
-        if i >= common.warmup {
-            times.push(elapsed);
+    struct Running {
+        trainer: Trainer,
+        pool: rayon::ThreadPool,
+        rng: SplitMix64,
+        times: Vec<f64>,
+    }
+    let mut running = rows
+        .iter()
+        .map(|row| {
+            let mut trainer = Trainer::new(config, &device, 1);
+            trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
+            trainer.shards = row.shards;
+            Ok(Running { trainer, pool: pool(row.threads)?, rng: SplitMix64::new(2), times: Vec::new() })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    for round in 0..total {
+        for (row, run) in rows.iter().zip(&mut running) {
+            row.kernels.select();
+            let data = random_batch(config, batch, &device, &mut run.rng);
+            let (trainer, rng) = (&mut run.trainer, &mut run.rng);
+            let (elapsed, losses) = run.pool.install(|| {
+                let start = Instant::now();
+                // Every loss is read back inside the step, and flex runs eagerly.
+                let losses = trainer.step(&data, rng);
+                (start.elapsed().as_secs_f64() * 1e3, losses)
+            });
+            if !losses.total.is_finite() {
+                bail!("{losses:?}: the loss is not finite");
+            }
+            if round >= common.warmup {
+                run.times.push(elapsed);
+            }
         }
     }
-    Ok(Measured { params, times })
+    Ok(running
+        .into_iter()
+        .map(|run| Measured {
+            params: (run.trainer.model.num_params(), run.trainer.disc.as_ref().map_or(0, |d| d.num_params())),
+            times: run.times,
+        })
+        .collect())
 }
 
 /// Medians of forward (`predict`), the D step, the generator step (losses, backward, Adam,

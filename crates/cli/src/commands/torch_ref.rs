@@ -63,8 +63,7 @@ impl TorchReference {
         std::fs::write(&path, serde_json::to_string(config)?).with_context(|| format!("writing {}", path.display()))?;
         let mut cmd = Command::new(&self.python);
         cmd.arg(&self.script).arg("--config").arg(&path).args(["--mode", mode]);
-        for (flag, value) in [("--batch", batch), ("--steps", steps), ("--warmup", warmup), ("--threads", threads)]
-        {
+        for (flag, value) in [("--batch", batch), ("--steps", steps), ("--warmup", warmup), ("--threads", threads)] {
             cmd.arg(flag).arg(value.to_string());
         }
         cmd.arg("--expect-params").arg(expect.0.to_string());
