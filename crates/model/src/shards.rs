@@ -85,9 +85,9 @@ impl Trainer {
             })
             .collect();
         let windows = batch.content.len();
-        let losses = self.losses();
+        let context = self.context();
         let first: Vec<(Prediction, Option<(GradientsParams, f32)>)> = on_own_threads(shards.iter().collect(), |s| {
-            let prediction = predict(&losses, &s.model, &s.batch, &s.content, &s.style);
+            let prediction = predict(&context, &s.model, &s.batch, &s.content, &s.style);
             let disc = s.disc.as_ref().map(|disc| {
                 let real = Tensor::cat(vec![s.batch.x0.clone(), s.batch.root.clone(), s.batch.contacts.clone()], 1);
                 let loss = discriminator_loss_share(
@@ -109,13 +109,13 @@ impl Trainer {
             self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
         }
 
-        let losses = self.losses();
-        let reduction = Reduction::Share(losses.denominators(&batch.t));
+        let context = self.context();
+        let reduction = Reduction::Share(context.denominators(&batch.t));
         let frozen = self.disc.as_ref().map(|d| d.clone().no_grad());
         let results: Vec<(GradientsParams, Vec<(Term, f32)>)> =
             on_own_threads(shards.iter().zip(predictions).collect(), |(shard, prediction)| {
                 let frozen = frozen.clone();
-                let logged = losses.generator_terms(prediction, &shard.batch, frozen.as_ref(), reduction);
+                let logged = context.generator_terms(prediction, &shard.batch, frozen.as_ref(), reduction);
                 let total = logged.last().expect("the total is logged last").1.clone();
                 let grads = GradientsParams::from_grads(total.backward(), &shard.model);
                 let values = Tensor::cat(logged.iter().map(|(_, t)| t.clone().detach()).collect(), 0);

@@ -182,12 +182,12 @@ impl Trainer {
 
     /// The generator's forward pass on `batch` with the given (already dropped-out) labels.
     pub fn predict(&self, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
-        predict(&self.losses(), &self.model, batch, content, style)
+        predict(&self.context(), &self.model, batch, content, style)
     }
 
     /// What the generator's terms read besides the prediction and the batch.
-    pub(crate) fn losses(&self) -> Losses<'_> {
-        Losses { config: &self.config, diffusion: &self.diffusion, body: self.body.as_ref() }
+    pub(crate) fn context(&self) -> StepContext<'_> {
+        StepContext { config: &self.config, diffusion: &self.diffusion, body: self.body.as_ref() }
     }
 
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
@@ -213,7 +213,7 @@ impl Trainer {
     /// the model only, then the EMA update. `disc` in the result is left 0.
     pub fn generator_step(&mut self, prediction: Prediction, batch: &Batch) -> StepLosses {
         let frozen = self.disc.as_ref().map(|d| d.clone().no_grad());
-        let logged = self.losses().generator_terms(prediction, batch, frozen.as_ref(), Reduction::Mean);
+        let logged = self.context().generator_terms(prediction, batch, frozen.as_ref(), Reduction::Mean);
         let total = logged.last().expect("the total is logged last").1.clone();
         let grads = GradientsParams::from_grads(total.backward(), &self.model);
         self.apply(grads);
@@ -233,7 +233,7 @@ impl Trainer {
 /// What the generator's forward pass and terms read: the config, the diffusion and the skeleton.
 /// Shared by the shards of a batch, each on its own thread.
 #[derive(Clone, Copy)]
-pub(crate) struct Losses<'a> {
+pub(crate) struct StepContext<'a> {
     pub config: &'a ModelConfig,
     pub diffusion: &'a Diffusion,
     pub body: Option<&'a Body>,
@@ -241,8 +241,14 @@ pub(crate) struct Losses<'a> {
 
 /// The generator's forward pass on `batch` with `model` and the given (already dropped-out)
 /// labels.
-pub(crate) fn predict(losses: &Losses, model: &Model, batch: &Batch, content: &[usize], style: &[usize]) -> Prediction {
-    let (cfg, diffusion) = (losses.config, losses.diffusion);
+pub(crate) fn predict(
+    context: &StepContext,
+    model: &Model,
+    batch: &Batch,
+    content: &[usize],
+    style: &[usize],
+) -> Prediction {
+    let (cfg, diffusion) = (context.config, context.diffusion);
     batch.check(cfg);
     let device = batch.x0.device();
     let ints = |v: &[usize]| {
@@ -309,7 +315,7 @@ impl Weighting {
     }
 }
 
-impl Losses<'_> {
+impl StepContext<'_> {
     /// Per-sample denoising weights as host values, `None` for uniform.
     fn denoise_weight(&self, t: usize) -> Option<f64> {
         match self.config.train.denoise_weighting {
