@@ -248,11 +248,7 @@ impl Dims {
     }
 }
 
-/// A contiguous copy of `t` (the tensor itself when it already is one), to read as a slice.
-fn contiguous(t: &FloatTensor<Flex>) -> FloatTensor<Flex> {
-    t.to_contiguous()
-}
-
+/// `t` as a slice; `t` must be contiguous (`to_contiguous` copies only when it is not).
 fn slice(t: &FloatTensor<Flex>) -> &[f32] {
     t.as_slice::<f32>().expect("a contiguous f32 tensor")
 }
@@ -306,11 +302,11 @@ struct Loaded {
 impl Loaded {
     fn new(inputs: &NormInputs<Flex>) -> Self {
         Self {
-            x: contiguous(&inputs.x),
-            gamma: contiguous(&inputs.gamma),
-            beta: contiguous(&inputs.beta),
-            scale: contiguous(&inputs.scale),
-            shift: contiguous(&inputs.shift),
+            x: inputs.x.to_contiguous(),
+            gamma: inputs.gamma.to_contiguous(),
+            beta: inputs.beta.to_contiguous(),
+            scale: inputs.scale.to_contiguous(),
+            shift: inputs.shift.to_contiguous(),
         }
     }
 
@@ -377,7 +373,7 @@ impl GroupNormKernels for Flex {
         let dims = Dims::of(&inputs.x, shape.groups);
         let loaded = Loaded::new(&inputs);
         let v = loaded.slices();
-        let (stats, dy) = (contiguous(&stats), contiguous(&output_grad));
+        let (stats, dy) = (stats.to_contiguous(), output_grad.to_contiguous());
         let (stats, dy) = (slice(&stats), slice(&dy));
         let (clip_len, channels, frames) = (dims.channels * dims.frames, dims.channels, dims.frames);
         let mut dx = vec![0.0f32; v.x.len()];

@@ -193,16 +193,11 @@ impl Trainer {
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
     /// (0 when the discriminator is off). Touches only the discriminator and its optimiser.
     pub fn disc_step(&mut self, prediction: &Prediction, batch: &Batch) -> f32 {
-        self.disc_step_on(prediction.fake.clone(), batch)
-    }
-
-    /// [`Trainer::disc_step`] on D's input for the generated clips, `fake`.
-    pub(crate) fn disc_step_on(&mut self, fake: Tensor<3>, batch: &Batch) -> f32 {
         let (Some(disc), Some(opt)) = (self.disc.take(), self.opt_disc.as_mut()) else {
             return 0.0;
         };
         let real = Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone()], 1);
-        let loss = discriminator_loss(disc.forward(real), disc.forward(fake.detach()));
+        let loss = discriminator_loss(disc.forward(real), disc.forward(prediction.fake.clone().detach()));
         let value = scalar(&loss);
         let grads = GradientsParams::from_grads(loss.backward(), &disc);
         self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
