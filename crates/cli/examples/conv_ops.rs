@@ -8,13 +8,14 @@
 //! 32/16/8; today's is 128→128→256, the same kinds of shape, wider) with how many times it occurs
 //! in one generator forward; the discriminator's and the 1×1 skip convs are left out.
 
-use std::time::Instant;
+mod timing;
 
 use burn::nn::conv::Conv1dConfig;
 use burn::nn::PaddingConfig1d;
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use stylemotion_model::conv::{conv1d, set_conv_path, ConvPath};
+use timing::{median, time_ms};
 
 /// (c_in, c_out, input frames, stride, occurrences per U-Net forward).
 const LAYERS: [(usize, usize, usize, usize, usize); 12] = [
@@ -32,22 +33,9 @@ const LAYERS: [(usize, usize, usize, usize, usize); 12] = [
     (64, 4, 32, 1, 2),    // root and contact heads' second conv
 ];
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn time(repeats: usize, mut f: impl FnMut()) -> f64 {
     f();
-    median(
-        (0..repeats)
-            .map(|_| {
-                let start = Instant::now();
-                f();
-                start.elapsed().as_secs_f64() * 1e3
-            })
-            .collect(),
-    )
+    median((0..repeats).map(|_| time_ms(&mut f)).collect())
 }
 
 fn main() {

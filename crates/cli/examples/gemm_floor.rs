@@ -12,12 +12,13 @@
 //! weights, the sampler's path: `Denoiser::predict`, sharded over the pool) is timed in the same
 //! rounds, interleaved with the products, so that the two share the machine's state.
 
-use std::time::Instant;
+mod timing;
 
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use stylemotion_generate::{Conditions, Denoiser};
 use stylemotion_model::{init_params, Model, ModelConfig};
+use timing::{median, time_ms};
 
 /// (what, c_in, c_out, kernel, output frames, occurrences per forward).
 const LAYERS: [(&str, usize, usize, usize, usize, usize); 22] = [
@@ -44,17 +45,6 @@ const LAYERS: [(&str, usize, usize, usize, usize, usize); 22] = [
     ("contact head conv 1", 128, 64, 3, 32, 1),
     ("contact head conv 2", 64, 4, 3, 32, 1),
 ];
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-fn time_ms(f: impl FnOnce()) -> f64 {
-    let start = Instant::now();
-    f();
-    start.elapsed().as_secs_f64() * 1e3
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -5,12 +5,13 @@
 //!
 //! `cargo run --release -p stylemotion --example norm_ops -- [batch] [repeats]`
 
-use std::time::Instant;
+mod timing;
 
 use burn::nn::GroupNormConfig;
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use stylemotion_model::norm::{group_norm_act, set_norm_path, Activation, NormPath};
+use timing::{median, time_ms};
 
 /// (channels, frames, modulated, occurrences per U-Net forward of the `cpu` preset).
 const SHAPES: [(usize, usize, bool, usize); 6] = [
@@ -21,11 +22,6 @@ const SHAPES: [(usize, usize, bool, usize); 6] = [
     (256, 16, false, 2), // decoder inputs after concatenation
     (384, 32, false, 1),
 ];
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -46,14 +42,14 @@ fn main() {
         for _ in 0..=repeats {
             for (i, path) in [NormPath::Burn, NormPath::Fused].into_iter().enumerate() {
                 set_norm_path(path);
-                let start = Instant::now();
-                let _ = group_norm_act(&norm, x.clone(), modulation(), Activation::Silu).sum().into_scalar::<f32>();
-                samples[2 * i].push(start.elapsed().as_secs_f64() * 1e3);
-                let start = Instant::now();
-                let grads =
-                    (group_norm_act(&norm, x.clone(), modulation(), Activation::Silu) * g.clone()).sum().backward();
-                let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
-                samples[2 * i + 1].push(start.elapsed().as_secs_f64() * 1e3);
+                samples[2 * i].push(time_ms(|| {
+                    let _ = group_norm_act(&norm, x.clone(), modulation(), Activation::Silu).sum().into_scalar::<f32>();
+                }));
+                samples[2 * i + 1].push(time_ms(|| {
+                    let grads =
+                        (group_norm_act(&norm, x.clone(), modulation(), Activation::Silu) * g.clone()).sum().backward();
+                    let _ = x.grad(&grads).expect("x grad").sum().into_scalar::<f32>();
+                }));
             }
         }
         let row: Vec<f64> = samples.into_iter().map(|mut s| median(s.split_off(1))).collect();
