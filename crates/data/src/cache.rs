@@ -5,6 +5,7 @@
 //! bincode. The key hashes the format version, the settings, and the path, size and modification
 //! time of every clip and label file.
 
+use crate::error::DataError;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Instant, UNIX_EPOCH};
@@ -69,7 +70,7 @@ pub fn load_or_prepare(
     dir: &Path,
     settings: &PrepareSettings,
     cache_dir: &Path,
-) -> Result<(PreparedDataset, CacheOutcome), String> {
+) -> Result<(PreparedDataset, CacheOutcome), DataError> {
     let t0 = Instant::now();
     let (layout, list) = list_clips(dir)?;
     let key = cache_key(&dir.canonicalize().unwrap_or(dir.to_path_buf()), &list, settings);
@@ -92,13 +93,13 @@ pub fn load_or_prepare(
 
 /// Writes the dataset to `path` through a temporary file and a rename, so that a crash never
 /// leaves a half-written cache.
-pub fn write_cache(path: &Path, key: u64, ds: &PreparedDataset) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: cannot write the dataset cache: {e}", path.display());
+pub fn write_cache(path: &Path, key: u64, ds: &PreparedDataset) -> Result<(), DataError> {
+    let err = |e: &dyn std::fmt::Display| DataError::file(path, format!("cannot write the dataset cache: {e}"));
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| err(&e))?;
     }
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    let write = || -> Result<(), String> {
+    let write = || -> Result<(), DataError> {
         let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(|e| err(&e))?);
         w.write_all(MAGIC).map_err(|e| err(&e))?;
         w.write_all(&FORMAT_VERSION.to_le_bytes()).map_err(|e| err(&e))?;
@@ -115,20 +116,21 @@ pub fn write_cache(path: &Path, key: u64, ds: &PreparedDataset) -> Result<(), St
 }
 
 /// Reads a cache file; any mismatch (magic, version, key) or corruption is an error.
-pub fn read_cache(path: &Path, key: u64) -> Result<PreparedDataset, String> {
-    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read_cache(path: &Path, key: u64) -> Result<PreparedDataset, DataError> {
+    let err = |message: String| DataError::file(path, message);
+    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let mut r = BufReader::with_capacity(1 << 20, f);
     let mut head = [0u8; 16];
-    r.read_exact(&mut head).map_err(|e| format!("{}: {e}", path.display()))?;
+    r.read_exact(&mut head).map_err(|e| err(e.to_string()))?;
     if &head[..4] != MAGIC {
-        return Err(format!("{}: not a stylemotion dataset cache", path.display()));
+        return Err(err("not a stylemotion dataset cache".into()));
     }
     let version = u32::from_le_bytes(head[4..8].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
-        return Err(format!("{}: cache format {version}, this build reads {FORMAT_VERSION}", path.display()));
+        return Err(err(format!("cache format {version}, this build reads {FORMAT_VERSION}")));
     }
     if u64::from_le_bytes(head[8..16].try_into().expect("8 bytes")) != key {
-        return Err(format!("{}: the cache is for other sources or settings", path.display()));
+        return Err(err("the cache is for other sources or settings".into()));
     }
-    bincode::deserialize_from(r).map_err(|e| format!("{}: corrupt dataset cache: {e}", path.display()))
+    bincode::deserialize_from(r).map_err(|e| err(format!("corrupt dataset cache: {e}")))
 }

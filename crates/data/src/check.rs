@@ -1,6 +1,7 @@
 //! Round-trip checks of the representation: encode → f32 (what training sees) → decode, compared
 //! joint by joint in world space.
 
+use crate::error::DataError;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::Motion;
 
@@ -33,7 +34,7 @@ pub fn round_trip(
     motion: &Motion,
     units_per_metre: Option<f64>,
     settings: &EncodeSettings,
-) -> Result<RoundTrip, String> {
+) -> Result<RoundTrip, DataError> {
     let rig = Rig::from_motion(motion, units_per_metre)?;
     let enc = encode(motion, &rig, settings)?;
     let rounded: Vec<f64> = enc.values.iter().map(|&v| v as f32 as f64).collect();

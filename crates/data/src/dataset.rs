@@ -1,6 +1,7 @@
 //! A prepared dataset: every clip encoded at 30 fps, its split, the training windows and the
 //! normalisation statistics, ready for training in seconds.
 
+use crate::error::DataError;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -98,7 +99,7 @@ pub struct Batch {
 }
 
 impl PreparedDataset {
-    pub fn rig(&self) -> Result<Rig, String> {
+    pub fn rig(&self) -> Result<Rig, DataError> {
         Rig::from_bvh_text(&self.rig_bvh, self.units_per_metre)
     }
 

@@ -1,6 +1,7 @@
 //! Building a prepared dataset from a folder: every clip read, resampled, encoded and windowed,
 //! in parallel; unusable clips are reported with their path and the rest still load.
 
+use crate::error::DataError;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -24,8 +25,8 @@ pub struct LoadedClip {
 }
 
 /// Reads one clip and resamples it to `fps`.
-pub fn load_clip(source: &ClipSource, fps: f64) -> Result<LoadedClip, String> {
-    let bvh = read_bvh(&source.path).map_err(|e| e.to_string())?;
+pub fn load_clip(source: &ClipSource, fps: f64) -> Result<LoadedClip, DataError> {
+    let bvh = read_bvh(&source.path)?;
     let motion = Motion::from_bvh(&bvh);
     Ok(LoadedClip { source: source.clone(), source_fps: bvh.fps(), motion: resample(&motion, fps) })
 }
@@ -56,7 +57,7 @@ pub fn prepare(
     layout: Layout,
     list: &SourceList,
     settings: &PrepareSettings,
-) -> Result<PreparedDataset, String> {
+) -> Result<PreparedDataset, DataError> {
     let upm = settings.units_per_metre.or_else(|| known_units_per_metre(layout));
     let mut problems = list.problems.clone();
     struct Encoded {
@@ -65,9 +66,9 @@ pub fn prepare(
         rig: Rig,
         clip: Vec<(bool, Vec<f32>, Start, usize)>,
     }
-    let encoded = parallel_map(&list.clips, |src| -> Result<Encoded, String> {
+    let encoded = parallel_map(&list.clips, |src| -> Result<Encoded, DataError> {
         let loaded = load_clip(src, settings.fps)?;
-        let rig = Rig::from_motion(&loaded.motion, upm).map_err(|e| format!("{}: {e}", src.path.display()))?;
+        let rig = Rig::from_motion(&loaded.motion, upm).map_err(|e| e.in_clip(&src.path))?;
         let mut versions = vec![(false, loaded.motion)];
         if settings.mirror {
             let m = mirror(&versions[0].1);
@@ -75,7 +76,7 @@ pub fn prepare(
         }
         let mut clip = Vec::new();
         for (mirrored, m) in versions {
-            let enc = encode(&m, &rig, &settings.encode).map_err(|e| format!("{}: {e}", src.path.display()))?;
+            let enc = encode(&m, &rig, &settings.encode).map_err(|e| e.in_clip(&src.path))?;
             clip.push((mirrored, enc.values.iter().map(|&v| v as f32).collect(), enc.start, enc.frames));
         }
         Ok(Encoded { source: src.clone(), source_fps: loaded.source_fps, rig, clip })
@@ -84,7 +85,7 @@ pub fn prepare(
     let mut reference: Option<Rig> = None;
     for e in encoded {
         match e {
-            Err(msg) => problems.push(msg),
+            Err(e) => problems.push(e.to_string()),
             Ok(e) => {
                 let reference = reference.get_or_insert_with(|| e.rig.clone());
                 if !e.rig.skeleton.same_topology(&reference.skeleton) {
@@ -98,8 +99,8 @@ pub fn prepare(
             }
         }
     }
-    let rig =
-        reference.ok_or_else(|| format!("{}: no clip could be read ({} problems)", dir.display(), problems.len()))?;
+    let rig = reference
+        .ok_or_else(|| DataError::file(dir, format!("no clip could be read ({} problems)", problems.len())))?;
     let frame_layout = FrameLayout::of(&rig);
     let sources: Vec<ClipSource> = usable.iter().map(|e| e.source.clone()).collect();
     let (contents, styles) = vocabularies(&sources);

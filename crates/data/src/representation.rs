@@ -6,6 +6,7 @@
 //! frame, the heading's angular velocity (per frame) and the pelvis height. Integrating them from a
 //! start position and heading gives back the world trajectory exactly.
 
+use crate::error::DataError;
 use serde::{Deserialize, Serialize};
 use stylemotion_motion::filter::smooth_vec3;
 use stylemotion_motion::geom::wrap_angle;
@@ -78,13 +79,15 @@ impl Encoded {
 }
 
 /// Encodes a clip whose skeleton has the rig's topology (its own bone lengths may differ).
-pub fn encode(motion: &Motion, rig: &Rig, settings: &EncodeSettings) -> Result<Encoded, String> {
+pub fn encode(motion: &Motion, rig: &Rig, settings: &EncodeSettings) -> Result<Encoded, DataError> {
     if !motion.skeleton.same_topology(&rig.skeleton) {
-        return Err("the clip's skeleton differs from the dataset's (joint names or hierarchy)".into());
+        return Err(DataError::Clip(
+            "the clip's skeleton differs from the dataset's (joint names or hierarchy)".into(),
+        ));
     }
     let frames = motion.frames();
     if frames < 2 {
-        return Err(format!("a clip needs at least 2 frames, this one has {frames}"));
+        return Err(DataError::Clip(format!("a clip needs at least 2 frames, this one has {frames}")));
     }
     let n = rig.skeleton.len();
     let keys = rig.keys;

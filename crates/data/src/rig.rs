@@ -1,5 +1,6 @@
 //! The reference skeleton of a dataset, with what the representation needs to know about it.
 
+use crate::error::DataError;
 use stylemotion_motion::bvh::{parse_bvh, to_bvh_string};
 use stylemotion_motion::{Bvh, KeyJoints, Motion, Quat, Skeleton, Vec3};
 
@@ -24,10 +25,10 @@ pub struct Rig {
 impl Rig {
     /// The rig of a clip, with the skeleton's scale in units per metre (estimated from the legs
     /// when `None`: an adult's hip-to-ankle length is taken as 0.8 m).
-    pub fn from_motion(motion: &Motion, units_per_metre: Option<f64>) -> Result<Rig, String> {
+    pub fn from_motion(motion: &Motion, units_per_metre: Option<f64>) -> Result<Rig, DataError> {
         let sk = &motion.skeleton;
         if motion.frames() == 0 {
-            return Err("the clip has no frames".into());
+            return Err(DataError::Clip("the clip has no frames".into()));
         }
         let keys = sk.key_joints()?;
         let mut skeleton = sk.clone();
@@ -54,8 +55,8 @@ impl Rig {
         to_bvh_string(&m.to_bvh())
     }
 
-    pub fn from_bvh_text(text: &str, units_per_metre: f64) -> Result<Rig, String> {
-        let bvh: Bvh = parse_bvh(text, std::path::Path::new("<stored rig>")).map_err(|e| e.to_string())?;
+    pub fn from_bvh_text(text: &str, units_per_metre: f64) -> Result<Rig, DataError> {
+        let bvh: Bvh = parse_bvh(text, std::path::Path::new("<stored rig>"))?;
         Rig::from_motion(&Motion::from_bvh(&bvh), Some(units_per_metre))
     }
 

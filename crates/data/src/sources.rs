@@ -2,6 +2,7 @@
 //! Bandai-Namco (`cfg/*.txt` + a JSON per clip), Xia (`{style}_{NN}_{take}.bvh` +
 //! `xia_dataset.yml`) and a plain folder with `labels.csv` (`file,content,style`).
 
+use crate::error::DataError;
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -57,9 +58,9 @@ pub fn known_units_per_metre(layout: Layout) -> Option<f64> {
 }
 
 /// Recognises the layout of `dir`, or says what was expected.
-pub fn detect_layout(dir: &Path) -> Result<Layout, String> {
+pub fn detect_layout(dir: &Path) -> Result<Layout, DataError> {
     if !dir.is_dir() {
-        return Err(format!("{}: not a folder", dir.display()));
+        return Err(DataError::file(dir, "not a folder"));
     }
     if dir.join("labels.csv").is_file() {
         return Ok(Layout::LabelsCsv);
@@ -70,14 +71,14 @@ pub fn detect_layout(dir: &Path) -> Result<Layout, String> {
     if !bandai_parts(dir).is_empty() {
         return Ok(Layout::BandaiNamco);
     }
-    Err(format!(
-        "{}: no dataset found: expected `labels.csv` (file,content,style), `xia_dataset.yml`, or Bandai-Namco's `cfg/` and `data/` folders (directly or in `dataset-*/`)",
-        dir.display()
+    Err(DataError::file(
+        dir,
+        "no dataset found: expected `labels.csv` (file,content,style), `xia_dataset.yml`, or Bandai-Namco's `cfg/` and `data/` folders (directly or in `dataset-*/`)",
     ))
 }
 
 /// Lists the clips of `dir` in a stable order (by name).
-pub fn list_clips(dir: &Path) -> Result<(Layout, SourceList), String> {
+pub fn list_clips(dir: &Path) -> Result<(Layout, SourceList), DataError> {
     let layout = detect_layout(dir)?;
     let mut list = match layout {
         Layout::BandaiNamco => list_bandai(dir),
@@ -176,7 +177,7 @@ fn list_bandai(dir: &Path) -> SourceList {
     list
 }
 
-fn list_xia(dir: &Path) -> Result<SourceList, String> {
+fn list_xia(dir: &Path) -> Result<SourceList, DataError> {
     #[derive(Deserialize)]
     struct XiaYaml {
         style_names: Vec<String>,
@@ -184,8 +185,8 @@ fn list_xia(dir: &Path) -> Result<SourceList, String> {
         content_names: Vec<String>,
     }
     let yml = dir.join("xia_dataset.yml");
-    let text = std::fs::read_to_string(&yml).map_err(|e| format!("{}: cannot read: {e}", yml.display()))?;
-    let meta: XiaYaml = serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", yml.display()))?;
+    let text = std::fs::read_to_string(&yml).map_err(|e| DataError::file(&yml, format!("cannot read: {e}")))?;
+    let meta: XiaYaml = serde_yaml::from_str(&text).map_err(|e| DataError::file(&yml, e.to_string()))?;
     let mut list = SourceList { label_files: vec![yml.clone()], ..SourceList::default() };
     for bvh in sorted_entries(dir).into_iter().filter(|p| has_extension(p, "bvh")) {
         let name = file_stem(&bvh);
@@ -223,19 +224,20 @@ fn parse_xia_name(
     Ok((content.clone(), style.to_string()))
 }
 
-fn list_csv(dir: &Path) -> Result<SourceList, String> {
+fn list_csv(dir: &Path) -> Result<SourceList, DataError> {
     let csv_path = dir.join("labels.csv");
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(&csv_path)
-        .map_err(|e| format!("{}: cannot read: {e}", csv_path.display()))?;
-    let headers = reader.headers().map_err(|e| format!("{}:1: {e}", csv_path.display()))?.clone();
+        .map_err(|e| DataError::file(&csv_path, format!("cannot read: {e}")))?;
+    let headers = reader.headers().map_err(|e| DataError::at_line(&csv_path, 1, e.to_string()))?.clone();
     let col = |name: &str| {
         headers.iter().position(|h| h.eq_ignore_ascii_case(name)).ok_or_else(|| {
-            format!(
-                "{}:1: the header must name the columns `file,content,style` (found `{}`)",
-                csv_path.display(),
-                headers.iter().collect::<Vec<_>>().join(",")
+            let found = headers.iter().collect::<Vec<_>>().join(",");
+            DataError::at_line(
+                &csv_path,
+                1,
+                format!("the header must name the columns `file,content,style` (found `{found}`)"),
             )
         })
     };

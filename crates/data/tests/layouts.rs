@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use stylemotion_data::sources::list_clips;
-use stylemotion_data::{load_or_prepare, Layout, PrepareSettings, Split};
+use stylemotion_data::{load_or_prepare, DataError, Layout, PrepareSettings, Split};
 use stylemotion_motion::bvh::to_bvh_string;
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::synthetic::{humanoid, wavy_motion};
@@ -126,8 +126,13 @@ fn labels_csv_folders_load() {
 #[test]
 fn folders_without_a_dataset_say_what_they_expected() {
     let root = temp_dir("empty");
-    let e = list_clips(&root).unwrap_err();
+    let e = list_clips(&root).unwrap_err().to_string();
     assert!(e.contains("labels.csv") && e.contains("xia_dataset.yml"), "{e}");
-    assert!(list_clips(&root.join("missing")).unwrap_err().contains("not a folder"));
+    let missing = root.join("missing");
+    let e = list_clips(&missing).unwrap_err();
+    assert!(
+        matches!(&e, DataError::File { path, line: None, message } if *path == missing && message == "not a folder"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }

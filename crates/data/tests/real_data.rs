@@ -74,8 +74,8 @@ fn check_folder(sub: &str, expect_layout: Layout, min_clips: usize) {
                 }
             }
         }
-        let clip = load_clip(src, 30.0)?;
-        let rt = round_trip(&clip.motion, upm, &EncodeSettings::default())?;
+        let clip = load_clip(src, 30.0).map_err(|e| e.to_string())?;
+        let rt = round_trip(&clip.motion, upm, &EncodeSettings::default()).map_err(|e| e.to_string())?;
         Ok((fk_err, rt.max_joint_error_mm))
     });
     let mut worst = (0.0f64, 0.0f64);

@@ -4,6 +4,7 @@
 use stylemotion_data::check::round_trip;
 use stylemotion_data::representation::{decode, encode, EncodeSettings, Start};
 use stylemotion_data::rig::Rig;
+use stylemotion_data::DataError;
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::{max_position_error, world_positions};
 use stylemotion_motion::synthetic::{humanoid, humanoid_without_toes, wavy_motion};
@@ -95,5 +96,5 @@ fn other_skeletons_are_refused() {
     let mut other = m.clone();
     other.skeleton.joints[3].name = "Renamed".into();
     let e = encode(&other, &rig, &EncodeSettings::default()).unwrap_err();
-    assert!(e.contains("skeleton differs"), "{e}");
+    assert!(matches!(&e, DataError::Clip(m) if m.contains("skeleton differs")), "{e}");
 }

@@ -1,11 +1,9 @@
 //! `per_style_accuracy.png`: the style classifier's accuracy per style, generated next to real,
-//! as grouped bars (drawn with the training crate's canvas, no plotting library).
+//! as grouped bars (drawn on a [`stylemotion_preview::chart::Chart`], no plotting library).
 
 use anyhow::Result;
-use stylemotion_train::canvas::{Canvas, Rgb};
-use stylemotion_train::font::ADVANCE;
-
-use crate::report::PerStyle;
+use serde::{Deserialize, Serialize};
+use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 const LEFT: usize = 60;
 const RIGHT: usize = 20;
@@ -16,11 +14,21 @@ const GROUP: usize = 36;
 pub const GENERATED: Rgb = [31, 119, 180];
 pub const REAL: Rgb = [255, 127, 14];
 
+/// One style's accuracy, generated and real: a bar pair of the figure and a row of the report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerStyle {
+    pub style: String,
+    /// Generated samples of this style over all repeats.
+    pub samples: usize,
+    pub generated: Option<f64>,
+    pub real: Option<f64>,
+}
+
 /// The figure as PNG bytes; a style with no sample has no bar.
 pub fn per_style_png(styles: &[PerStyle]) -> Result<Vec<u8>> {
     let w = LEFT + RIGHT + GROUP * styles.len().max(4);
     let h = TOP + PLOT_H + LABELS_H;
-    let mut c = Canvas::new(w, h);
+    let mut c = Chart::new(w, h);
     let (dark, grey) = ([60, 60, 60], [210, 210, 210]);
     let base = (TOP + PLOT_H) as i64;
     let y = |v: f64| base - (v.clamp(0.0, 1.0) * PLOT_H as f64).round() as i64;
@@ -51,7 +59,7 @@ pub fn per_style_png(styles: &[PerStyle]) -> Result<Vec<u8>> {
         c.rect((lx, ly), (lx + 12, ly + 12), colour);
         c.text(lx + 18, ly, name, 2, dark);
     }
-    c.png("the per-style accuracy figure")
+    Ok(c.png()?)
 }
 
 #[cfg(test)]

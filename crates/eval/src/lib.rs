@@ -8,7 +8,7 @@
 //! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI;
 //!   [`feet`]: foot sliding, penetration and float of a set; [`kept`]: what restyled clips keep;
 //!   [`reference`]: all of these on real data, per subset and split.
-//! - [`eval`]: the protocol ([`evaluate`]); [`sampling`]: label-per-sample generation;
+//! - [`eval`]: the protocol ([`evaluate`]) with [`settings`]; [`sampling`]: label-per-sample generation;
 //!   [`report`]: `report.json` / `report.md`; [`figure`]: `per_style_accuracy.png`.
 
 pub mod classifier;
@@ -22,13 +22,15 @@ pub mod metrics;
 pub mod reference;
 pub mod report;
 pub mod sampling;
+pub mod settings;
 pub mod store;
 pub mod training;
 pub mod transfer_curve;
 pub mod transfer_set;
 pub mod vocab;
 
-pub use eval::{evaluate, EvalSettings};
+pub use eval::evaluate;
 pub use report::Report;
+pub use settings::EvalSettings;
 pub use store::{Classifiers, TrainSettings};
 pub use training::train_classifiers;

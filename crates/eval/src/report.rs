@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, Method};
 
-use crate::eval::EvalSettings;
 use crate::feet::FootMetrics;
+use crate::figure::PerStyle;
 use crate::kept::KeptMetrics;
 use crate::metrics::MeanCi;
+use crate::settings::EvalSettings;
 use crate::store::Classifiers;
 
 pub const FORMAT: &str = "stylemotion-eval-report";
@@ -146,15 +147,6 @@ fn kept() -> String {
 
 fn sdedit() -> String {
     "sdedit".into()
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PerStyle {
-    pub style: String,
-    /// Generated samples of this style over all repeats.
-    pub samples: usize,
-    pub generated: Option<f64>,
-    pub real: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

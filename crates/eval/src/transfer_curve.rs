@@ -11,8 +11,7 @@ use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, TransferMethod};
 use stylemotion_model::SplitMix64;
-use stylemotion_train::canvas::{Canvas, Rgb};
-use stylemotion_train::font::ADVANCE;
+use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 use crate::eval::check_compatible;
 use crate::feet::training_planted_heights;
@@ -187,7 +186,7 @@ impl Curve {
     pub fn png(&self) -> Result<Vec<u8>> {
         const SIZE: i64 = 420;
         const MARGIN: i64 = 60;
-        let mut c = Canvas::new((SIZE + 2 * MARGIN + 160) as usize, (SIZE + 2 * MARGIN) as usize);
+        let mut c = Chart::new((SIZE + 2 * MARGIN + 160) as usize, (SIZE + 2 * MARGIN) as usize);
         let (dark, grey) = ([60, 60, 60], [210, 210, 210]);
         let px = |v: f64| MARGIN + (v.clamp(0.0, 1.0) * SIZE as f64).round() as i64;
         let py = |v: f64| MARGIN + SIZE - (v.clamp(0.0, 1.0) * SIZE as f64).round() as i64;
@@ -223,7 +222,7 @@ impl Curve {
             c.rect((lx, ly), (lx + 12, ly + 12), col);
             c.text(lx + 18, ly, name, 2, dark);
         }
-        c.png("the transfer curve")
+        Ok(c.png()?)
     }
 
     /// Writes `transfer_curve.json`, `.md` and `.png` into `dir`.

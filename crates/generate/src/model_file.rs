@@ -1,14 +1,15 @@
 //! Loading what `stylemotion train` writes for sampling: the run folder's `model.smm` (EMA
 //! weights, config, and in the header's `extra.info` the label vocabulary, normalisation
-//! statistics and reference skeleton; see `stylemotion_train::RunInfo`).
+//! statistics and reference skeleton; see `stylemotion_data::RunInfo`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_data::rig::Rig;
+use stylemotion_data::RunInfo;
+use stylemotion_model::RunPaths;
 use stylemotion_model::{io, Diffusion, Model, ModelConfig};
-use stylemotion_train::{RunInfo, RunPaths};
 
 /// A trained model ready to sample from.
 pub struct Loaded {

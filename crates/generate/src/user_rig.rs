@@ -25,8 +25,8 @@ impl UserRig {
     pub fn new(loaded: &Loaded, clip: &Motion, map_file: Option<&Path>) -> Result<UserRig> {
         let sk = &clip.skeleton;
         let map = match map_file {
-            Some(path) => read_map_file(path, sk),
-            None => RigMap::find(sk).map_err(|e| format!("{e}; a map file (--rig-map) can name the joints")),
+            Some(path) => read_map_file(path, sk).map_err(|e| e.to_string()),
+            None => RigMap::find(sk).map_err(|e| format!("{e}; a rig map file can name the joints")),
         }
         .map_err(|e| anyhow!("the input's skeleton is not the model's, and its rig cannot be mapped onto it: {e}"))?;
         let user = Rig::new(sk, map, first_frame(clip)).map_err(|e| anyhow!("the input's rig: {e}"))?;

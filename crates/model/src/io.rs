@@ -51,20 +51,30 @@ pub fn seal(header_json: &[u8], body: &[u8]) -> Vec<u8> {
     line
 }
 
+/// Why a sealed file's checksum does not hold.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ChecksumError {
+    #[error("the header has no checksum")]
+    Missing,
+    #[error("the header's checksum is not its last field")]
+    NotLast,
+    #[error(
+        "damaged: the contents' checksum is {actual}, the header says {stored} (the file was changed or cut after it \
+         was written)"
+    )]
+    Mismatch { actual: String, stored: String },
+}
+
 /// Checks a sealed header line (see [`seal`]) against the body that follows it.
-pub fn verify_checksum(line: &[u8], body: &[u8]) -> Result<(), String> {
-    let at = line.windows(CHECKSUM_KEY.len()).rposition(|w| w == CHECKSUM_KEY).ok_or("the header has no checksum")?;
+pub fn verify_checksum(line: &[u8], body: &[u8]) -> Result<(), ChecksumError> {
+    let at = line.windows(CHECKSUM_KEY.len()).rposition(|w| w == CHECKSUM_KEY).ok_or(ChecksumError::Missing)?;
     let stored = &line[at + CHECKSUM_KEY.len()..];
-    let stored = stored.strip_suffix(b"\"}").ok_or("the header's checksum is not its last field")?;
+    let stored = stored.strip_suffix(b"\"}").ok_or(ChecksumError::NotLast)?;
     let mut original = line[..at].to_vec();
     original.push(b'}');
     let actual = sha256_hex(&original, body);
     if stored != actual.as_bytes() {
-        return Err(format!(
-            "damaged: the contents' checksum is {actual}, the header says {} (the file was changed or cut \
-             after it was written)",
-            String::from_utf8_lossy(stored)
-        ));
+        return Err(ChecksumError::Mismatch { actual, stored: String::from_utf8_lossy(stored).into_owned() });
     }
     Ok(())
 }
@@ -150,7 +160,7 @@ fn split_parts(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<u8>), ModelErro
             crate::config::upgrade(config);
         }
     } else {
-        verify_checksum(&bytes[..split], weights).map_err(|m| file_err(path, m))?;
+        verify_checksum(&bytes[..split], weights).map_err(|m| file_err(path, m.to_string()))?;
     }
     let header: Header = serde_json::from_value(value).map_err(|e| file_err(path, format!("bad header: {e}")))?;
     Ok((header, weights.to_vec()))

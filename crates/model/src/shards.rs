@@ -65,8 +65,8 @@ impl Trainer {
         batch: &Batch,
         content: &[usize],
         style: &[usize],
-        ranges: Vec<Range<usize>>,
     ) -> StepLosses {
+        let ranges = shard_ranges(batch.content.len(), self.shards);
         struct Shard {
             batch: Batch,
             content: Vec<usize>,

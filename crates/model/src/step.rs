@@ -20,7 +20,6 @@ use crate::losses::{
     acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse, velocity_loss,
 };
 use crate::rng::SplitMix64;
-use crate::shards::shard_ranges;
 use crate::unet::{Model, ModelOutput};
 
 /// One batch of training windows, all on the training (autodiff) device, `[B, C, T]`.
@@ -169,9 +168,9 @@ impl Trainer {
     /// One step on `batch`; `rng` drives condition dropout.
     pub fn step(&mut self, batch: &Batch, rng: &mut SplitMix64) -> StepLosses {
         let (content, style) = drop_conditions(&self.config, &batch.content, &batch.style, rng);
-        let ranges = shard_ranges(batch.content.len(), self.shards);
-        if ranges.len() > 1 {
-            return self.sharded_step(batch, &content, &style, ranges);
+        // A batch cut into shards that step on their own threads (`Trainer::sharded_step`).
+        if self.shards > 1 && batch.content.len() > 1 {
+            return self.sharded_step(batch, &content, &style);
         }
         let prediction = self.predict(batch, &content, &style);
         let disc = self.disc_step(&prediction, batch);

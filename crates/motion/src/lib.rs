@@ -3,6 +3,7 @@
 
 pub mod bvh;
 pub mod contacts;
+pub mod error;
 pub mod filter;
 pub mod foot_sliding;
 pub mod geom;
@@ -18,6 +19,7 @@ pub mod skeleton;
 pub mod synthetic;
 
 pub use bvh::{read_bvh, write_bvh, Bvh, BvhError};
+pub use error::{MapFileError, RigError};
 pub use geom::{Axis, Mat3, Quat, Vec3};
 pub use motion::Motion;
 pub use skeleton::{Channel, Joint, KeyJoints, Side, Skeleton};

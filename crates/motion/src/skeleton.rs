@@ -1,6 +1,7 @@
 //! A joint hierarchy as a BVH file describes it, plus the lookups the rest of stylemotion needs:
 //! which joints are feet, hands and the pelvis, and which joint mirrors which.
 
+use crate::error::RigError;
 use crate::geom::{Axis, Vec3};
 
 /// One BVH channel.
@@ -145,10 +146,10 @@ impl Skeleton {
         (0..self.len()).map(|j| swap_side(&self.joints[j].name).and_then(|n| self.find(&n)).unwrap_or(j)).collect()
     }
 
-    /// Finds the pelvis, feet, hips and shoulders by name and hierarchy. Returns a message that
-    /// names what is missing, for skeletons that lack a recognisable pair of legs or arms.
-    pub fn key_joints(&self) -> Result<KeyJoints, String> {
-        let find_role = |side: Side, role: &dyn Fn(&str) -> bool, what: &str| -> Result<usize, String> {
+    /// Finds the pelvis, feet, hips and shoulders by name and hierarchy. The error names what is
+    /// missing, for skeletons that lack a recognisable pair of legs or arms.
+    pub fn key_joints(&self) -> Result<KeyJoints, RigError> {
+        let find_role = |side: Side, role: &dyn Fn(&str) -> bool, what: &str| -> Result<usize, RigError> {
             // The shallowest joint of that side whose name plays the role (`LeftHand` over `LeftHandIndex1`).
             self.joints
                 .iter()
@@ -156,7 +157,7 @@ impl Skeleton {
                 .filter(|(_, j)| side_of(&j.name) == Some(side) && role(&j.name.to_ascii_lowercase()))
                 .min_by_key(|(i, _)| self.depth(*i))
                 .map(|(i, _)| i)
-                .ok_or_else(|| format!("no {side:?} {what} joint found among {}", self.joint_names().join(", ")))
+                .ok_or_else(|| format!("no {side:?} {what} joint found among {}", self.joint_names().join(", ")).into())
         };
         let is_toe = |n: &str| n.contains("toe");
         let is_ankle = |n: &str| (n.contains("foot") || n.contains("ankle")) && !n.contains("toe");
@@ -175,12 +176,12 @@ impl Skeleton {
             .joints
             .iter()
             .position(|j| side_of(&j.name).is_none() && is_head(&j.name.to_ascii_lowercase()))
-            .ok_or_else(|| "no head joint found".to_string())?;
-        let grandparent = |j: usize, what: &str| -> Result<usize, String> {
+            .ok_or_else(|| RigError::new("no head joint found"))?;
+        let grandparent = |j: usize, what: &str| -> Result<usize, RigError> {
             self.joints[j]
                 .parent
                 .and_then(|p| self.joints[p].parent)
-                .ok_or_else(|| format!("{what} `{}` has no grandparent", self.joints[j].name))
+                .ok_or_else(|| format!("{what} `{}` has no grandparent", self.joints[j].name).into())
         };
         Ok(KeyJoints {
             pelvis: self.common_ancestor(&[la, ra, head]),
@@ -291,7 +292,7 @@ mod tests {
             j.name = j.name.replace("Foot", "Paw");
         }
         let e = no_feet.key_joints().unwrap_err();
-        assert!(e.contains("no Left ankle/foot joint found"), "{e}");
+        assert!(e.message.contains("no Left ankle/foot joint found"), "{e}");
     }
 
     #[test]

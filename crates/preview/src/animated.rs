@@ -2,6 +2,7 @@
 //! last frame), the figure drawn at twice the size and smoothed down over the floor, in one fixed
 //! palette. Frames are drawn on all cores and written in order.
 
+use crate::error::PreviewError;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -34,19 +35,19 @@ impl Default for GifOptions {
 }
 
 /// Writes the views side by side as a looping animated GIF, `views.len() × width` wide.
-pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Result<(), String> {
-    let Some(first) = views.first() else { return Err("nothing to preview".into()) };
+pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Result<(), PreviewError> {
+    let Some(first) = views.first() else { return Err(PreviewError::NoViews) };
     if let Some(empty) = views.iter().find(|v| v.scene.frames == 0) {
-        return Err(format!("`{}` has no frames", empty.label));
+        return Err(PreviewError::NoFrames(empty.label.to_string()));
     }
     let (w, h) = (options.width, options.height);
     let total_w = w * views.len();
     if total_w > u16::MAX as usize || h > u16::MAX as usize || w == 0 || h == 0 {
-        return Err(format!("a {total_w} × {h} GIF is out of range"));
+        return Err(PreviewError::Size { width: total_w, height: h });
     }
     let palette = Palette::preview();
-    let mut encoder = gif::Encoder::new(out, total_w as u16, h as u16, &palette.table()).map_err(|e| e.to_string())?;
-    encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| e.to_string())?;
+    let mut encoder = gif::Encoder::new(out, total_w as u16, h as u16, &palette.table())?;
+    encoder.set_repeat(gif::Repeat::Infinite)?;
     let mut panels: Vec<Panel> = views.iter().map(|v| Panel::new(v.scene, v.label, w as f64 / h as f64)).collect();
     // Labels side by side at one size: the smallest any of them needs.
     let label_size = panels.iter().map(|p| p.label_size(w * SUPERSAMPLE, SUPERSAMPLE as f64)).fold(f64::MAX, f64::min);
@@ -60,7 +61,7 @@ pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Resul
     let sheet = Sheet { panels: &panels, width: w, height: h, fps };
     // Delays are in 1/100 s: accumulate so that the average matches the clip's frame rate.
     let at = |k: usize| (k as f64 * 100.0 / fps).round() as u64;
-    let mut write = |i: usize, indices: &[u8]| -> Result<(), String> {
+    let mut write = |i: usize, indices: &[u8]| -> Result<(), PreviewError> {
         let k = ticks[i];
         let frame = gif::Frame {
             width: total_w as u16,
@@ -69,7 +70,7 @@ pub fn write_gif<W: Write>(views: &[View], out: W, options: GifOptions) -> Resul
             delay: (at((k + step).min(frames)) - at(k)).clamp(2, u16::MAX as u64) as u16,
             ..gif::Frame::default()
         };
-        encoder.write_frame(&frame).map_err(|e| e.to_string())
+        Ok(encoder.write_frame(&frame)?)
     };
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8).min(ticks.len());
     std::thread::scope(|scope| {

@@ -153,8 +153,9 @@ fn html_page_embeds_every_clip_and_works_offline() {
 fn other_extensions_and_empty_clips_are_refused() {
     let m = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 2, 30.0, 1);
     let e = write_preview(&Scene::new(&m, None), Path::new("/tmp/x.png"), "x").unwrap_err();
-    assert!(e.contains(".gif or .html"));
+    assert!(matches!(&e, PreviewError::Extension(p) if p == Path::new("/tmp/x.png")), "{e}");
+    assert!(e.to_string().contains(".gif or .html"), "{e}");
     let empty = Motion::rest(&humanoid([Axis::Z, Axis::X, Axis::Y]), 0, 1.0 / 30.0);
     let e = write_preview(&Scene::new(&empty, None), Path::new("/tmp/x.gif"), "empty").unwrap_err();
-    assert!(e.contains("no frames"));
+    assert!(e.to_string().starts_with("/tmp/x.gif: `empty` has no frames"), "{e}");
 }

@@ -8,7 +8,7 @@ use stylemotion_data::rig::Rig;
 use stylemotion_data::stats::NormStats;
 use stylemotion_model::{Body, BodyJoint, JointRotation};
 
-use crate::info::RunInfo;
+use stylemotion_data::RunInfo;
 
 /// The body of the run's stored rig and statistics.
 pub fn body_of(info: &RunInfo) -> Result<Body> {

@@ -19,7 +19,7 @@ use stylemotion_model::step::adam;
 use stylemotion_model::{io, Discriminator, Ema, Model, ModelConfig, Trainer};
 
 use crate::atomic::write_atomic;
-use crate::info::RunInfo;
+use stylemotion_data::RunInfo;
 
 /// The value of the header's `format` field.
 pub const FORMAT: &str = "stylemotion-checkpoint";
@@ -106,7 +106,7 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
             return Err(bad(format!("{field} is {theirs}, this build reads {ours}")));
         }
     }
-    io::verify_checksum(&bytes[..split], &bytes[split + 1..]).map_err(bad)?;
+    io::verify_checksum(&bytes[..split], &bytes[split + 1..]).map_err(|e| bad(e.to_string()))?;
     let header: Header = serde_json::from_value(value).map_err(|e| bad(format!("bad header: {e}")))?;
     let mut at = split + 1;
     let mut sections = Vec::new();

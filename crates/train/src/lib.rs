@@ -13,11 +13,8 @@
 
 pub mod atomic;
 pub mod body;
-pub mod canvas;
 pub mod checkpoint;
 pub mod draws;
-pub mod font;
-pub mod info;
 pub mod metrics;
 pub mod options;
 pub mod plot;
@@ -26,6 +23,5 @@ pub mod run;
 pub mod setup;
 pub mod warm_start;
 
-pub use info::RunInfo;
 pub use options::{Ablation, TrainOptions};
-pub use run::{train, RunPaths, Summary};
+pub use run::{train, Summary};

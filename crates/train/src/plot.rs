@@ -1,11 +1,10 @@
 //! The loss curve of a run as a PNG: every switched-on term against the step, log-scaled, with
-//! decade grid lines and a legend. Drawn pixel by pixel (see [`crate::canvas`]).
+//! decade grid lines and a legend. Drawn pixel by pixel (see [`stylemotion_preview::chart`]).
 
 use anyhow::Result;
 
-use crate::canvas::{Canvas, Rgb};
-use crate::font::ADVANCE;
 use crate::metrics::Record;
+use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 const W: usize = 900;
 const H: usize = 500;
@@ -31,7 +30,7 @@ const COLOURS: [Rgb; 11] = [
 
 /// The loss curve of `records` as PNG bytes (a blank frame when there is nothing to plot).
 pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
-    let mut canvas = Canvas::new(W, H);
+    let mut canvas = Chart::new(W, H);
     let names = crate::metrics::terms(&Default::default()).map(|(name, _)| name);
     let series: Vec<(&str, Vec<(u64, f64)>)> = names
         .iter()
@@ -53,7 +52,7 @@ pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
     canvas.line((LEFT as i64, TOP as i64), (LEFT as i64, (H - BOTTOM) as i64), dark);
     canvas.line((LEFT as i64, (H - BOTTOM) as i64), ((W - RIGHT) as i64, (H - BOTTOM) as i64), dark);
     if !lo.is_finite() {
-        return canvas.png("the loss plot");
+        return Ok(canvas.png()?);
     }
     let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
     let first = records.first().map_or(0, |r| r.step) as f64;
@@ -85,7 +84,7 @@ pub fn plot_losses(records: &[Record]) -> Result<Vec<u8>> {
         canvas.text(x + 28, legend_y, &name.replace('_', " "), 2, dark);
         legend_y += 22;
     }
-    canvas.png("the loss plot")
+    Ok(canvas.png()?)
 }
 
 #[cfg(test)]

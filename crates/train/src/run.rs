@@ -3,51 +3,24 @@
 //! Step `k` (0-based) draws everything from (seed, k) ([`crate::draws`]), so resuming from a
 //! checkpoint at step `s` replays exactly the steps `s+1..` an uninterrupted run would take.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
-use stylemotion_model::{backend, io, Batch, StepLosses, Trainer};
+use stylemotion_model::{backend, io, Batch, RunPaths, StepLosses, Trainer};
 
 use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
 use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
-use crate::info::RunInfo;
 use crate::metrics::{terms, Log, Record};
 use crate::options::TrainOptions;
 use crate::plot::plot_losses;
 use crate::progress::{describe, Progress};
 use crate::setup::{build_config, check_fits};
-
-/// The files of a run folder.
-#[derive(Clone, Debug)]
-pub struct RunPaths {
-    pub dir: PathBuf,
-    /// The full training state (see [`checkpoint`]).
-    pub checkpoint: PathBuf,
-    /// The EMA weights with everything needed to decode: what a sampler loads.
-    pub model: PathBuf,
-    pub metrics: PathBuf,
-    pub plot: PathBuf,
-    /// The model config as TOML, for reading and for `--config`.
-    pub config: PathBuf,
-}
-
-impl RunPaths {
-    pub fn new(dir: &Path) -> Self {
-        Self {
-            dir: dir.to_path_buf(),
-            checkpoint: dir.join("checkpoint.smck"),
-            model: dir.join("model.smm"),
-            metrics: dir.join("metrics.jsonl"),
-            plot: dir.join("loss.png"),
-            config: dir.join("config.toml"),
-        }
-    }
-}
+use stylemotion_data::RunInfo;
 
 /// What a run did.
 #[derive(Clone, Debug)]

@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_model::{io, Ema, ModelConfig, Trainer};
 
-use crate::info::RunInfo;
+use stylemotion_data::RunInfo;
 
 /// How the label tables were carried over by [`init_from`].
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -8,7 +8,8 @@ use std::sync::Arc;
 
 use common::{dataset, options, temp_dir};
 use stylemotion_model::ModelConfig;
-use stylemotion_train::{checkpoint, train, RunPaths};
+use stylemotion_model::RunPaths;
+use stylemotion_train::{checkpoint, train};
 
 #[test]
 fn a_reader_never_observes_a_partial_checkpoint() {

@@ -6,8 +6,9 @@ mod common;
 use burn::module::{ModuleVisitor, Param};
 use burn::prelude::*;
 use common::{dataset, losses, options, temp_dir};
+use stylemotion_model::RunPaths;
 use stylemotion_model::{io, ModelConfig};
-use stylemotion_train::{checkpoint, train, RunPaths};
+use stylemotion_train::{checkpoint, train};
 
 /// Every float parameter of a model file, in module order.
 fn weights(path: &std::path::Path) -> Vec<Vec<f32>> {

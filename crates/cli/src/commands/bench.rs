@@ -176,7 +176,7 @@ fn reference(common: &Common) -> Result<Option<TorchReference>> {
     if !common.torch {
         return Ok(None);
     }
-    match TorchReference::find(&common.torch_script)? {
+    match TorchReference::find(&common.torch_script) {
         Ok(reference) => Ok(Some(reference)),
         Err(why) => {
             eprintln!("PyTorch reference skipped: {why}; printing ours only");

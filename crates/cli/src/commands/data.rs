@@ -205,8 +205,8 @@ pub fn check(dir: &Path, settings: &PrepareSettings, max_error_mm: f64, all: boo
     let (layout, list) = if dir.is_file() { single_file(dir) } else { list_clips(dir).map_err(anyhow::Error::msg)? };
     let upm = settings.units_per_metre.or_else(|| known_units_per_metre(layout));
     let results: Vec<Result<RoundTrip, String>> = parallel_map(&list.clips, |src| {
-        let clip = load_clip(src, settings.fps)?;
-        round_trip(&clip.motion, upm, &settings.encode).map_err(|e| format!("{}: {e}", src.path.display()))
+        let clip = load_clip(src, settings.fps).map_err(|e| e.to_string())?;
+        round_trip(&clip.motion, upm, &settings.encode).map_err(|e| e.in_clip(&src.path).to_string())
     });
     let mut table = Table::new(["clip", "frames", "max joint err mm", "pose err mm", "root drift mm", "contacts %"]);
     let mut notes = Vec::new();

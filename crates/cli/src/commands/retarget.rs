@@ -72,8 +72,8 @@ pub fn run(args: &RetargetArgs) -> Result<()> {
             let target = Motion::from_bvh(&read_bvh(to)?);
             let rig = |m: &Motion, map: &Option<PathBuf>, path: &PathBuf| -> Result<Rig> {
                 let found = match map {
-                    Some(file) => read_map_file(file, &m.skeleton),
-                    None => RigMap::find(&m.skeleton),
+                    Some(file) => read_map_file(file, &m.skeleton).map_err(anyhow::Error::from),
+                    None => RigMap::find(&m.skeleton).map_err(anyhow::Error::from),
                 }
                 .map_err(|e| anyhow!("{}: {e}", path.display()))?;
                 println!("{}: {}", path.display(), found.report(&m.skeleton));

@@ -25,24 +25,34 @@ pub struct TorchRun {
     pub times_ms: Vec<f64>,
 }
 
+/// Why the reference cannot run on this machine (no interpreter, no torch, no script).
+#[derive(Debug)]
+pub struct Unavailable(pub String);
+
+impl std::fmt::Display for Unavailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 impl TorchReference {
-    /// `Ok(Err(why))` when the reference cannot run here (no interpreter, no torch, no script).
-    pub fn find(script: &Path) -> Result<Result<Self, String>> {
+    /// The reference, when it can run here.
+    pub fn find(script: &Path) -> Result<Self, Unavailable> {
         let python = PathBuf::from(PYTHON);
         if !script.is_file() {
-            return Ok(Err(format!("no reference script at {}", script.display())));
+            return Err(Unavailable(format!("no reference script at {}", script.display())));
         }
         let probe = Command::new(&python).args(["-c", "import torch; print(torch.__version__)"]).output();
         let version = match probe {
             Ok(out) if out.status.success() => String::from_utf8_lossy(&out.stdout).trim().to_string(),
             Ok(_) => {
-                return Ok(Err(format!(
+                return Err(Unavailable(format!(
                     "{PYTHON} cannot import torch (install Debian's python3-torch: apt-get install -y python3-torch)"
                 )))
             }
-            Err(e) => return Ok(Err(format!("cannot run {PYTHON}: {e}"))),
+            Err(e) => return Err(Unavailable(format!("cannot run {PYTHON}: {e}"))),
         };
-        Ok(Ok(Self { python, script: script.to_path_buf(), version }))
+        Ok(Self { python, script: script.to_path_buf(), version })
     }
 
     /// Times `mode` (`train` or `infer`) of `config` at `batch` on `threads` threads; fails when

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
+use stylemotion_model::RunPaths;
 use stylemotion_train::options::{parse_baseline, parse_choice, parse_physical_form};
-use stylemotion_train::{train, Ablation, RunPaths, TrainOptions};
+use stylemotion_train::{train, Ablation, TrainOptions};
 
 #[derive(Args)]
 pub struct TrainArgs {

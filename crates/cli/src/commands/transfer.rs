@@ -135,7 +135,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             method: sampler,
             guidance: args.flags.guidance,
             // Transfer guides style on its own by default (docs/sampling.md, the transfer curve).
-            style_guidance: Some(args.flags.style_guidance.unwrap_or(stylemotion_eval::eval::TRANSFER_STYLE_GUIDANCE)),
+            style_guidance: Some(
+                args.flags.style_guidance.unwrap_or(stylemotion_eval::settings::TRANSFER_STYLE_GUIDANCE),
+            ),
             clamp_x0: None,
         },
         overlap: args.overlap.unwrap_or(loaded.config.window / 4),

@@ -6,11 +6,11 @@
 use std::path::{Path, PathBuf};
 
 use burn::prelude::*;
+use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PrepareSettings};
 use stylemotion_generate::{load, Conditions, Denoiser, Loaded};
 use stylemotion_model::{init_params, io, Model, ModelConfig, ModelOutput};
 use stylemotion_motion::synthetic::write_labelled_folder;
-use stylemotion_train::RunInfo;
 
 pub fn floats(t: Tensor<3>) -> Vec<f32> {
     t.into_data().try_to_vec::<f32>().unwrap()

@@ -12,6 +12,7 @@ use std::path::Path;
 
 use super::maps::{guess, MapSource, RigMap};
 use super::roles::{Role, RoleMap};
+use crate::error::MapFileError;
 use crate::skeleton::Skeleton;
 
 /// The role names a map file may use, for error messages.
@@ -20,35 +21,38 @@ fn role_names() -> String {
 }
 
 /// Reads the map file at `path` for `skeleton`.
-pub fn read_map_file(path: &Path, skeleton: &Skeleton) -> Result<RigMap, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse_map(&text, skeleton).map_err(|e| format!("{}: {e}", path.display())).map(|mut m| {
+pub fn read_map_file(path: &Path, skeleton: &Skeleton) -> Result<RigMap, MapFileError> {
+    let in_file = |mut e: MapFileError| {
+        e.path = Some(path.to_path_buf());
+        e
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| in_file(MapFileError::new(None, e.to_string())))?;
+    parse_map(&text, skeleton).map_err(in_file).map(|mut m| {
         m.source = MapSource::File(path.display().to_string());
         m
     })
 }
 
 /// Parses a map file's text; errors name the line.
-pub fn parse_map(text: &str, skeleton: &Skeleton) -> Result<RigMap, String> {
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| match e.span() {
-        Some(span) => format!("line {}: {}", line_of(text, span.start), e.message()),
-        None => e.message().to_string(),
-    })?;
+pub fn parse_map(text: &str, skeleton: &Skeleton) -> Result<RigMap, MapFileError> {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| MapFileError::new(e.span().map(|span| line_of(text, span.start)), e.message()))?;
     // Roles the file does not name are guessed, when the guess works; the file may be all there is.
     let mut map = guess(skeleton).unwrap_or_default();
     let mut named = Vec::new();
     for (key, value) in &table {
         let line = key_line(text, key);
-        let role =
-            Role::parse(key).ok_or_else(|| format!("line {line}: `{key}` is not a role (roles: {})", role_names()))?;
-        let name = value.as_str().ok_or_else(|| format!("line {line}: `{key}` must name a joint in quotes"))?;
+        let at = |message: String| MapFileError::new(Some(line), message);
+        let role = Role::parse(key).ok_or_else(|| at(format!("`{key}` is not a role (roles: {})", role_names())))?;
+        let name = value.as_str().ok_or_else(|| at(format!("`{key}` must name a joint in quotes")))?;
         let joint = skeleton.find(name).ok_or_else(|| {
-            format!("line {line}: the rig has no joint `{name}` (it has {})", skeleton.joint_names().join(", "))
+            at(format!("the rig has no joint `{name}` (it has {})", skeleton.joint_names().join(", ")))
         })?;
         // A joint plays one role: the file's choice replaces a guessed one.
         if let Some(other) = map.role_of(joint).filter(|r| *r != role) {
             if named.contains(&other) {
-                return Err(format!("line {line}: `{name}` already plays {}", other.name()));
+                return Err(at(format!("`{name}` already plays {}", other.name())));
             }
             map.set(other, None);
         }
@@ -60,12 +64,12 @@ pub fn parse_map(text: &str, skeleton: &Skeleton) -> Result<RigMap, String> {
     Ok(RigMap { map, source: MapSource::File(String::new()), from_file: named })
 }
 
-fn check_complete(map: &RoleMap) -> Result<(), String> {
+fn check_complete(map: &RoleMap) -> Result<(), MapFileError> {
     let missing: Vec<String> = map.missing_required().iter().map(|r| r.name()).collect();
     if missing.is_empty() {
         Ok(())
     } else {
-        Err(format!("no joint plays {} (name them in the map file)", missing.join(", ")))
+        Err(MapFileError::new(None, format!("no joint plays {} (name them in the map file)", missing.join(", "))))
     }
 }
 
@@ -112,7 +116,8 @@ mod tests {
         ];
         for (text, expected) in cases {
             let e = parse_map(text, &sk).unwrap_err();
-            assert!(e.starts_with(expected), "{text:?}: {e}");
+            assert!(e.to_string().starts_with(expected), "{text:?}: {e}");
+            assert_eq!(e.line, expected[5..6].parse().ok(), "{text:?}: {e:?}");
         }
     }
 
@@ -123,7 +128,8 @@ mod tests {
         let path = dir.join("rig.toml");
         std::fs::write(&path, "hips = \"Pelvis\"\n").unwrap();
         let e = read_map_file(&path, &cmu_like()).unwrap_err();
-        assert!(e.contains("rig.toml: line 1"), "{e}");
+        assert!(e.to_string().contains("rig.toml: line 1"), "{e}");
+        assert_eq!((e.path.as_deref(), e.line), (Some(path.as_path()), Some(1)));
         std::fs::write(&path, "hips = \"Hips\"\n").unwrap();
         let m = read_map_file(&path, &cmu_like()).unwrap();
         assert!(m.report(&cmu_like()).contains("rig.toml (1 roles named, 20 guessed)"), "{}", m.report(&cmu_like()));

@@ -3,6 +3,7 @@
 //! map (see [`super::map_file`]), and otherwise a guess from the joint names and the hierarchy.
 
 use super::roles::{Role, RoleMap};
+use crate::error::RigError;
 use crate::skeleton::Side::{self, Left, Right};
 use crate::skeleton::Skeleton;
 
@@ -122,7 +123,7 @@ pub struct RigMap {
 
 impl RigMap {
     /// The built-in map when the skeleton is a rig stylemotion knows, else a guess.
-    pub fn find(skeleton: &Skeleton) -> Result<RigMap, String> {
+    pub fn find(skeleton: &Skeleton) -> Result<RigMap, RigError> {
         for rig in KnownRig::ALL {
             if let Some(map) = rig.map(skeleton) {
                 return Ok(RigMap { map, source: MapSource::Known(rig), from_file: Vec::new() });
@@ -168,7 +169,7 @@ impl RigMap {
 /// Guesses the role map of a skeleton from its structure: the pelvis, feet, toes, hands and head
 /// are found by name ([`Skeleton::key_joints`]), the joints between them by the hierarchy, so
 /// that a rig with any naming scheme maps as long as those five are recognisable.
-pub fn guess(skeleton: &Skeleton) -> Result<RoleMap, String> {
+pub fn guess(skeleton: &Skeleton) -> Result<RoleMap, RigError> {
     let keys = skeleton.key_joints()?;
     let mut map = RoleMap::default();
     let hips = keys.pelvis;
@@ -217,14 +218,14 @@ pub fn guess(skeleton: &Skeleton) -> Result<RoleMap, String> {
         map.set(Role::Neck, neck);
     }
     if let Some(role) = map.missing_required().first() {
-        return Err(format!("no joint found for {}", role.name()));
+        return Err(format!("no joint found for {}", role.name()).into());
     }
     Ok(map)
 }
 
 /// The shallowest hand joint below the shoulder [`Skeleton::key_joints`] found (the upper arm's
 /// parent): the hand itself, not a finger.
-fn hand_of(skeleton: &Skeleton, side: Side, shoulder_key: usize) -> Result<usize, String> {
+fn hand_of(skeleton: &Skeleton, side: Side, shoulder_key: usize) -> Result<usize, RigError> {
     skeleton
         .joints
         .iter()
@@ -239,7 +240,7 @@ fn hand_of(skeleton: &Skeleton, side: Side, shoulder_key: usize) -> Result<usize
         })
         .min_by_key(|(i, _)| skeleton.depth(*i))
         .map(|(i, _)| i)
-        .ok_or_else(|| format!("no {side:?} hand joint found"))
+        .ok_or_else(|| format!("no {side:?} hand joint found").into())
 }
 
 /// The joint whose bone ends at `j`: its nearest ancestor that `j` is not stacked on (a zero
@@ -320,6 +321,6 @@ mod tests {
             j.name = j.name.replace("Hand", "Paw");
         }
         let e = RigMap::find(&sk).unwrap_err();
-        assert!(e.contains("hand"), "{e}");
+        assert!(e.message.contains("hand"), "{e}");
     }
 }

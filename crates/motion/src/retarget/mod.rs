@@ -207,10 +207,10 @@ mod tests {
     fn a_rig_that_never_stands_is_refused() {
         let bn = bandai_namco_like();
         let e = Rig::new(&bn, RigMap::find(&bn).unwrap(), None).unwrap_err();
-        assert!(e.contains("standing body"), "{e}");
+        assert!(e.message.contains("standing body"), "{e}");
         let clip = moving(&cmu_like(), 3);
         let r = Retargeter::new(&rig(&cmu_like(), None), &rig(&bn, Some(bandai_namco_like_standing()))).unwrap();
         let e = r.retarget(&clip, Some(&clip)).unwrap_err();
-        assert!(e.contains("base clip"), "{e}");
+        assert!(e.message.contains("base clip"), "{e}");
     }
 }

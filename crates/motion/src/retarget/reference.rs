@@ -10,6 +10,7 @@
 //! stays the one the rig has when it stands, the natural one for the rig's own frames.
 
 use super::roles::{Role, RoleMap};
+use crate::error::RigError;
 use crate::geom::{Mat3, Quat, Vec3};
 use crate::kinematics::forward_frame;
 use crate::skeleton::Side::{Left, Right};
@@ -63,7 +64,7 @@ pub fn stands(skeleton: &Skeleton, map: &RoleMap, pose: &Pose) -> bool {
 }
 
 /// The rig brought to the reference pose from `standing`, a pose in which it stands.
-pub fn reference_pose(skeleton: &Skeleton, map: &RoleMap, standing: &Pose) -> Result<Reference, String> {
+pub fn reference_pose(skeleton: &Skeleton, map: &RoleMap, standing: &Pose) -> Result<Reference, RigError> {
     let (world, pos) = standing.world(skeleton);
     let turn = body_turn(map, &pos)?;
     let mut reference = vec![Quat::IDENTITY; skeleton.len()];
@@ -102,7 +103,7 @@ fn bone_direction(role: Role, joint: usize, map: &RoleMap, pos: &[Vec3]) -> Opti
 
 /// The rotation that turns the whole body to stand up along +Y and face +Z: its up is hips to
 /// head, its left from the right hip and shoulder to the left ones.
-fn body_turn(map: &RoleMap, pos: &[Vec3]) -> Result<Quat, String> {
+fn body_turn(map: &RoleMap, pos: &[Vec3]) -> Result<Quat, RigError> {
     let p = |r: Role| map.get(r).map(|j| pos[j]).ok_or_else(|| format!("no joint plays {}", r.name()));
     let up = (p(Role::Head)? - p(Role::Hips)?).normalized().ok_or("the head is on the hips")?;
     let across =

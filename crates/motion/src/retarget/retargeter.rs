@@ -5,6 +5,7 @@
 use super::maps::RigMap;
 use super::reference::{reference_pose, stands, Pose, Reference};
 use super::roles::Role;
+use crate::error::RigError;
 use crate::geom::{Quat, Vec3};
 use crate::kinematics::world_transforms;
 use crate::motion::Motion;
@@ -24,9 +25,9 @@ pub struct Rig {
 impl Rig {
     /// The rig of `skeleton` with its role map. `frame` is a pose of the rig's own motion, used
     /// when the rest pose is not a standing body (as Bandai-Namco's, whose bones all lie along X).
-    pub fn new(skeleton: &Skeleton, map: RigMap, frame: Option<Pose>) -> Result<Rig, String> {
+    pub fn new(skeleton: &Skeleton, map: RigMap, frame: Option<Pose>) -> Result<Rig, RigError> {
         if let Some(role) = map.map.missing_required().first() {
-            return Err(format!("no joint plays {}", role.name()));
+            return Err(format!("no joint plays {}", role.name()).into());
         }
         let rest = Pose::rest(skeleton);
         let standing = if stands(skeleton, &map.map, &rest) {
@@ -47,7 +48,7 @@ impl Rig {
 
     /// [`Rig::new`] with the map found for the skeleton ([`RigMap::find`]) and the first frame of
     /// `motion` as the fallback standing pose.
-    pub fn of_motion(motion: &Motion) -> Result<Rig, String> {
+    pub fn of_motion(motion: &Motion) -> Result<Rig, RigError> {
         let map = RigMap::find(&motion.skeleton)?;
         Rig::new(&motion.skeleton, map, first_frame(motion))
     }
@@ -77,7 +78,7 @@ pub struct Retargeter {
 }
 
 impl Retargeter {
-    pub fn new(source: &Rig, target: &Rig) -> Result<Retargeter, String> {
+    pub fn new(source: &Rig, target: &Rig) -> Result<Retargeter, RigError> {
         let from_source = (0..target.skeleton.len())
             .map(|j| {
                 let role = target.map.map.role_of(j)?;
@@ -88,7 +89,7 @@ impl Retargeter {
             .collect();
         let (a, b) = (source.reference.leg_length, target.reference.leg_length);
         if !(a > 0.0 && b > 0.0) {
-            return Err("a rig's legs have no length".into());
+            return Err(RigError::new("a rig's legs have no length"));
         }
         Ok(Retargeter { source: source.clone(), target: target.clone(), from_source, scale: b / a })
     }
@@ -102,9 +103,9 @@ impl Retargeter {
     /// on the source take their local rotation and translation from `base` (a clip on the target
     /// rig with as many frames, such as the clip that was retargeted in), else their reference
     /// pose; joints above the target's pelvis hold its standing pose.
-    pub fn retarget(&self, motion: &Motion, base: Option<&Motion>) -> Result<Motion, String> {
+    pub fn retarget(&self, motion: &Motion, base: Option<&Motion>) -> Result<Motion, RigError> {
         if !motion.skeleton.same_topology(&self.source.skeleton) {
-            return Err("the clip is not on the rig it is retargeted from".into());
+            return Err(RigError::new("the clip is not on the rig it is retargeted from"));
         }
         let frames = motion.frames();
         if let Some(b) = base {
@@ -112,7 +113,8 @@ impl Retargeter {
                 return Err(format!(
                     "the base clip has {} frames on its rig, the retargeted clip {frames}",
                     b.frames()
-                ));
+                )
+                .into());
             }
         }
         let (sk, n_src) = (&self.target.skeleton, self.source.skeleton.len());

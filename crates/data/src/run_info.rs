@@ -2,9 +2,9 @@
 //! normalisation statistics, the reference skeleton and the prepare settings. A sampler needs
 //! all of it to turn network outputs back into BVH.
 
+use crate::stats::NormStats;
+use crate::{PrepareSettings, PreparedDataset};
 use serde::{Deserialize, Serialize};
-use stylemotion_data::stats::NormStats;
-use stylemotion_data::{PrepareSettings, PreparedDataset};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {

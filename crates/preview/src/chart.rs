@@ -1,19 +1,21 @@
-//! A small RGB canvas drawn pixel by pixel (lines, rectangles, text in [`crate::font`]) and
-//! encoded as PNG: the loss plot and the evaluation's figures need no plotting library.
+//! A chart: a small RGB image drawn pixel by pixel (lines, rectangles, text in the previews'
+//! bitmap font) and encoded as PNG, so that the loss plot and the evaluation's figures need no
+//! plotting library.
 
-use anyhow::{Context, Result};
+use crate::error::PreviewError;
+use crate::font::{descends, glyph, DESCENT};
 
-use crate::font::{glyph, ADVANCE};
+pub use crate::font::ADVANCE;
 
 pub type Rgb = [u8; 3];
 
-pub struct Canvas {
+pub struct Chart {
     w: usize,
     h: usize,
     pixels: Vec<u8>,
 }
 
-impl Canvas {
+impl Chart {
     /// A white `w × h` image.
     pub fn new(w: usize, h: usize) -> Self {
         Self { w, h, pixels: vec![255; w * h * 3] }
@@ -57,15 +59,16 @@ impl Canvas {
         }
     }
 
-    /// Text with its top-left corner at (x, y), at `scale`.
+    /// Text with its top-left corner at (x, y), at `scale`; `g p q y` hang below the line.
     pub fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
         for (i, ch) in s.chars().enumerate() {
             let ox = x + (i * ADVANCE) as i64 * scale;
+            let oy = y + if descends(ch) { (DESCENT as i64) * scale } else { 0 };
             for (row, bits) in glyph(ch).iter().enumerate() {
                 for col in 0..5 {
                     if bits & (0x10 >> col) != 0 {
                         for d in 0..scale * scale {
-                            self.set(ox + col * scale + d % scale, y + row as i64 * scale + d / scale, c);
+                            self.set(ox + col * scale + d % scale, oy + row as i64 * scale + d / scale, c);
                         }
                     }
                 }
@@ -73,15 +76,15 @@ impl Canvas {
         }
     }
 
-    /// The image as PNG bytes; `what` names it in errors.
-    pub fn png(self, what: &str) -> Result<Vec<u8>> {
+    /// The image as PNG bytes.
+    pub fn png(self) -> Result<Vec<u8>, PreviewError> {
         let mut out = Vec::new();
         let mut enc = png::Encoder::new(&mut out, self.w as u32, self.h as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().with_context(|| format!("encoding {what}"))?;
-        writer.write_image_data(&self.pixels).with_context(|| format!("encoding {what}"))?;
-        writer.finish().with_context(|| format!("encoding {what}"))?;
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(&self.pixels)?;
+        writer.finish()?;
         Ok(out)
     }
 }
