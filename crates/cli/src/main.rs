@@ -1,5 +1,6 @@
 //! The `stylemotion` command line.
 
+mod choices;
 mod commands;
 mod table;
 
@@ -183,10 +184,23 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", explain(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error as the user reads it: the libraries' refusals do not know the command line, so the
+/// flag that changes the outcome is added here.
+fn explain(e: &anyhow::Error) -> String {
+    use stylemotion_train::RunError;
+    let hint = match e.downcast_ref::<RunError>() {
+        Some(RunError::NothingToResume(_)) => "; run without --resume to start a new run there",
+        Some(RunError::AlreadyHoldsRun(_)) => "; pass --resume to continue it or choose another --out",
+        Some(RunError::SeedDiffers { .. }) => " (leave out --seed when resuming)",
+        _ => "",
+    };
+    format!("{e:#}{hint}")
 }
 
 /// `stylemotion labels | head` closes stdout early: end quietly, as Unix tools do, instead of

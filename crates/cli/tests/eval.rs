@@ -202,6 +202,6 @@ fn classifiers_and_eval_end_to_end() {
     let e = failed(&run(&d, &["eval", "--model", &model, "--data", &data, "--classifiers", &cls]));
     assert!(e.contains("classifiers.json is not JSON"), "{e}");
     let e = failed(&eval("e4", &["--sampler", "euler"]));
-    assert!(e.contains("unknown sampler `euler`"), "{e}");
+    assert!(e.contains("invalid value 'euler' for '--sampler <SAMPLER>'") && e.contains("ddpm, ddim"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -59,7 +59,7 @@ fn sample_labels_and_transfer() {
     let input = s("data/clip1.bvh");
     let t = ["transfer", &input, "--model", &model, "--style", "proud", "--sampler", "ddim", "--steps", "5"];
     let e = failed(&run(&d, &[&t[..], &["--strength", "1.5"]].concat()));
-    assert!(e.contains("--strength must be between 0 and 1"), "{e}");
+    assert!(e.contains("'--strength <STRENGTH>'") && e.contains("must be between 0 and 1"), "{e}");
     let done = ok(&run(&d, &[&t[..], &["--strength", "0.4", "--out", &s("t"), "--no-preview"]].concat()));
     assert!(done.contains("root path distance to the input"), "{done}");
     assert!(d.join("t/clip1_to_proud.bvh").exists());

@@ -66,6 +66,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_losses() {
     assert_eq!(a, b);
 
     let o = train(&d, "split", &["--baseline", "gan"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown baseline `gan`"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("invalid value 'gan' for '--baseline <BASELINE>'") && e.contains("ddpm, findlay"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -231,7 +231,7 @@ pub fn evaluate(
         log(&format!("scoring the labels all three share; left out: {}", shared.left_out().join(", ")));
     }
     if settings.n < 2 || settings.repeats == 0 {
-        bail!("--n must be at least 2 and --repeats at least 1");
+        bail!("an evaluation needs at least 2 samples per repeat and at least 1 repeat");
     }
     let clock = Instant::now();
     let label_of = |w: Window| {

@@ -42,7 +42,7 @@ pub fn style_weights(styles: &[String], spec: &str) -> Result<Vec<f32>> {
     }
     let sum: f64 = w.iter().sum();
     if sum <= 0.0 {
-        bail!("style `{spec}` has no positive weight (give e.g. `--style old` or `--style angry=0.5,old=0.5`)");
+        bail!("style `{spec}` has no positive weight (give a style such as `old`, or a blend such as `angry=0.5,old=0.5`)");
     }
     Ok(w.iter().map(|v| (v / sum) as f32).collect())
 }

@@ -29,7 +29,10 @@ pub fn model_path(run: &Path) -> Result<PathBuf> {
     if run.is_dir() {
         let p = RunPaths::new(run).model;
         if !p.exists() {
-            bail!("{} has no model.smm; train first (`stylemotion train --out {}`)", run.display(), run.display());
+            bail!(
+                "{} has no model.smm (a run folder holds one once its training has written a checkpoint)",
+                run.display()
+            );
         }
         return Ok(p);
     }

@@ -4,7 +4,6 @@
 //! Every step runs the whole batch at once; the guided and unguided predictions share one forward
 //! pass of twice the batch. Noise comes from [`Noise`], so a seed fixes the result.
 
-use anyhow::{bail, Result};
 use burn::prelude::*;
 use stylemotion_model::{Diffusion, ModelOutput};
 
@@ -21,24 +20,6 @@ pub enum Method {
 }
 
 impl Method {
-    /// `ddpm` or `ddim`, with `steps` for DDIM (default 50).
-    pub fn parse(name: &str, steps: Option<usize>) -> Result<Self> {
-        match name {
-            "ddpm" => match steps {
-                None => Ok(Method::Ddpm),
-                Some(_) => bail!("--steps applies to ddim only; ddpm always takes one step per timestep"),
-            },
-            "ddim" => {
-                let steps = steps.unwrap_or(50);
-                if steps == 0 {
-                    bail!("--steps must be at least 1");
-                }
-                Ok(Method::Ddim { steps })
-            }
-            other => bail!("unknown sampler `{other}` (known: ddpm, ddim)"),
-        }
-    }
-
     /// The timesteps visited, from `start` (inclusive) down to 0.
     pub fn timesteps(&self, start: usize) -> Vec<usize> {
         match *self {

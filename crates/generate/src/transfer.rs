@@ -25,16 +25,6 @@ pub enum TransferMethod {
     Inversion,
 }
 
-impl TransferMethod {
-    pub fn parse(name: &str) -> Result<Self> {
-        match name {
-            "sdedit" => Ok(Self::Sdedit),
-            "inversion" => Ok(Self::Inversion),
-            other => bail!("unknown transfer method `{other}` (known: sdedit, inversion)"),
-        }
-    }
-}
-
 /// Where a restyled clip's root goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RootPath {
@@ -49,16 +39,6 @@ pub enum RootPath {
 }
 
 impl RootPath {
-    /// From the `--free-root` and `--retime-root` flags, which exclude each other.
-    pub fn from_flags(free: bool, retime: bool) -> Result<Self> {
-        match (free, retime) {
-            (true, true) => bail!("--free-root and --retime-root exclude each other"),
-            (true, false) => Ok(Self::Free),
-            (false, true) => Ok(Self::Retimed),
-            (false, false) => Ok(Self::Kept),
-        }
-    }
-
     pub fn name(self) -> &'static str {
         match self {
             Self::Kept => "kept",
@@ -93,7 +73,7 @@ pub struct TransferRequest {
 /// The number of noising steps for `strength`, refusing values outside [0, 1].
 pub fn noising_steps(strength: f64, steps: usize) -> Result<usize> {
     if !(0.0..=1.0).contains(&strength) {
-        bail!("--strength must be between 0 and 1 (got {strength})");
+        bail!("the strength must be between 0 and 1 (got {strength})");
     }
     Ok((strength * steps as f64).round() as usize)
 }

@@ -27,7 +27,7 @@ impl Plan {
     /// end at the clip's end (so it overlaps more). A clip shorter than a window is one window, cut.
     pub fn new(frames: usize, window: usize, overlap: usize) -> Result<Self> {
         if frames == 0 {
-            bail!("--frames must be at least 1");
+            bail!("a clip needs at least 1 frame");
         }
         if overlap >= window {
             bail!("the overlap ({overlap} frames) must be shorter than the model's window ({window} frames)");

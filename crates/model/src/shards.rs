@@ -60,12 +60,7 @@ impl Trainer {
     /// gradients; then D's Adam step on their sum; then on each shard's thread again its share
     /// of the generator's terms (L_adv scored by the updated D) and their backward pass; the
     /// summed gradients applied once, then the EMA.
-    pub(crate) fn sharded_step(
-        &mut self,
-        batch: &Batch,
-        content: &[usize],
-        style: &[usize],
-    ) -> StepLosses {
+    pub(crate) fn sharded_step(&mut self, batch: &Batch, content: &[usize], style: &[usize]) -> StepLosses {
         let ranges = shard_ranges(batch.content.len(), self.shards);
         struct Shard {
             batch: Batch,

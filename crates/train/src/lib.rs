@@ -15,6 +15,7 @@ pub mod atomic;
 pub mod body;
 pub mod checkpoint;
 pub mod draws;
+pub mod error;
 pub mod metrics;
 pub mod options;
 pub mod plot;
@@ -23,5 +24,6 @@ pub mod run;
 pub mod setup;
 pub mod warm_start;
 
+pub use error::RunError;
 pub use options::{Ablation, TrainOptions};
 pub use run::{train, Summary};

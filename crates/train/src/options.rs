@@ -1,12 +1,11 @@
-//! What a training run is asked to do: the command line's flags, as plain data.
+//! What a training run is asked to do, as plain data (the command line fills it from its flags).
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
 use stylemotion_data::PrepareSettings;
 use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
 
-/// A loss term (or group) that `--ablate` switches off (paper Table 3).
+/// A loss term (or group) that a run switches off (paper Table 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ablation {
     Foot,
@@ -15,49 +14,6 @@ pub enum Ablation {
     Disc,
     /// The geometric terms through forward kinematics (not a term of the paper).
     Geometric,
-}
-
-impl Ablation {
-    /// Parses a comma-separated list such as `foot,disc`.
-    pub fn parse_list(text: &str) -> Result<Vec<Ablation>> {
-        text.split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .map(|s| match s {
-                "foot" => Ok(Ablation::Foot),
-                "root" => Ok(Ablation::Root),
-                "physical" => Ok(Ablation::Physical),
-                "disc" => Ok(Ablation::Disc),
-                "geometric" => Ok(Ablation::Geometric),
-                other => bail!("unknown ablation `{other}` (expected foot, root, physical, disc or geometric)"),
-            })
-            .collect()
-    }
-}
-
-/// Parses `--physical-form`: `literal` (the paper's eqs. 9–10 as written) or `matched`.
-pub fn parse_physical_form(text: &str) -> Result<PhysicalForm> {
-    match text.trim() {
-        "literal" => Ok(PhysicalForm::Literal),
-        "matched" => Ok(PhysicalForm::Matched),
-        other => bail!("unknown physical-loss form `{other}` (expected literal or matched)"),
-    }
-}
-
-/// Parses a closed choice by its config name (`x0`, `cosine`, `min-snr`, …), listing the names
-/// in the error.
-pub fn parse_choice<T: serde::de::DeserializeOwned>(what: &str, text: &str, names: &[&str]) -> Result<T> {
-    serde_json::from_value(serde_json::Value::String(text.to_string()))
-        .map_err(|_| anyhow::anyhow!("unknown {what} `{text}` (expected {})", names.join(", ")))
-}
-
-/// Parses `--baseline`: `ddpm` or `findlay` (paper Table 2).
-pub fn parse_baseline(text: &str) -> Result<Variant> {
-    match text {
-        "ddpm" => Ok(Variant::Ddpm),
-        "findlay" => Ok(Variant::Findlay),
-        other => bail!("unknown baseline `{other}` (expected ddpm or findlay)"),
-    }
 }
 
 /// Every setting of `stylemotion train`. The `Option` fields shape the model config; on
@@ -125,28 +81,5 @@ impl TrainOptions {
             || self.schedule.is_some()
             || self.denoise_weighting.is_some()
             || self.batch.is_some()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_ablations_and_baselines_with_clear_errors() {
-        assert_eq!(Ablation::parse_list("foot, disc").unwrap(), vec![Ablation::Foot, Ablation::Disc]);
-        assert!(Ablation::parse_list("").unwrap().is_empty());
-        let e = Ablation::parse_list("foot,feet").unwrap_err().to_string();
-        assert!(e.contains("`feet`") && e.contains("physical"), "{e}");
-        assert_eq!(parse_baseline("findlay").unwrap(), Variant::Findlay);
-        assert_eq!(parse_physical_form("matched").unwrap(), PhysicalForm::Matched);
-        assert!(parse_physical_form("both").unwrap_err().to_string().contains("literal or matched"));
-        assert!(parse_baseline("gan").unwrap_err().to_string().contains("ddpm or findlay"));
-        let v: PredictionTarget = parse_choice("prediction target", "v", &["eps", "x0", "v"]).unwrap();
-        assert_eq!(v, PredictionTarget::V);
-        let w: DenoiseWeighting = parse_choice("weighting", "min-snr", &["uniform"]).unwrap();
-        assert_eq!(w, DenoiseWeighting::MinSnr);
-        let e = parse_choice::<BetaSchedule>("schedule", "sigmoid", &["linear", "cosine"]).unwrap_err();
-        assert_eq!(e.to_string(), "unknown schedule `sigmoid` (expected linear, cosine)");
     }
 }

@@ -15,6 +15,7 @@ use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
 use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
+use crate::error::RunError;
 use crate::metrics::{terms, Log, Record};
 use crate::options::TrainOptions;
 use crate::plot::plot_losses;
@@ -37,7 +38,7 @@ pub struct Summary {
 /// Trains as `opts` says and returns what happened; every failure is an error naming its cause.
 pub fn train(opts: &TrainOptions) -> Result<Summary> {
     if opts.checkpoint_every == 0 {
-        bail!("--checkpoint-every must be at least 1");
+        return Err(RunError::NoCheckpointInterval.into());
     }
     let paths = RunPaths::new(&opts.out);
     std::fs::create_dir_all(&paths.dir).with_context(|| format!("creating the run folder {}", paths.dir.display()))?;
@@ -50,7 +51,7 @@ pub fn train(opts: &TrainOptions) -> Result<Summary> {
     let started_at = trainer.steps;
     let mut summary = Summary { started_at, finished_at: started_at, first: None, last: None, seconds: 0.0 };
     if started_at >= opts.steps {
-        eprintln!("{}: already at step {started_at} (--steps {}); nothing to do", paths.dir.display(), opts.steps);
+        eprintln!("{}: already at step {started_at} of {}; nothing to do", paths.dir.display(), opts.steps);
         return Ok(summary);
     }
 
@@ -96,7 +97,7 @@ fn start(
     let dir = paths.dir.display();
     if !paths.checkpoint.exists() {
         if opts.resume {
-            bail!("{dir} has no checkpoint to resume from; run without --resume to start a new run there");
+            return Err(RunError::NothingToResume(paths.dir.clone()).into());
         }
         let seed = opts.seed.unwrap_or(0);
         let mut trainer = Trainer::new(&build_config(opts, ds)?, device, seed);
@@ -109,7 +110,7 @@ fn start(
                 ("styles of the file this run lacks, dropped", &carry.dropped_styles),
             ] {
                 if !labels.is_empty() {
-                    eprintln!("--init-from {}: {what}: {}", from.display(), labels.join(", "));
+                    eprintln!("warm start from {}: {what}: {}", from.display(), labels.join(", "));
                 }
             }
         }
@@ -117,7 +118,7 @@ fn start(
         return Ok((trainer, seed));
     }
     if !opts.resume {
-        bail!("{dir} already holds a run (checkpoint.smck); pass --resume to continue it or choose another --out");
+        return Err(RunError::AlreadyHoldsRun(paths.dir.clone()).into());
     }
     let ckpt = checkpoint::read(&paths.checkpoint)?;
     let h = &ckpt.header;
@@ -126,7 +127,7 @@ fn start(
         bail!("the dataset differs from the one {dir} was trained on:\n  {}", changed.join("\n  "));
     }
     if let Some(seed) = opts.seed.filter(|&s| s != h.seed) {
-        bail!("{dir} was started with --seed {}, not {seed}; resuming keeps the run's seed", h.seed);
+        return Err(RunError::SeedDiffers { dir: paths.dir.clone(), run: h.seed, asked: seed }.into());
     }
     let expected = if opts.shapes_config() { build_config(opts, ds)? } else { h.config.clone() };
     check_fits(&expected, ds)?;

@@ -5,13 +5,14 @@ use anyhow::{bail, Context, Result};
 use stylemotion_data::PreparedDataset;
 use stylemotion_model::ModelConfig;
 
+use crate::error::RunError;
 use crate::options::{Ablation, TrainOptions};
 
 /// Builds the config the options ask for on dataset `ds`.
 pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelConfig> {
     let (n_rot, n_contents, n_styles) = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
     let mut config = match (&opts.config_file, &opts.preset) {
-        (Some(_), Some(_)) => bail!("give either --config or --preset, not both"),
+        (Some(_), Some(_)) => return Err(RunError::ConfigAndPreset.into()),
         (Some(path), None) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
             let c = ModelConfig::from_toml(&text).with_context(|| format!("config {}", path.display()))?;
@@ -60,7 +61,7 @@ pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelCo
     }
     if let Some(b) = opts.batch {
         if b == 0 {
-            bail!("--batch must be at least 1");
+            return Err(RunError::EmptyBatch.into());
         }
         config.train.batch_size = b;
     }

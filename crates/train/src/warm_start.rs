@@ -28,11 +28,11 @@ pub struct LabelCarry {
 /// averaged weights are loaded), with its label rows matched by name to `info`'s vocabulary;
 /// refuses a file whose network differs otherwise from `trainer.config`'s.
 pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &Device) -> Result<LabelCarry> {
-    let header = io::read_header(path).with_context(|| format!("--init-from {}", path.display()))?;
+    let header = io::read_header(path).with_context(|| format!("warm start from {}", path.display()))?;
     let differences = network_differences(&trainer.config, &header.config);
     if !differences.is_empty() {
         bail!(
-            "--init-from {}: its network differs from this run's (this run != file):\n  {}",
+            "warm start from {}: its network differs from this run's (this run != file):\n  {}",
             path.display(),
             differences.join("\n  ")
         );
@@ -43,8 +43,8 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
         .cloned()
         .map(serde_json::from_value)
         .transpose()
-        .with_context(|| format!("--init-from {}: bad `info` in the header", path.display()))?
-        .with_context(|| format!("--init-from {}: the file has no label vocabulary", path.display()))?;
+        .with_context(|| format!("warm start from {}: bad `info` in the header", path.display()))?
+        .with_context(|| format!("warm start from {}: the file has no label vocabulary", path.display()))?;
     let (model, _) =
         io::load_model(path, &header.kind, device).with_context(|| format!("loading {}", path.display()))?;
     let (content_rows, new_contents, dropped_contents) = carry(&info.contents, &theirs.contents);

@@ -8,7 +8,7 @@ use burn::prelude::*;
 use common::{dataset, losses, options, temp_dir};
 use stylemotion_model::RunPaths;
 use stylemotion_model::{io, ModelConfig};
-use stylemotion_train::{checkpoint, train};
+use stylemotion_train::{checkpoint, train, RunError};
 
 /// Every float parameter of a model file, in module order.
 fn weights(path: &std::path::Path) -> Vec<Vec<f32>> {
@@ -104,8 +104,9 @@ fn mismatched_resumes_are_refused_with_the_reason() {
     dataset(&root);
     train(&options(&root, "run", 2, 2)).unwrap();
 
-    let e = format!("{:#}", train(&options(&root, "run", 4, 2)).unwrap_err());
-    assert!(e.contains("already holds a run") && e.contains("--resume"), "{e}");
+    let e = train(&options(&root, "run", 4, 2)).unwrap_err();
+    assert!(matches!(e.downcast_ref(), Some(RunError::AlreadyHoldsRun(dir)) if *dir == root.join("run")), "{e:#}");
+    assert!(!format!("{e:#}").contains("--"), "library errors do not name flags: {e:#}");
 
     let mut other = options(&root, "run", 4, 2).with_resume();
     other.batch = Some(2);
@@ -114,8 +115,9 @@ fn mismatched_resumes_are_refused_with_the_reason() {
 
     let mut other = options(&root, "run", 4, 2).with_resume();
     other.seed = Some(12);
-    let e = format!("{:#}", train(&other).unwrap_err());
-    assert!(e.contains("--seed 11, not 12"), "{e}");
+    let e = train(&other).unwrap_err();
+    assert!(matches!(e.downcast_ref(), Some(RunError::SeedDiffers { run: 11, asked: 12, .. })), "{e:#}");
+    assert!(format!("{e:#}").contains("seed 11, not 12"), "{e:#}");
 
     let e = format!("{:#}", train(&options(&root, "fresh", 4, 2).with_resume()).unwrap_err());
     assert!(e.contains("no checkpoint to resume"), "{e}");

@@ -10,6 +10,7 @@ use clap::{Args, Subcommand};
 use stylemotion_generate::{denoise, Conditions, Method, Noise, Settings};
 use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
 
+use crate::choices::{Device as DeviceChoice, Preset, Sampler};
 use crate::commands::bench::BenchCommand;
 use crate::table::Table;
 
@@ -24,20 +25,23 @@ pub enum BenchVerbs {
 
 #[derive(Args)]
 pub struct SampleBench {
-    /// Model preset (tiny, cpu, paper), with Bandai-Namco's sizes.
-    #[arg(long, default_value = "cpu")]
-    preset: String,
+    /// Model preset, with Bandai-Namco's sizes.
+    #[arg(long, value_enum, default_value_t = Preset::Cpu)]
+    preset: Preset,
     /// Batch sizes, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,64")]
     batches: Vec<usize>,
-    /// Samplers, comma-separated: ddpm (1000 steps) or ddimK.
-    #[arg(long, value_delimiter = ',', default_value = "ddpm,ddim50,ddim20,ddim10")]
-    samplers: Vec<String>,
+    /// Samplers, comma-separated: ddpm (1000 steps), ddim (at each of --steps).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ddpm,ddim")]
+    sampler: Vec<Sampler>,
+    /// DDIM step counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "50,20,10", value_parser = crate::choices::at_least_one)]
+    steps: Vec<usize>,
     /// Classifier-free guidance scale (anything but 1 doubles the batch of every forward).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[arg(long, value_enum, default_value_t = DeviceChoice::Flex)]
+    device: DeviceChoice,
 }
 
 pub fn run(verbs: BenchVerbs) -> Result<()> {
@@ -47,24 +51,25 @@ pub fn run(verbs: BenchVerbs) -> Result<()> {
     }
 }
 
-fn parse(name: &str) -> Result<Method> {
-    match name.strip_prefix("ddim") {
-        _ if name == "ddpm" => Ok(Method::Ddpm),
-        Some(k) => match k.parse::<usize>() {
-            Ok(k) if k > 0 => Ok(Method::Ddim { steps: k }),
-            _ => bail!("sampler `{name}`: expected ddimK with K ≥ 1, e.g. ddim50"),
-        },
-        None => bail!("unknown sampler `{name}` (expected ddpm or ddimK)"),
+/// The methods to time: DDPM once, DDIM at each step count.
+fn methods(args: &SampleBench) -> Vec<Method> {
+    let mut out = Vec::new();
+    for s in &args.sampler {
+        match s {
+            Sampler::Ddpm => out.push(Method::Ddpm),
+            Sampler::Ddim => out.extend(args.steps.iter().map(|&steps| Method::Ddim { steps })),
+        }
     }
+    out
 }
 
 fn sample(args: &SampleBench) -> Result<()> {
-    let methods = args.samplers.iter().map(|s| parse(s)).collect::<Result<Vec<_>>>()?;
+    let methods = methods(args);
     if args.batches.contains(&0) {
         bail!("batch sizes must be at least 1");
     }
-    let device = backend::device(&args.device)?;
-    let config = ModelConfig::preset(&args.preset, 126, 18, 19)?;
+    let device = backend::device(args.device.name())?;
+    let config = ModelConfig::preset(args.preset.name(), 126, 18, 19)?;
     device.seed(0);
     let model = Model::new(&config, &device);
     init_params(&model);
@@ -72,7 +77,9 @@ fn sample(args: &SampleBench) -> Result<()> {
     let (c, t) = (config.diffused_channels(), config.window);
     println!(
         "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
-        args.preset, args.guidance, args.device
+        args.preset.name(),
+        args.guidance,
+        args.device.name()
     );
     let mut table = Table::new(["sampler", "batch", "forwards", "total s", "ms per clip"]);
     for &b in &args.batches {

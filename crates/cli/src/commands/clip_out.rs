@@ -18,11 +18,11 @@ use stylemotion_preview::{write_pair_preview, write_preview, Scene};
 pub struct ClipFlags {
     /// Classifier-free guidance scale; 1 is the plain conditional model. With --style-guidance,
     /// the weight of the content term (content against nothing).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::choices::finite)]
     pub guidance: f32,
     /// Separated guidance: the style term's own weight (style against the content alone;
     /// docs/sampling.md). Default: plain guidance for `sample`, 2 for `transfer`.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::choices::finite)]
     pub style_guidance: Option<f32>,
     /// Seed of the sampler's noise: the same seed gives byte-identical files.
     #[arg(long, default_value_t = 0)]
@@ -34,21 +34,8 @@ pub struct ClipFlags {
     #[arg(long)]
     pub no_preview: bool,
     /// Backend: flex (CPU), or wgpu / cuda when built with them.
-    #[arg(long, default_value = "flex")]
-    pub device: String,
-}
-
-impl ClipFlags {
-    /// Refuses guidance weights that are not finite numbers.
-    pub fn check(&self) -> Result<()> {
-        if !self.guidance.is_finite() {
-            anyhow::bail!("--guidance must be a finite number");
-        }
-        if self.style_guidance.is_some_and(|w| !w.is_finite()) {
-            anyhow::bail!("--style-guidance must be a finite number");
-        }
-        Ok(())
-    }
+    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
+    pub device: crate::choices::Device,
 }
 
 /// How the guidance of `settings` is described in printouts.
@@ -59,11 +46,9 @@ pub fn describe_guidance(settings: &stylemotion_generate::Settings) -> String {
     }
 }
 
-/// DDIM steps when `--steps` is not given to `sample` or `transfer` (`None` for ddpm, which takes
-/// every step): 20, chosen by the sampler table of docs/sampling.md.
-pub fn default_ddim_steps(sampler: &str) -> Option<usize> {
-    (sampler == "ddim").then_some(20)
-}
+/// DDIM steps when `--steps` is not given to `sample` or `transfer`: 20, chosen by the sampler
+/// table of docs/sampling.md.
+pub const DEFAULT_DDIM_STEPS: usize = 20;
 
 /// Foot-skating ratio of `motion` on the model's skeleton, with the training thresholds, on the
 /// floor levels of `reference` (the clip before post-processing), so that before and after are

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
-use stylemotion_generate::{Method, RootPath, Settings, TransferMethod};
+use stylemotion_generate::{Settings, TransferMethod};
 
 use crate::commands::model_source::{load_classifiers, load_model};
 use stylemotion_model::backend;
@@ -30,22 +30,18 @@ pub struct EvalArgs {
     #[arg(long)]
     rotations_classifiers: Option<PathBuf>,
     /// Generated (and real) samples per repeat.
-    #[arg(short = 'n', long, default_value_t = EvalSettings::default().n)]
+    #[arg(short = 'n', long, default_value_t = EvalSettings::default().n, value_parser = at_least_two)]
     n: usize,
     /// Repeats with different seeds; figures are mean ± 1.96·σ/√R.
-    #[arg(long, default_value_t = EvalSettings::default().repeats)]
+    #[arg(long, default_value_t = EvalSettings::default().repeats, value_parser = crate::choices::at_least_one)]
     repeats: usize,
-    /// ddim or ddpm (1000 ancestral steps).
-    #[arg(long, default_value = "ddim")]
-    sampler: String,
-    /// DDIM steps (default 50).
-    #[arg(long)]
-    steps: Option<usize>,
+    #[command(flatten)]
+    sampler: crate::choices::SamplerArgs,
     /// Classifier-free guidance (with --style-guidance: the content term's weight).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::choices::finite)]
     guidance: f32,
     /// Separated guidance's style weight for generation (style against the content alone).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::choices::finite)]
     style_guidance: Option<f32>,
     /// Separated guidance's style weight for the style transfer (default: transfer's, 2; `none`
     /// for the sampler's own guidance).
@@ -57,7 +53,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = EvalSettings::default().transfer_pairs)]
     transfer: usize,
     /// SDEdit strength of the style transfer (for inversion: how far it inverts).
-    #[arg(long, default_value_t = EvalSettings::default().strength)]
+    #[arg(long, default_value_t = EvalSettings::default().strength, value_parser = crate::choices::unit_interval)]
     strength: f64,
     /// Weight of the guidance that generates the restyled rotations for the kept root path.
     #[arg(long, default_value_t = 0.0)]
@@ -66,15 +62,15 @@ pub struct EvalArgs {
     #[arg(long)]
     retime_root: bool,
     /// Let the restyled clips keep the model's own root (speed and path) instead of the input's.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "retime_root")]
     free_root: bool,
     /// Transfer targets need this many training clips of the input's content in that style (0:
     /// any other style, the protocol before this rule).
     #[arg(long, default_value_t = EvalSettings::default().min_target_clips)]
     min_target_clips: usize,
     /// Style-transfer method: sdedit, or inversion (DDIB, under each input's own labels).
-    #[arg(long, default_value = "sdedit")]
-    transfer_method: String,
+    #[arg(long, value_enum, default_value_t = crate::choices::Transfer::Sdedit)]
+    transfer_method: crate::choices::Transfer,
     /// What the style transfer is conditioned on for content: `input` (each input's own label,
     /// as `transfer` does by default) or `none`.
     #[arg(long, default_value = "input")]
@@ -85,19 +81,22 @@ pub struct EvalArgs {
     /// Folder for prepared-dataset caches (default: $STYLEMOTION_CACHE or ~/.cache/stylemotion).
     #[arg(long)]
     cache: Option<PathBuf>,
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
+    device: crate::choices::Device,
+}
+
+/// `-n`: FID and diversity need two samples.
+fn at_least_two(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n < 2 => Err("must be at least 2".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
-    if !args.guidance.is_finite() {
-        anyhow::bail!("--guidance must be a finite number");
-    }
-    if !(0.0..=1.0).contains(&args.strength) {
-        anyhow::bail!("--strength must be between 0 and 1 (got {})", args.strength);
-    }
-    let method = Method::parse(&args.sampler, args.steps)?;
-    let device = backend::device(&args.device)?;
+    let method = args.sampler.method(50)?;
+    let device = backend::device(args.device.name())?;
     let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
@@ -109,7 +108,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             n: args.n,
             repeats: args.repeats,
             sampler: Settings { method, guidance: args.guidance, style_guidance: args.style_guidance, clamp_x0: None },
-            transfer_method: TransferMethod::parse(&args.transfer_method)?,
+            transfer_method: TransferMethod::from(args.transfer_method),
             seed: args.seed,
             transfer_pairs: args.transfer,
             strength: args.strength,
@@ -118,7 +117,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "none" => false,
                 other => anyhow::bail!("--transfer-content: unknown `{other}` (known: input, none)"),
             },
-            root: RootPath::from_flags(args.free_root, args.retime_root)?,
+            root: crate::choices::root_path(args.free_root, args.retime_root),
             path_guidance: args.path_guidance,
             min_target_clips: args.min_target_clips,
             transfer_style_guidance: match args.transfer_style_guidance.as_str() {

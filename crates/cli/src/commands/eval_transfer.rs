@@ -9,7 +9,7 @@ use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::transfer_curve::transfer_curve;
 use stylemotion_eval::transfer_set::TransferSettings;
-use stylemotion_generate::{Method, RootPath, Settings, TransferMethod};
+use stylemotion_generate::{Method, Settings, TransferMethod};
 use stylemotion_model::backend;
 
 use crate::commands::model_source::{load_classifiers, load_model};
@@ -26,8 +26,8 @@ pub struct EvalTransferArgs {
     #[arg(long)]
     classifiers: Option<PathBuf>,
     /// Methods, comma-separated: sdedit, inversion.
-    #[arg(long, default_value = "sdedit,inversion")]
-    methods: String,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "sdedit,inversion")]
+    methods: Vec<crate::choices::Transfer>,
     /// Strengths, comma-separated, each in 0..1.
     #[arg(long, default_value = "0.3,0.5,0.8")]
     strengths: String,
@@ -41,7 +41,7 @@ pub struct EvalTransferArgs {
     #[arg(long, default_value = "none,input")]
     content: String,
     /// Let the model choose the root (speed and path) instead of keeping the input's.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "retime_root")]
     free_root: bool,
     /// Walk the input's route at the restyled clip's own pace.
     #[arg(long)]
@@ -53,7 +53,7 @@ pub struct EvalTransferArgs {
     #[arg(long, default_value_t = 100)]
     pairs: usize,
     /// DDIM steps.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = crate::choices::at_least_one)]
     steps: usize,
     /// Training clips a target needs of the input's content.
     #[arg(long, default_value_t = 3)]
@@ -65,8 +65,8 @@ pub struct EvalTransferArgs {
     out: PathBuf,
     #[arg(long)]
     cache: Option<PathBuf>,
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
+    device: crate::choices::Device,
 }
 
 fn list<T>(flag: &str, text: &str, parse: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
@@ -82,7 +82,10 @@ fn number<T: std::str::FromStr>(flag: &'static str) -> impl Fn(&str) -> Result<T
 }
 
 pub fn run(args: &EvalTransferArgs) -> Result<()> {
-    let methods = list("methods", &args.methods, TransferMethod::parse)?;
+    let methods: Vec<TransferMethod> = args.methods.iter().map(|&m| m.into()).collect();
+    if methods.is_empty() {
+        bail!("--methods needs at least one value");
+    }
     let strengths = list("strengths", &args.strengths, number::<f64>("strengths"))?;
     if let Some(s) = strengths.iter().find(|s| !(0.0..=1.0).contains(*s)) {
         bail!("--strengths must be between 0 and 1 (got {s})");
@@ -104,8 +107,8 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
     if path_weights.iter().any(|w| !w.is_finite() || *w < 0.0) {
         bail!("--path-guidance weights must be finite and not negative");
     }
-    let root = RootPath::from_flags(args.free_root, args.retime_root)?;
-    let method = Method::parse("ddim", Some(args.steps))?;
+    let root = crate::choices::root_path(args.free_root, args.retime_root);
+    let method = Method::Ddim { steps: args.steps };
     let mut grid = Vec::new();
     for &m in &methods {
         for &content_known in &contents {
@@ -129,7 +132,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
             }
         }
     }
-    let device = backend::device(&args.device)?;
+    let device = backend::device(args.device.name())?;
     let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let cache = args.cache.clone().unwrap_or_else(default_cache_dir);

@@ -7,11 +7,11 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{sample, Method, Request, Settings, UserRig};
+use stylemotion_generate::{sample, Request, Settings, UserRig};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
-use crate::commands::clip_out::{file_safe, write_clip, ClipFlags};
+use crate::commands::clip_out::{file_safe, write_clip, ClipFlags, DEFAULT_DDIM_STEPS};
 use crate::commands::model_source::load_model;
 
 #[derive(Args)]
@@ -26,21 +26,17 @@ pub struct SampleArgs {
     #[arg(long)]
     style: String,
     /// Number of samples (one batch).
-    #[arg(short = 'n', long, default_value_t = 1)]
+    #[arg(short = 'n', long, default_value_t = 1, value_parser = crate::choices::at_least_one)]
     n: usize,
     /// Frames per clip (default: three of the model's windows, 96 frames = 3.2 s for the built-in
     /// model); clips longer than a window are stitched from inpainted windows.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::choices::at_least_one)]
     frames: Option<usize>,
     /// Frames each later window inpaints from the previous one (default: a quarter window).
     #[arg(long)]
     overlap: Option<usize>,
-    /// ddpm (1000 ancestral steps, paper eq. 3) or ddim.
-    #[arg(long, default_value = "ddim")]
-    sampler: String,
-    /// DDIM steps (default 20: within noise of 1000 DDPM steps for the x0 model, docs/sampling.md).
-    #[arg(long)]
-    steps: Option<usize>,
+    #[command(flatten)]
+    sampler: crate::choices::SamplerArgs,
     /// Write the clips on this BVH file's rig (its skeleton, channels and joint names; the CMU
     /// skeleton, Mixamo, a rig whose joint names say what they are) instead of the model's.
     #[arg(long)]
@@ -60,13 +56,8 @@ pub struct SampleArgs {
 const DEFAULT_WINDOWS: usize = 3;
 
 pub fn run(args: &SampleArgs) -> Result<()> {
-    if args.n == 0 {
-        anyhow::bail!("-n must be at least 1");
-    }
-    args.flags.check()?;
-    let method =
-        Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
-    let device = backend::device(&args.flags.device)?;
+    let method = args.sampler.method(DEFAULT_DDIM_STEPS)?;
+    let device = backend::device(args.flags.device.name())?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let content = content_index(&loaded.info.contents, &args.content)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;

@@ -3,11 +3,11 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
+use crate::choices::{Ablate, Baseline, Device, Physical, Prediction, Preset, Schedule, Weighting};
 use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
 use stylemotion_model::RunPaths;
-use stylemotion_train::options::{parse_baseline, parse_choice, parse_physical_form};
 use stylemotion_train::{train, Ablation, TrainOptions};
 
 #[derive(Args)]
@@ -15,11 +15,11 @@ pub struct TrainArgs {
     /// The dataset folder (Bandai-Namco, Xia, or BVH files with a labels.csv).
     #[arg(long)]
     data: PathBuf,
-    /// Model preset: tiny, cpu or paper (default cpu).
-    #[arg(long)]
-    preset: Option<String>,
+    /// Model preset (default cpu).
+    #[arg(long, value_enum)]
+    preset: Option<Preset>,
     /// A TOML model config (as written to a run's config.toml) instead of a preset.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "preset")]
     config: Option<PathBuf>,
     /// Total training steps (a resumed run continues up to this).
     #[arg(long, default_value_t = 10_000)]
@@ -33,36 +33,36 @@ pub struct TrainArgs {
     /// Seed of the init, the batches, t, the noise and the condition dropout (default 0).
     #[arg(long)]
     seed: Option<u64>,
-    /// Loss terms to switch off, comma-separated: foot, root, physical, disc, geometric.
-    #[arg(long)]
-    ablate: Option<String>,
-    /// Train a baseline of paper Table 2 instead: ddpm or findlay.
-    #[arg(long)]
-    baseline: Option<String>,
+    /// Loss terms to switch off, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    ablate: Vec<Ablate>,
+    /// Train a baseline of paper Table 2 instead.
+    #[arg(long, value_enum)]
+    baseline: Option<Baseline>,
     /// Form of the velocity and acceleration losses: literal (the paper's eqs. 9–10) or matched
     /// (x̂0's differences against x0's). Default: the config's (the presets': matched).
-    #[arg(long)]
-    physical_form: Option<String>,
+    #[arg(long, value_enum)]
+    physical_form: Option<Physical>,
     /// Weight each sample's adversarial and physical terms by ᾱ_t: true or false (default: the
     /// config's; the presets' is true). `--alpha-bar-weighting` alone means true.
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     alpha_bar_weighting: Option<bool>,
     /// What the network predicts: x0 (the presets'), eps (the paper's; with the noise skip and
     /// uniform weighting) or v.
-    #[arg(long)]
-    prediction: Option<String>,
+    #[arg(long, value_enum)]
+    prediction: Option<Prediction>,
     /// β schedule: linear (the paper's, the presets') or cosine.
-    #[arg(long)]
-    schedule: Option<String>,
+    #[arg(long, value_enum)]
+    schedule: Option<Schedule>,
     /// Weighting of the denoising term over t: uniform, alpha-bar or min-snr (default: the
     /// target's; min-snr with γ = 5 for x0 and v, uniform for eps).
-    #[arg(long)]
-    denoise_weighting: Option<String>,
+    #[arg(long, value_enum)]
+    denoise_weighting: Option<Weighting>,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
-    #[arg(long, default_value = "flex")]
-    device: String,
+    #[arg(long, value_enum, default_value_t = Device::Flex)]
+    device: Device,
     /// Windows per step (default: the config's, 128).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::choices::at_least_one)]
     batch: Option<usize>,
     /// Start a new run from this model file's (or run folder's) averaged weights; the network must
     /// be the same, the losses and training settings may differ (e.g. a second stage without the
@@ -70,7 +70,7 @@ pub struct TrainArgs {
     #[arg(long)]
     init_from: Option<PathBuf>,
     /// Write a checkpoint every N steps (and always at the end).
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: u64,
     /// Cut each batch into N shards whose forward and backward passes run in parallel, one per
     /// core (default: the number of cores on the CPU device, 1 on a GPU). The losses are the same
@@ -86,35 +86,27 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         data: args.data.clone(),
         cache_dir: args.prep.cache.clone().unwrap_or_else(default_cache_dir),
         prepare: args.prep.settings(),
-        preset: args.preset.clone(),
+        preset: args.preset.map(|p| p.name().to_string()),
         config_file: args.config.clone(),
-        ablate: args.ablate.as_deref().map(Ablation::parse_list).transpose()?.unwrap_or_default(),
-        baseline: args.baseline.as_deref().map(parse_baseline).transpose()?,
-        physical_form: args.physical_form.as_deref().map(parse_physical_form).transpose()?,
+        ablate: args.ablate.iter().map(|&a| Ablation::from(a)).collect(),
+        baseline: args.baseline.map(Into::into),
+        physical_form: args.physical_form.map(Into::into),
         alpha_bar_weighting: args.alpha_bar_weighting,
-        prediction: args
-            .prediction
-            .as_deref()
-            .map(|p| parse_choice("prediction target", p, &["eps", "x0", "v"]))
-            .transpose()?,
-        schedule: args.schedule.as_deref().map(|s| parse_choice("schedule", s, &["linear", "cosine"])).transpose()?,
-        denoise_weighting: args
-            .denoise_weighting
-            .as_deref()
-            .map(|w| parse_choice("weighting", w, &["uniform", "alpha-bar", "min-snr"]))
-            .transpose()?,
+        prediction: args.prediction.map(Into::into),
+        schedule: args.schedule.map(Into::into),
+        denoise_weighting: args.denoise_weighting.map(Into::into),
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,
         out: args.out.clone(),
         resume: args.resume,
         seed: args.seed,
-        device: args.device.clone(),
+        device: args.device.name().to_string(),
         checkpoint_every: args.checkpoint_every,
         shards: match args.shards {
             Some(0) => anyhow::bail!("--shards must be at least 1"),
             Some(n) => n,
-            None if args.device == "flex" => std::thread::available_parallelism().map_or(1, usize::from),
+            None if args.device == Device::Flex => std::thread::available_parallelism().map_or(1, usize::from),
             None => 1,
         },
         progress: std::io::stderr().is_terminal(),

@@ -8,15 +8,13 @@ use clap::Args;
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::transfer::{noising_steps, root_path_distance};
+use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{
-    transfer, Input, Loaded, Method, RootPath, Settings, TransferMethod, TransferRequest, UserRig,
-};
+use stylemotion_generate::{transfer, Input, Loaded, Settings, TransferMethod, TransferRequest, UserRig};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
-use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags};
+use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags, DEFAULT_DDIM_STEPS};
 use crate::commands::model_source::{load_classifiers, load_model};
 
 #[derive(Args)]
@@ -36,12 +34,12 @@ pub struct TransferArgs {
     #[arg(long)]
     style: String,
     /// How much to change, 0..1: the input is noised to t0 = strength·T.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = crate::choices::unit_interval)]
     strength: f64,
     /// sdedit or inversion (DDIB: DDIM inversion under the input's own labels, then DDIM back
     /// under the target's).
-    #[arg(long, default_value = "sdedit")]
-    method: String,
+    #[arg(long, value_enum, default_value_t = crate::choices::Transfer::Sdedit)]
+    method: crate::choices::Transfer,
     /// Content label to condition on, or `none` to let the input alone carry its content
     /// (default: the input's own content, from --source-content or the built-in classifier:
     /// chosen by the transfer curve of docs/sampling.md).
@@ -55,18 +53,16 @@ pub struct TransferArgs {
     /// style classifier).
     #[arg(long)]
     source_style: Option<String>,
-    /// Reverse process for SDEdit: ddpm or ddim (inversion always uses DDIM).
-    #[arg(long, default_value = "ddim")]
-    sampler: String,
-    /// DDIM steps over the whole schedule's span up to t0 (default 20: within noise of 1000 DDPM steps for the x0 model, docs/sampling.md).
-    #[arg(long)]
-    steps: Option<usize>,
+    /// The reverse process for SDEdit (inversion always uses DDIM); DDIM's steps span the whole
+    /// schedule up to t0.
+    #[command(flatten)]
+    sampler: crate::choices::SamplerArgs,
     /// Frames each later window shares with the previous one, for inputs longer than a window.
     #[arg(long)]
     overlap: Option<usize>,
     /// Let the model choose the root's speed and path for the new style (its root head) instead
     /// of keeping the input's.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "retime_root")]
     free_root: bool,
     /// Weight of the guidance that generates the rotations for the kept root path (the root
     /// head's disagreement with it, docs/sampling.md); 0 turns it off.
@@ -84,13 +80,9 @@ pub struct TransferArgs {
 }
 
 pub fn run(args: &TransferArgs) -> Result<()> {
-    // Refuse a bad strength before loading anything.
-    noising_steps(args.strength, 1)?;
-    args.flags.check()?;
-    let method = TransferMethod::parse(&args.method)?;
-    let sampler =
-        Method::parse(&args.sampler, args.steps.or(crate::commands::clip_out::default_ddim_steps(&args.sampler)))?;
-    let device = backend::device(&args.flags.device)?;
+    let method = TransferMethod::from(args.method);
+    let sampler = args.sampler.method(DEFAULT_DDIM_STEPS)?;
+    let device = backend::device(args.flags.device.name())?;
     let loaded = load_model(args.model.as_deref(), &device)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
     let bvh = read_bvh(&args.input)?;
@@ -129,7 +121,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         strength: args.strength,
         method,
         source,
-        root: RootPath::from_flags(args.free_root, args.retime_root)?,
+        root: crate::choices::root_path(args.free_root, args.retime_root),
         path_guidance: args.path_guidance,
         settings: Settings {
             method: sampler,
