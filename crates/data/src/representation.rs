@@ -1,4 +1,4 @@
-//! The learned representation of design.md §3, per frame:
+//! The learned representation of docs/design.md §3, per frame:
 //! `[6-D local rotations of the animated joints | root: vx, vz, ω, height | contacts: 4]`.
 //!
 //! The pelvis rotation is stored relative to the frame's heading (yaw), so a clip does not depend

@@ -1,4 +1,4 @@
-//! The evaluation protocol (design.md §7, docs/evaluation.md): R repeats, each drawing N real test
+//! The evaluation protocol (docs/design.md §7, docs/evaluation.md): R repeats, each drawing N real test
 //! windows whose labels condition N generated clips, and scoring both sets with the same frozen
 //! classifiers and motion metrics; then style transfer of real test windows to other styles.
 

@@ -1,4 +1,4 @@
-//! Fréchet distance between two sets of classifier features (research/peers.md §3.1):
+//! Fréchet distance between two sets of classifier features (docs/design.md §7):
 //!
 //! FID = ‖μ₁ − μ₂‖² + Tr(Σ₁ + Σ₂ − 2 (Σ₁^{1/2} Σ₂ Σ₁^{1/2})^{1/2}).
 //!

@@ -1,6 +1,6 @@
 //! # stylemotion-eval
 //!
-//! The evaluation protocol of design.md §7 (definitions in research/peers.md §3):
+//! The evaluation protocol of docs/design.md §7 (details in docs/evaluation.md):
 //!
 //! - [`fid`]: feature statistics and the Fréchet distance (symmetric eigen-decomposition).
 //! - [`classifier`]: the 1-D conv content and style classifiers; [`input`]: what they see;

@@ -1,4 +1,4 @@
-//! The per-set metrics of research/peers.md §3 on classifier features and world joint positions:
+//! The per-set metrics of docs/design.md §7 on classifier features and world joint positions:
 //! recognition accuracy (§3.2), diversity (§3.3), multimodality (§3.4), foot skating (§3.5a, the
 //! motion crate's), jitter (§3.6), and mean ± 95 % confidence interval over repeats (§3.4).
 

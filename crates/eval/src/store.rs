@@ -109,7 +109,7 @@ fn weights(bytes: &[u8], config: &ClassifierConfig, device: &Device, name: &str)
 }
 
 pub fn to_bytes(net: &Classifier) -> Result<Vec<u8>> {
-    net.clone()
+    stylemotion_model::io::with_path_ids(net.clone())
         .into_record()
         .into_bytes()
         .map(|b| b.to_vec())

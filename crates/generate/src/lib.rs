@@ -1,6 +1,6 @@
 //! # stylemotion-generate
 //!
-//! Sampling and editing with a trained stylemotion model (design.md §6).
+//! Sampling and editing with a trained stylemotion model (docs/design.md §6).
 //!
 //! - [`model_file`]: [`load`] a run folder's `model.smm` (EMA weights, labels, statistics, skeleton).
 //! - [`sampler`]: DDPM ancestral sampling (paper eq. 3), DDIM (η = 0) with any number of steps,

@@ -11,6 +11,7 @@
 
 use std::path::Path;
 
+use burn::module::{ModuleMapper, Param, ParamId};
 use burn::prelude::*;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -110,9 +111,53 @@ fn file_err(path: &Path, message: impl Into<String>) -> ModelError {
     ModelError::File { path: path.display().to_string(), message: message.into() }
 }
 
-/// Writes `header` and `module`'s weights to `path`.
+/// `module` with every parameter's id derived from its path in the module (`encoder.0.conv.weight`)
+/// instead of the random id burn draws for it in each process, so that a file's bytes depend only
+/// on what it holds: two runs that end with the same weights write the same model file. The ids
+/// stay unique (distinct paths) and unlike any random id in practice (a 64-bit hash).
+pub fn with_path_ids<M: Module>(module: M) -> M {
+    struct PathIds {
+        path: Vec<String>,
+    }
+    impl PathIds {
+        fn id(&self) -> ParamId {
+            // FNV-1a over the dotted path: stable across builds and platforms.
+            let hash = self
+                .path
+                .join(".")
+                .bytes()
+                .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
+            ParamId::from(hash)
+        }
+    }
+    impl ModuleMapper for PathIds {
+        fn enter_module(&mut self, name: &str, _container: &str) {
+            self.path.push(name.to_string());
+        }
+        fn exit_module(&mut self, _name: &str, _container: &str) {
+            self.path.pop();
+        }
+        fn map_float<const D: usize>(&mut self, mut param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            param.id = self.id();
+            param
+        }
+        fn map_int<const D: usize>(&mut self, mut param: Param<Tensor<D, Int>>) -> Param<Tensor<D, Int>> {
+            param.id = self.id();
+            param
+        }
+        fn map_bool<const D: usize>(&mut self, mut param: Param<Tensor<D, Bool>>) -> Param<Tensor<D, Bool>> {
+            param.id = self.id();
+            param
+        }
+    }
+    module.map(&mut PathIds { path: Vec::new() })
+}
+
+/// Writes `header` and `module`'s weights to `path`, with ids from the parameters' paths
+/// ([`with_path_ids`]).
 pub fn save_module<M: Module>(path: &Path, module: &M, header: &Header) -> Result<(), ModelError> {
-    let weights = module.clone().into_record().into_bytes().map_err(|e| file_err(path, e.to_string()))?;
+    let weights =
+        with_path_ids(module.clone()).into_record().into_bytes().map_err(|e| file_err(path, e.to_string()))?;
     let header = Header { checksum: None, ..header.clone() };
     let mut bytes = seal(&serde_json::to_vec(&header).expect("a header always serialises"), &weights);
     bytes.push(b'\n');

@@ -57,7 +57,7 @@ pub fn foot_contacts(
     out
 }
 
-/// Foot-skating ratio (GMD's definition, research/peers.md §3.5a): a foot skates in frame t when it
+/// Foot-skating ratio (GMD's definition, docs/design.md §7): a foot skates in frame t when it
 /// is below `height_m` above its floor level in frames t and t+1 while its planar speed, and the
 /// 5-frame moving average of that speed, exceed `speed_m_s`. A frame skates if any foot does; the
 /// ratio is over the clip's T − 1 frame pairs. Floor levels are per joint, as for the contacts.

@@ -57,9 +57,12 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
         checkpoint::read(&RunPaths::new(&root.join("split")).checkpoint).unwrap(),
     );
     assert_eq!(ca.header.step, 8);
-    // Parameter ids are random per process, so the files differ in ids; the values must not.
+    // Parameter ids are random per process, but model files take theirs from the parameters'
+    // paths: the same weights make the same file, byte for byte.
     let weights = |run: &str| weights(&RunPaths::new(&root.join(run)).model);
     assert_eq!(weights("full"), weights("split"));
+    let bytes = |run: &str| std::fs::read(RunPaths::new(&root.join(run)).model).unwrap();
+    assert!(bytes("full") == bytes("split"), "the model files differ");
     // The checksum covers the weights' bytes, ids included.
     let strip = |h: &checkpoint::Header| checkpoint::Header { sections: vec![], checksum: String::new(), ..h.clone() };
     assert_eq!(strip(&ca.header), strip(&cb.header));
