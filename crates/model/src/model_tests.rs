@@ -9,7 +9,7 @@ use burn::tensor::Distribution;
 use crate::config::{ModelConfig, Variant};
 use crate::discriminator::Discriminator;
 use crate::ema::init_params;
-use crate::io::{load_model, load_module, read_header, save_model, FORMAT_VERSION};
+use crate::io::{load_model, load_module, read_header, save_model, with_path_ids, FORMAT_VERSION};
 use crate::rng::SplitMix64;
 use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
 use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
@@ -579,7 +579,10 @@ fn model_files_round_trip() {
     assert_eq!((header.version, header.kind.as_str()), (FORMAT_VERSION, "ema"));
     assert_eq!(header.extra, extra);
     let (loaded, _) = load_model(&path, "ema", &device).unwrap();
-    assert!(params(&loaded) == params(&model), "loaded weights differ");
+    // The file carries the weights with ids from their paths (`io::with_path_ids`).
+    assert!(params(&loaded) == params(&with_path_ids(model.clone())), "loaded weights differ");
+    let ids: std::collections::HashSet<_> = params(&loaded).iter().map(|(id, _)| *id).collect();
+    assert_eq!(ids.len(), params(&loaded).len(), "every parameter has its own id");
 
     let other = seeded_model(&config, 99, &device);
     let (loaded, _) = load_module(&path, other, "ema", &config).unwrap();
@@ -649,7 +652,8 @@ fn version_one_model_files_load_as_eps_models() {
     let (loaded, header) = load_model(&path, "ema", &device).unwrap();
     assert_eq!(header.version, 1);
     assert_eq!(header.config, config);
-    assert!(params(&loaded) == params(&model), "loaded weights differ");
+    // The file carries the weights with ids from their paths (`io::with_path_ids`).
+    assert!(params(&loaded) == params(&with_path_ids(model.clone())), "loaded weights differ");
     let mut future = old.clone();
     let at = future.windows(11).position(|w| w == b"\"version\":1").unwrap();
     future[at + 10] = b'9';
