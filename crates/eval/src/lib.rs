@@ -7,7 +7,7 @@
 //!   [`training`]: how they are trained; [`store`]: the frozen classifiers on disk or in memory.
 //! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI;
 //!   [`feet`]: foot sliding, penetration and float of a set; [`kept`]: what restyled clips keep;
-//!   [`reference`]: all of these on real data, per subset and split.
+//!   [`reference`](mod@reference): all of these on real data, per subset and split.
 //! - [`eval`]: the protocol ([`evaluate`]) with [`settings`]; [`sampling`]: label-per-sample generation;
 //!   [`report`]: `report.json` / `report.md`; [`figure`]: `per_style_accuracy.png`.
 

@@ -8,7 +8,7 @@
 //!   from a network; [`noise`]: seeded host-side noise.
 //! - [`windows`]: clips of any length from overlapping, inpainted windows; [`jump`]: how visible
 //!   their borders are.
-//! - [`generate`]: [`sample`] clips; [`transfer`]: restyle an input clip (SDEdit or DDIB, with
+//! - [`generate`]: [`sample`] clips; [`transfer`](mod@transfer): restyle an input clip (SDEdit or DDIB, with
 //!   [`path_guide`] steering towards the kept root path and [`retime`] walking the input's route at
 //!   the new style's pace); [`clip`]: tensors ↔ feature rows ↔ motion; [`labels`]: label names and
 //!   style blends to indices and weights.

@@ -4,11 +4,11 @@
 //! `stylemotion_model::Trainer` that makes runs reproducible, resumable and observable.
 //!
 //! - [`draws`]: every random draw of step k as a function of (seed, k).
-//! - [`run`]: [`train`], the loop; [`RunPaths`], the run folder.
+//! - [`run`]: [`train`], the loop, writing the run folder of `stylemotion_model::RunPaths`.
 //! - [`checkpoint`]: the full training state in one atomically written file.
-//! - [`info`]: [`RunInfo`], what a sampler needs besides the weights.
-//! - [`metrics`]: the JSON-lines log; [`plot`] (with [`canvas`] and [`font`]): the loss-curve PNG.
-//! - [`options`], [`setup`]: the flags and the model config they build.
+//! - [`metrics`]: the JSON-lines log; [`plot`]: the loss-curve PNG (on `stylemotion_preview`'s chart).
+//! - [`options`], [`setup`]: what a run is asked to do and the model config it builds;
+//!   [`error`]: the refusals a caller can act on.
 //! - [`atomic`]: temp file + rename; [`progress`]: the progress bar.
 
 pub mod atomic;

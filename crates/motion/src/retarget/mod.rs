@@ -5,10 +5,10 @@
 //! - [`roles`]: the body parts rigs are matched on;
 //! - [`maps`]: which joint plays which role (built-in maps, a guess, the report);
 //! - [`map_file`]: a user's own map as a TOML file;
-//! - [`reference`]: the T-pose every rig is brought to, which corrects for rest poses and local
+//! - [`reference`](mod@reference): the T-pose every rig is brought to, which corrects for rest poses and local
 //!   frames that differ;
 //! - [`retargeter`]: the per-frame transfer of rotations and the scaled root path;
-//! - [`round_trip`]: what a trip to another rig and back changes.
+//! - [`round_trip`](mod@round_trip): what a trip to another rig and back changes.
 //!
 //! docs/retargeting.md describes the method and what it measured on real clips.
 
