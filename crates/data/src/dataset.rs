@@ -85,7 +85,7 @@ pub struct PreparedDataset {
 
 /// A batch in the network's layout: channels first, `[batch, channels, frames]`.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Batch {
+pub struct WindowBatch {
     pub batch: usize,
     pub frames: usize,
     /// Normalised rotation channels, `[batch, rotations, frames]`.
@@ -124,17 +124,17 @@ impl PreparedDataset {
     }
 
     /// Normalised windows, transposed to channels-first, with their labels.
-    pub fn batch(&self, windows: &[Window]) -> Batch {
+    pub fn batch(&self, windows: &[Window]) -> WindowBatch {
         let t = self.settings.window;
         let layout = self.frame_layout;
         let (r, width) = (layout.rotations, layout.width());
-        let mut b = Batch {
+        let mut b = WindowBatch {
             batch: windows.len(),
             frames: t,
             rotations: vec![0.0; windows.len() * r * t],
             root: vec![0.0; windows.len() * ROOT_CHANNELS * t],
             contacts: vec![0.0; windows.len() * CONTACT_CHANNELS * t],
-            ..Batch::default()
+            ..WindowBatch::default()
         };
         let mut row = vec![0.0f32; width];
         for (i, w) in windows.iter().enumerate() {

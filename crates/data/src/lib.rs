@@ -14,7 +14,7 @@ pub mod split;
 pub mod stats;
 
 pub use cache::{default_cache_dir, load_or_prepare};
-pub use dataset::{Batch, PrepareSettings, PreparedClip, PreparedDataset, Window};
+pub use dataset::{PrepareSettings, PreparedClip, PreparedDataset, Window, WindowBatch};
 pub use error::DataError;
 pub use run_info::RunInfo;
 pub use sources::{list_clips, ClipSource, Layout};

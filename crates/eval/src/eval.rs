@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_generate::{Clip, Loaded, Settings, TransferMethod};
+use stylemotion_generate::{Clip, Loaded, SamplerSettings, TransferMethod};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
@@ -106,7 +106,7 @@ fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded) -> Gaussian {
 
 /// The per-repeat figures of one set.
 #[derive(Default)]
-struct Collect {
+struct RepeatFigures {
     fid_test: Vec<f64>,
     fid_train: Vec<f64>,
     content_accuracy: Vec<f64>,
@@ -125,7 +125,7 @@ struct Collect {
     post_feet: FootRepeats,
 }
 
-impl Collect {
+impl RepeatFigures {
     #[allow(clippy::too_many_arguments)]
     fn push(
         &mut self,
@@ -265,7 +265,7 @@ pub fn evaluate(
         labels.iter().map(|l| shared.to_classifiers(*l)).collect()
     };
     let shared_styles = shared.styles();
-    let (mut gen, mut real) = (Collect::default(), Collect::default());
+    let (mut gen, mut real) = (RepeatFigures::default(), RepeatFigures::default());
     let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
     let (mut kept, mut kept_reference, mut transfer_feet) =
@@ -280,7 +280,7 @@ pub fn evaluate(
         content_known: settings.transfer_content,
         root: settings.root,
         path_guidance: settings.path_guidance,
-        sampler: Settings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
+        sampler: SamplerSettings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
     };
     let transfer_data = (settings.transfer_pairs > 0 && shared_styles.len() > 1)

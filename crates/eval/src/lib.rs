@@ -32,5 +32,5 @@ pub mod vocab;
 pub use eval::evaluate;
 pub use report::Report;
 pub use settings::EvalSettings;
-pub use store::{Classifiers, TrainSettings};
+pub use store::{ClassifierTraining, Classifiers};
 pub use training::train_classifiers;

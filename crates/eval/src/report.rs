@@ -150,7 +150,7 @@ fn sdedit() -> String {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Settings {
+pub struct ReportedSettings {
     pub n: usize,
     pub repeats: usize,
     pub sampler: String,
@@ -183,7 +183,7 @@ pub struct Report {
     pub classifiers: String,
     /// The classifiers' own accuracy on all real test windows (from `classifiers.json`).
     pub classifier_test_accuracy: ClassifierAccuracy,
-    pub settings: Settings,
+    pub settings: ReportedSettings,
     pub generated: SetMetrics,
     /// The same metrics on N real test windows per repeat; its `fid_test` is the floor: N real
     /// *training* windows against all test windows.
@@ -292,7 +292,7 @@ impl Report {
                 content: m.content.test_accuracy,
                 style: m.style.test_accuracy,
             },
-            settings: Settings {
+            settings: ReportedSettings {
                 n: settings.n,
                 repeats: settings.repeats,
                 sampler: sampler.into(),

@@ -3,8 +3,8 @@
 //! sampler call per label pair.
 
 use stylemotion_generate::clip::to_clips;
-use stylemotion_generate::windows::{run, Plan};
-use stylemotion_generate::{Clip, Conditions, Loaded, Noise, Settings};
+use stylemotion_generate::windows::{denoise_windows, Plan};
+use stylemotion_generate::{Clip, Conditions, Loaded, Noise, SamplerSettings};
 
 /// A one-hot row over the model's `n_styles + 1` style rows.
 pub fn one_hot_style(style: usize, n_styles: usize) -> Vec<f32> {
@@ -18,7 +18,7 @@ pub fn one_hot_style(style: usize, n_styles: usize) -> Vec<f32> {
 pub fn sample_labelled(
     loaded: &Loaded,
     labels: &[(usize, usize)],
-    settings: &Settings,
+    settings: &SamplerSettings,
     seed: u64,
     batch: usize,
 ) -> anyhow::Result<Vec<Clip>> {
@@ -34,7 +34,7 @@ pub fn sample_labelled(
         };
         let mut noise = Noise::new(seed.wrapping_add(k as u64), chunk.len());
         let device = loaded.device.clone();
-        let out = run(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
+        let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
             (noise.next(c, window, &device), last)
         });
         clips.extend(to_clips(loaded, out.x0, out.root, out.contacts));

@@ -1,6 +1,6 @@
 //! What an evaluation measures and how much: the settings `stylemotion eval` fills from its flags.
 
-use stylemotion_generate::{Method, RootPath, Settings, TransferMethod};
+use stylemotion_generate::{Method, RootPath, SamplerSettings, TransferMethod};
 
 /// The style weight of `transfer`'s separated guidance by default (content weight 1), chosen
 /// by the transfer curve (docs/sampling.md): the target style at 100 % of 100 pairs against 92 %
@@ -13,7 +13,7 @@ pub struct EvalSettings {
     /// Generated (and real) samples per repeat.
     pub n: usize,
     pub repeats: usize,
-    pub sampler: Settings,
+    pub sampler: SamplerSettings,
     pub seed: u64,
     /// Restyled real test windows per repeat (0 skips style transfer).
     pub transfer_pairs: usize,
@@ -43,7 +43,7 @@ impl Default for EvalSettings {
         Self {
             n: 1000,
             repeats: 5,
-            sampler: Settings {
+            sampler: SamplerSettings {
                 method: Method::Ddim { steps: 50 },
                 guidance: 1.0,
                 style_guidance: None,

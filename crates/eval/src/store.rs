@@ -26,7 +26,7 @@ pub const STYLE_FILE: &str = "style.bpk";
 
 /// How the classifiers were trained.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrainSettings {
+pub struct ClassifierTraining {
     pub epochs: usize,
     pub batch: usize,
     pub lr: f64,
@@ -37,7 +37,7 @@ pub struct TrainSettings {
     pub rotations_only: bool,
 }
 
-impl Default for TrainSettings {
+impl Default for ClassifierTraining {
     fn default() -> Self {
         Self { epochs: 4, batch: 64, lr: 1e-3, seed: 0, rotations_only: false }
     }
@@ -71,7 +71,7 @@ pub struct Meta {
     pub stats: NormStats,
     pub frame_layout: FrameLayout,
     pub prepare: PrepareSettings,
-    pub training: TrainSettings,
+    pub training: ClassifierTraining,
     pub train_windows: usize,
     pub content: ClassifierReport,
     pub style: ClassifierReport,

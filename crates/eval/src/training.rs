@@ -13,7 +13,7 @@ use stylemotion_model::{init_params, SplitMix64};
 use crate::classifier::{Classifier, ClassifierConfig};
 use crate::input::channels;
 use crate::metrics::{accuracy, confusion, per_class_accuracy};
-use crate::store::{to_bytes, ClassifierReport, Classifiers, Meta, TrainSettings, FORMAT, FORMAT_VERSION};
+use crate::store::{to_bytes, ClassifierReport, ClassifierTraining, Classifiers, Meta, FORMAT, FORMAT_VERSION};
 
 /// Which label a classifier learns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,7 +57,7 @@ fn train_one(
     ds: &PreparedDataset,
     target: Target,
     config: &ClassifierConfig,
-    settings: &TrainSettings,
+    settings: &ClassifierTraining,
     log: &mut dyn FnMut(&str),
 ) -> Result<(Vec<u8>, Vec<f64>)> {
     let device = Device::flex().autodiff();
@@ -139,7 +139,7 @@ fn report(
 /// Trains both classifiers on `ds`'s training windows and scores them on its test windows.
 pub fn train_classifiers(
     ds: &PreparedDataset,
-    settings: &TrainSettings,
+    settings: &ClassifierTraining,
     log: &mut dyn FnMut(&str),
 ) -> Result<Classifiers> {
     if ds.train_windows().is_empty() {

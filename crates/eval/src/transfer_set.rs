@@ -13,7 +13,7 @@ use anyhow::Result;
 use stylemotion_data::representation::Start;
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::{transfer, Input, Loaded, RootPath, Settings, TransferMethod, TransferRequest};
+use stylemotion_generate::{transfer, Input, Loaded, RootPath, SamplerSettings, TransferMethod, TransferRequest};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::motion_kept::MotionKept;
 use stylemotion_motion::Motion;
@@ -37,7 +37,7 @@ pub struct TransferSettings {
     pub root: RootPath,
     /// Weight of the kept path's guidance (0: off).
     pub path_guidance: f32,
-    pub sampler: Settings,
+    pub sampler: SamplerSettings,
     pub min_target_clips: usize,
 }
 

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use stylemotion_data::{default_cache_dir, load_or_prepare, PrepareSettings};
 use stylemotion_eval::fid::fid;
-use stylemotion_eval::{train_classifiers, TrainSettings};
+use stylemotion_eval::{train_classifiers, ClassifierTraining};
 
 fn data_dir(sub: &str) -> Option<PathBuf> {
     match std::env::var_os("STYLEMOTION_DATA") {
@@ -23,7 +23,7 @@ fn data_dir(sub: &str) -> Option<PathBuf> {
 fn one_epoch_classifiers_recognise_real_test_windows() {
     let Some(dir) = data_dir("bandai-namco") else { return };
     let (ds, _) = load_or_prepare(&dir, &PrepareSettings::default(), &default_cache_dir()).unwrap();
-    let settings = TrainSettings { epochs: 1, ..TrainSettings::default() };
+    let settings = ClassifierTraining { epochs: 1, ..ClassifierTraining::default() };
     let classifiers = train_classifiers(&ds, &settings, &mut |line| eprintln!("{line}")).unwrap();
     let m = &classifiers.meta;
     eprintln!("test accuracy: content {:.3}, style {:.3}", m.content.test_accuracy, m.style.test_accuracy);

@@ -6,8 +6,8 @@ use crate::clip::{to_clips, Clip};
 use crate::denoiser::Conditions;
 use crate::model_file::Loaded;
 use crate::noise::Noise;
-use crate::sampler::Settings;
-use crate::windows::{run, Plan};
+use crate::sampler::SamplerSettings;
+use crate::windows::{denoise_windows, Plan};
 
 /// What to sample.
 #[derive(Clone, Debug)]
@@ -20,7 +20,7 @@ pub struct Request {
     pub frames: usize,
     /// Frames each later window inpaints from the previous one.
     pub overlap: usize,
-    pub settings: Settings,
+    pub settings: SamplerSettings,
     pub seed: u64,
 }
 
@@ -38,7 +38,7 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
     let mut noise = Noise::new(req.seed, req.n);
     let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
     let device = loaded.device.clone();
-    let out = run(&loaded.model, &loaded.diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {
+    let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {
         (noise.next(c, window, &device), last)
     });
     Ok(Samples { clips: to_clips(loaded, out.x0, out.root, out.contacts), borders: out.borders })

@@ -33,6 +33,6 @@ pub use denoiser::{Conditions, Denoiser};
 pub use generate::{sample, Request, Samples};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
-pub use sampler::{denoise, Method, Settings};
+pub use sampler::{denoise, Method, SamplerSettings};
 pub use transfer::{transfer, RootPath, TransferMethod, TransferRequest};
 pub use user_rig::UserRig;

@@ -44,7 +44,7 @@ pub fn ddim_timesteps(start: usize, k: usize) -> Vec<usize> {
 
 /// Sampler settings shared by generation and transfer.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
+pub struct SamplerSettings {
     pub method: Method,
     /// Classifier-free guidance scale w: ε = ε_uncond + w (ε_cond − ε_uncond); 1 is the plain model.
     /// With `style_guidance`, the weight of the content term instead (see [`guided_separately`]).
@@ -56,7 +56,7 @@ pub struct Settings {
     pub clamp_x0: Option<f32>,
 }
 
-impl Default for Settings {
+impl Default for SamplerSettings {
     fn default() -> Self {
         Self { method: Method::Ddpm, guidance: 1.0, style_guidance: None, clamp_x0: None }
     }
@@ -155,7 +155,7 @@ pub fn guided_by<D: Denoiser>(
     x: Tensor<3>,
     t: usize,
     cond: &Conditions,
-    settings: &Settings,
+    settings: &SamplerSettings,
 ) -> ModelOutput {
     match settings.style_guidance {
         Some(ws) if ws != settings.guidance => guided_separately(model, x, t, cond, settings.guidance, ws),
@@ -198,7 +198,7 @@ pub fn denoise<D: Denoiser>(
     x: Tensor<3>,
     start: usize,
     cond: &Conditions,
-    settings: &Settings,
+    settings: &SamplerSettings,
     noise: &mut Noise,
     known: Option<&Known>,
 ) -> Denoised {
@@ -213,7 +213,7 @@ pub fn denoise_steered<D: Denoiser>(
     mut x: Tensor<3>,
     start: usize,
     cond: &Conditions,
-    settings: &Settings,
+    settings: &SamplerSettings,
     noise: &mut Noise,
     known: Option<&Known>,
     steer: Option<Steer>,

@@ -15,8 +15,8 @@ use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
 use crate::retime::{retime_root, RootRow};
-use crate::sampler::{invert, Method, Settings};
-use crate::windows::{run_steered, Plan, WindowSteer};
+use crate::sampler::{invert, Method, SamplerSettings};
+use crate::windows::{denoise_windows_steered, Plan, WindowSteer};
 use burn::prelude::Tensor;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,7 +65,7 @@ pub struct TransferRequest {
     /// kept root path; 0 turns it off. Unused with [`RootPath::Free`].
     pub path_guidance: f32,
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
-    pub settings: Settings,
+    pub settings: SamplerSettings,
     pub overlap: usize,
     pub seed: u64,
 }
@@ -110,7 +110,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         .flatten();
     let steer = |s: usize, x: &Tensor<3>, t: usize| guide.as_ref().expect("a guide").correction(s, x, t);
     let steer = guide.as_ref().map(|_| &steer as WindowSteer);
-    let out = run_steered(
+    let out = denoise_windows_steered(
         model,
         diffusion,
         &plan,

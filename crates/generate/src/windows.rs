@@ -12,7 +12,7 @@ use stylemotion_model::Diffusion;
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
-use crate::sampler::{denoise_steered, Known, Settings};
+use crate::sampler::{denoise_steered, Known, SamplerSettings};
 
 /// Where the windows start.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,7 +40,7 @@ impl Plan {
         Ok(Self { frames, window, starts })
     }
 
-    /// The frames where each later window's new part begins (where [`run`] joins windows).
+    /// The frames where each later window's new part begins (where [`denoise_windows`] joins windows).
     pub fn borders(&self) -> Vec<usize> {
         self.starts.windows(2).map(|w| w[0] + self.window).collect()
     }
@@ -80,30 +80,30 @@ fn cross_fade(acc: Option<Tensor<3>>, part: &Tensor<3>, s: usize, overlap: usize
 
 /// Runs the plan: `start(frame, noise)` gives each window's initial x and its timestep (pure noise
 /// at T − 1 for sampling; the noised input for editing).
-pub fn run<D: Denoiser>(
+pub fn denoise_windows<D: Denoiser>(
     model: &D,
     diffusion: &Diffusion,
     plan: &Plan,
     cond: &Conditions,
-    settings: &Settings,
+    settings: &SamplerSettings,
     noise: &mut Noise,
     start: impl FnMut(usize, &mut Noise) -> (Tensor<3>, usize),
 ) -> Stitched {
-    run_steered(model, diffusion, plan, cond, settings, noise, start, None)
+    denoise_windows_steered(model, diffusion, plan, cond, settings, noise, start, None)
 }
 
 /// A [`crate::sampler::Steer`] for every window: `(window start, x_t, t)` → x̂0 correction.
 pub type WindowSteer<'a> = &'a dyn Fn(usize, &Tensor<3>, usize) -> Tensor<3>;
 
-/// [`run`] with each window's reverse process steered by `steer(window start, x_t, t)` (see
+/// [`denoise_windows`] with each window's reverse process steered by `steer(window start, x_t, t)` (see
 /// [`crate::sampler::Steer`]).
 #[allow(clippy::too_many_arguments)]
-pub fn run_steered<D: Denoiser>(
+pub fn denoise_windows_steered<D: Denoiser>(
     model: &D,
     diffusion: &Diffusion,
     plan: &Plan,
     cond: &Conditions,
-    settings: &Settings,
+    settings: &SamplerSettings,
     noise: &mut Noise,
     mut start: impl FnMut(usize, &mut Noise) -> (Tensor<3>, usize),
     steer: Option<WindowSteer>,

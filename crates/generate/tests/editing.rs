@@ -7,7 +7,7 @@ use common::{floats, temp_dir, tiny_loaded};
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::style_weights;
 use stylemotion_generate::sampler::Known;
-use stylemotion_generate::{denoise, sample, transfer, Conditions, Input, Method, Noise, Request, Settings};
+use stylemotion_generate::{denoise, sample, transfer, Conditions, Input, Method, Noise, Request, SamplerSettings};
 use stylemotion_generate::{RootPath, TransferMethod, TransferRequest};
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::world_positions;
@@ -22,7 +22,7 @@ fn inpainting_keeps_the_known_frames() {
     let mask = Tensor::cat(vec![Tensor::<3>::ones([1, 1, 8], d), Tensor::zeros([1, 1, 24], d)], 2);
     let known = Known { values: values.clone(), mask, exact: true };
     let cond = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
-    let settings = Settings { method: Method::Ddim { steps: 20 }, ..Settings::default() };
+    let settings = SamplerSettings { method: Method::Ddim { steps: 20 }, ..SamplerSettings::default() };
     let x = Noise::new(2, 1).next(c, 32, d);
     let out = denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(3, 1), Some(&known));
     let (got, want) = (floats(out.x0), floats(values));
@@ -45,7 +45,12 @@ fn long_clips_are_stitched_and_their_borders_measured() {
         n: 2,
         frames: 90,
         overlap: 8,
-        settings: Settings { method: Method::Ddim { steps: 10 }, guidance: 1.5, style_guidance: None, clamp_x0: None },
+        settings: SamplerSettings {
+            method: Method::Ddim { steps: 10 },
+            guidance: 1.5,
+            style_guidance: None,
+            clamp_x0: None,
+        },
         seed: 7,
     };
     let out = sample(&loaded, &req).unwrap();
@@ -77,7 +82,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         source: None,
         root: RootPath::Kept,
         path_guidance: 0.0,
-        settings: Settings { method: Method::Ddim { steps: 10 }, ..Settings::default() },
+        settings: SamplerSettings { method: Method::Ddim { steps: 10 }, ..SamplerSettings::default() },
         overlap: 8,
         seed: 1,
     };

@@ -5,7 +5,7 @@ mod common;
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert};
-use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, Settings};
+use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, SamplerSettings};
 use stylemotion_model::config::DiffusionConfig;
 use stylemotion_model::Diffusion;
 
@@ -27,7 +27,7 @@ fn ddim_with_every_timestep_matches_the_formula() {
     let d = Device::flex();
     let x_t = Noise::new(1, 2).next(3, 8, &d);
     let mut reference: Vec<f64> = floats(x_t.clone()).iter().map(|&v| v as f64).collect();
-    let settings = Settings { method: Method::Ddim { steps: 1000 }, ..Settings::default() };
+    let settings = SamplerSettings { method: Method::Ddim { steps: 1000 }, ..SamplerSettings::default() };
     let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &settings, &mut Noise::new(9, 2), None);
     let ab = s.alpha_bars();
     assert_eq!(ddim_timesteps(999, 1000), (0..1000).rev().collect::<Vec<_>>());
@@ -48,7 +48,7 @@ fn ddpm_matches_paper_eq_3_with_the_same_noise() {
     let d = Device::flex();
     let x_t = Noise::new(1, 2).next(3, 8, &d);
     let mut reference: Vec<f64> = floats(x_t.clone()).iter().map(|&v| v as f64).collect();
-    let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &Settings::default(), &mut Noise::new(9, 2), None);
+    let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &SamplerSettings::default(), &mut Noise::new(9, 2), None);
     let (ab, betas) = (s.alpha_bars(), s.betas());
     let mut z = Noise::new(9, 2);
     for t in (0..1000).rev() {
@@ -90,7 +90,7 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let x0 = Noise::new(3, 1).next(3, 8, &d) * 0.5;
     let own = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
     let none = own.unconditional(Toy.none_content());
-    let settings = Settings { method: Method::Ddim { steps: 200 }, ..Settings::default() };
+    let settings = SamplerSettings { method: Method::Ddim { steps: 200 }, ..SamplerSettings::default() };
     let back = |inverted_under: &Conditions| {
         let x_t = invert(&Toy, &s, x0.clone(), 600, 200, inverted_under);
         floats(denoise(&Toy, &s, x_t, 600, &own, &settings, &mut Noise::new(1, 1), None).x0)
@@ -135,7 +135,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
     let loaded = tiny_loaded(&dir);
     let run = |method: Method, seed: u64| {
         let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
-        let settings = Settings { method, guidance: 2.0, style_guidance: None, clamp_x0: None };
+        let settings = SamplerSettings { method, guidance: 2.0, style_guidance: None, clamp_x0: None };
         let x = Noise::new(seed, 2).next(loaded.config.n_rot, 32, &loaded.device);
         let out =
             denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);

@@ -180,7 +180,7 @@ pub enum DenoiseWeighting {
 
 /// Optimisers, batch, EMA and condition dropout.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainConfig {
+pub struct TrainingConfig {
     pub lr: f64,
     pub disc_lr: f64,
     pub adam_beta1: f64,
@@ -240,7 +240,7 @@ pub struct ModelConfig {
     pub terms: Terms,
     pub physical_form: PhysicalForm,
     pub diffusion: DiffusionConfig,
-    pub train: TrainConfig,
+    pub train: TrainingConfig,
 }
 
 impl ModelConfig {
@@ -363,7 +363,7 @@ impl ModelConfig {
             // 97 % of the ε + noise-skip model's jitter and improves FID and both accuracies);
             // `with_prediction(PredictionTarget::Eps)` gives the paper's form back.
             diffusion: DiffusionConfig { prediction: PredictionTarget::X0, ..DiffusionConfig::paper() },
-            train: TrainConfig {
+            train: TrainingConfig {
                 lr: 2e-4,
                 disc_lr: 1e-4,
                 adam_beta1: 0.9,

@@ -48,7 +48,7 @@ impl<M: Module> Ema<M> {
 
     /// Moves the average towards `module`'s weights (matched by parameter id).
     pub fn update(&mut self, module: &M) {
-        let mut current = Collect::default();
+        let mut current = ParamValues::default();
         module.visit(&mut current);
         let mut mapper = Blend { current: current.0, decay: self.current_decay() };
         self.module = self.module.clone().map(&mut mapper);
@@ -58,9 +58,9 @@ impl<M: Module> Ema<M> {
 
 /// Every float parameter, flattened and outside autodiff.
 #[derive(Default)]
-struct Collect(HashMap<ParamId, Tensor<1>>);
+struct ParamValues(HashMap<ParamId, Tensor<1>>);
 
-impl ModuleVisitor for Collect {
+impl ModuleVisitor for ParamValues {
     fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
         let value = param.val().without_autodiff();
         let n = value.shape().num_elements();

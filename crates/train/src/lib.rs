@@ -25,5 +25,5 @@ pub mod setup;
 pub mod warm_start;
 
 pub use error::RunError;
-pub use options::{Ablation, TrainOptions};
+pub use options::{Ablation, RunOptions};
 pub use run::{train, Summary};

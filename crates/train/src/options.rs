@@ -19,7 +19,7 @@ pub enum Ablation {
 /// Every setting of `stylemotion train`. The `Option` fields shape the model config; on
 /// `--resume` any that are given must agree with the checkpoint's config.
 #[derive(Clone, Debug)]
-pub struct TrainOptions {
+pub struct RunOptions {
     /// The dataset folder.
     pub data: PathBuf,
     /// Where prepared datasets are cached.
@@ -62,7 +62,7 @@ pub struct TrainOptions {
     pub progress: bool,
 }
 
-impl TrainOptions {
+impl RunOptions {
     /// The same run, continued from its checkpoint.
     pub fn with_resume(mut self) -> Self {
         self.resume = true;

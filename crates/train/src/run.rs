@@ -17,7 +17,7 @@ use crate::checkpoint;
 use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
 use crate::error::RunError;
 use crate::metrics::{terms, Log, Record};
-use crate::options::TrainOptions;
+use crate::options::RunOptions;
 use crate::plot::plot_losses;
 use crate::progress::{describe, Progress};
 use crate::setup::{build_config, check_fits};
@@ -36,7 +36,7 @@ pub struct Summary {
 }
 
 /// Trains as `opts` says and returns what happened; every failure is an error naming its cause.
-pub fn train(opts: &TrainOptions) -> Result<Summary> {
+pub fn train(opts: &RunOptions) -> Result<Summary> {
     if opts.checkpoint_every == 0 {
         return Err(RunError::NoCheckpointInterval.into());
     }
@@ -88,7 +88,7 @@ pub fn train(opts: &TrainOptions) -> Result<Summary> {
 
 /// A fresh trainer, or the checkpoint's when resuming, with the run's seed.
 fn start(
-    opts: &TrainOptions,
+    opts: &RunOptions,
     paths: &RunPaths,
     ds: &PreparedDataset,
     info: &RunInfo,

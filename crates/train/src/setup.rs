@@ -6,10 +6,10 @@ use stylemotion_data::PreparedDataset;
 use stylemotion_model::ModelConfig;
 
 use crate::error::RunError;
-use crate::options::{Ablation, TrainOptions};
+use crate::options::{Ablation, RunOptions};
 
 /// Builds the config the options ask for on dataset `ds`.
-pub fn build_config(opts: &TrainOptions, ds: &PreparedDataset) -> Result<ModelConfig> {
+pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConfig> {
     let (n_rot, n_contents, n_styles) = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
     let mut config = match (&opts.config_file, &opts.preset) {
         (Some(_), Some(_)) => return Err(RunError::ConfigAndPreset.into()),

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use burn::prelude::*;
 use clap::{Args, Subcommand};
-use stylemotion_generate::{denoise, Conditions, Method, Noise, Settings};
+use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
 use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
 
 use crate::choices::{Device as DeviceChoice, Preset, Sampler};
@@ -87,7 +87,7 @@ fn sample(args: &SampleBench) -> Result<()> {
         // One untimed DDIM-2 run allocates the buffers for this batch size.
         warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
-            let settings = Settings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None };
+            let settings = SamplerSettings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None };
             let mut noise = Noise::new(1, b);
             let x = noise.next(c, t, &device);
             let clock = Instant::now();
@@ -115,7 +115,7 @@ fn sample(args: &SampleBench) -> Result<()> {
 fn warm(model: &Model, diffusion: &Diffusion, cond: &Conditions, c: usize, t: usize, device: &Device) {
     let mut noise = Noise::new(0, cond.batch());
     let x = noise.next(c, t, device);
-    let settings = Settings { method: Method::Ddim { steps: 2 }, ..Settings::default() };
+    let settings = SamplerSettings { method: Method::Ddim { steps: 2 }, ..SamplerSettings::default() };
     let _ = denoise(model, diffusion, x, diffusion.steps() - 1, cond, &settings, &mut noise, None).x0.into_data();
 }
 

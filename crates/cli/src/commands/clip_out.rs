@@ -39,7 +39,7 @@ pub struct ClipFlags {
 }
 
 /// How the guidance of `settings` is described in printouts.
-pub fn describe_guidance(settings: &stylemotion_generate::Settings) -> String {
+pub fn describe_guidance(settings: &stylemotion_generate::SamplerSettings) -> String {
     match settings.style_guidance {
         Some(ws) if ws != settings.guidance => format!("guidance: content {}, style {ws}", settings.guidance),
         _ => format!("guidance {}", settings.guidance),

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
-use stylemotion_generate::{Settings, TransferMethod};
+use stylemotion_generate::{SamplerSettings, TransferMethod};
 
 use crate::commands::model_source::{load_classifiers, load_model};
 use stylemotion_model::backend;
@@ -107,7 +107,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         EvalSettings {
             n: args.n,
             repeats: args.repeats,
-            sampler: Settings { method, guidance: args.guidance, style_guidance: args.style_guidance, clamp_x0: None },
+            sampler: SamplerSettings {
+                method,
+                guidance: args.guidance,
+                style_guidance: args.style_guidance,
+                clamp_x0: None,
+            },
             transfer_method: TransferMethod::from(args.transfer_method),
             seed: args.seed,
             transfer_pairs: args.transfer,

@@ -9,7 +9,7 @@ use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::transfer_curve::transfer_curve;
 use stylemotion_eval::transfer_set::TransferSettings;
-use stylemotion_generate::{Method, Settings, TransferMethod};
+use stylemotion_generate::{Method, SamplerSettings, TransferMethod};
 use stylemotion_model::backend;
 
 use crate::commands::model_source::{load_classifiers, load_model};
@@ -124,7 +124,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                             method: m,
                             content_known,
                             root,
-                            sampler: Settings { method, guidance: w, style_guidance: ws, clamp_x0: None },
+                            sampler: SamplerSettings { method, guidance: w, style_guidance: ws, clamp_x0: None },
                             min_target_clips: args.min_target_clips,
                         });
                     }

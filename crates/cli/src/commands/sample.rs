@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{sample, Request, Settings, UserRig};
+use stylemotion_generate::{sample, Request, SamplerSettings, UserRig};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
@@ -81,7 +81,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         n: args.n,
         frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
         overlap: args.overlap.unwrap_or(window / 4),
-        settings: Settings {
+        settings: SamplerSettings {
             method,
             guidance: args.flags.guidance,
             style_guidance: args.flags.style_guidance,

@@ -8,7 +8,7 @@ use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
 use stylemotion_model::RunPaths;
-use stylemotion_train::{train, Ablation, TrainOptions};
+use stylemotion_train::{train, Ablation, RunOptions};
 
 #[derive(Args)]
 pub struct TrainArgs {
@@ -82,7 +82,7 @@ pub struct TrainArgs {
 }
 
 pub fn run(args: &TrainArgs) -> Result<()> {
-    let opts = TrainOptions {
+    let opts = RunOptions {
         data: args.data.clone(),
         cache_dir: args.prep.cache.clone().unwrap_or_else(default_cache_dir),
         prepare: args.prep.settings(),

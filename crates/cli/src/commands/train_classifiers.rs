@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
-use stylemotion_eval::{train_classifiers, TrainSettings};
+use stylemotion_eval::{train_classifiers, ClassifierTraining};
 
 #[derive(Args)]
 pub struct TrainClassifiersArgs {
@@ -18,11 +18,11 @@ pub struct TrainClassifiersArgs {
     #[arg(long)]
     out: PathBuf,
     /// Passes over the training windows.
-    #[arg(long, default_value_t = TrainSettings::default().epochs)]
+    #[arg(long, default_value_t = ClassifierTraining::default().epochs)]
     epochs: usize,
-    #[arg(long, default_value_t = TrainSettings::default().batch)]
+    #[arg(long, default_value_t = ClassifierTraining::default().batch)]
     batch: usize,
-    #[arg(long, default_value_t = TrainSettings::default().lr)]
+    #[arg(long, default_value_t = ClassifierTraining::default().lr)]
     lr: f64,
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -35,7 +35,7 @@ pub struct TrainClassifiersArgs {
 }
 
 pub fn run(args: &TrainClassifiersArgs) -> Result<()> {
-    let settings = TrainSettings {
+    let settings = ClassifierTraining {
         epochs: args.epochs,
         batch: args.batch,
         lr: args.lr,

@@ -10,7 +10,7 @@ use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{transfer, Input, Loaded, Settings, TransferMethod, TransferRequest, UserRig};
+use stylemotion_generate::{transfer, Input, Loaded, SamplerSettings, TransferMethod, TransferRequest, UserRig};
 use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
@@ -123,7 +123,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         source,
         root: crate::choices::root_path(args.free_root, args.retime_root),
         path_guidance: args.path_guidance,
-        settings: Settings {
+        settings: SamplerSettings {
             method: sampler,
             guidance: args.flags.guidance,
             // Transfer guides style on its own by default (docs/sampling.md, the transfer curve).

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use stylemotion_data::PrepareSettings;
 use stylemotion_motion::synthetic::write_labelled_folder;
-use stylemotion_train::TrainOptions;
+use stylemotion_train::RunOptions;
 
 pub fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("stylemotion-train-{tag}-{}", std::process::id()));
@@ -23,8 +23,8 @@ pub fn dataset(root: &Path) -> PathBuf {
 }
 
 /// A tiny-preset run of `steps` steps, batch 4, into `root/<run>`.
-pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> TrainOptions {
-    TrainOptions {
+pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> RunOptions {
+    RunOptions {
         data: root.join("data"),
         cache_dir: root.join("cache"),
         prepare: PrepareSettings::default(),
