@@ -2,7 +2,6 @@
 
 mod choices;
 mod commands;
-mod table;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,9 +49,6 @@ enum Command {
     /// Style transfer over a grid of settings (method, strength, guidance, content), every
     /// setting on the same pairs: target style reached against content and motion kept.
     EvalTransfer(Box<commands::eval_transfer::EvalTransferArgs>),
-    /// Time training steps, inference and sampling, next to the same network in PyTorch.
-    #[command(subcommand)]
-    Bench(commands::bench_sample::BenchVerbs),
 }
 
 #[derive(Subcommand)]
@@ -176,7 +172,6 @@ fn main() -> ExitCode {
         Command::Transfer(args) => commands::transfer::run(&args),
         Command::Retarget(args) => commands::retarget::run(&args),
         Command::Labels { model } => commands::sample::labels(model.as_deref()),
-        Command::Bench(command) => commands::bench_sample::run(command),
         Command::TrainClassifiers(args) => commands::train_classifiers::run(&args),
         Command::Eval(args) => commands::eval::run(&args),
         Command::EvalTransfer(args) => commands::eval_transfer::run(&args),

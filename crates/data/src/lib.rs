@@ -9,6 +9,7 @@ pub mod prepare;
 pub mod representation;
 pub mod rig;
 pub mod run_info;
+pub mod sizes;
 pub mod sources;
 pub mod split;
 pub mod stats;

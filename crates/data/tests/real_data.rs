@@ -8,6 +8,8 @@ use std::path::PathBuf;
 use stylemotion_data::check::round_trip;
 use stylemotion_data::prepare::{load_clip, parallel_map};
 use stylemotion_data::representation::{decode, EncodeSettings};
+use stylemotion_data::rig::Rig;
+use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_data::sources::{known_units_per_metre, list_clips};
 use stylemotion_data::{load_or_prepare, Layout, PrepareSettings, Split};
 use stylemotion_motion::bvh::{parse_bvh, to_bvh_string};
@@ -91,6 +93,20 @@ fn check_folder(sub: &str, expect_layout: Layout, min_clips: usize) {
         worst.0,
         worst.1
     );
+}
+
+#[test]
+fn the_bandai_namco_sizes_match_the_data() {
+    let Some(dir) = data_dir("bandai-namco") else { return };
+    let (_, list) = list_clips(&dir).unwrap();
+    let count = |label: fn(&stylemotion_data::ClipSource) -> &String| {
+        list.clips.iter().map(label).collect::<HashSet<_>>().len()
+    };
+    let clip = load_clip(&list.clips[0], 30.0).unwrap();
+    let rig = Rig::from_motion(&clip.motion, None).unwrap();
+    assert_eq!(rig.rotation_channels(), BANDAI_NAMCO.rotation_channels);
+    assert_eq!(count(|c| &c.content), BANDAI_NAMCO.contents);
+    assert_eq!(count(|c| &c.style), BANDAI_NAMCO.styles);
 }
 
 #[test]

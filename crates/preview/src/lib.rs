@@ -16,6 +16,7 @@ mod palette;
 mod raster;
 mod render;
 mod scene;
+pub mod table;
 
 pub use animated::{write_gif, GifOptions};
 pub use error::PreviewError;

@@ -14,7 +14,7 @@ use stylemotion_data::{
 };
 use stylemotion_motion::write_bvh;
 
-use crate::table::Table;
+use stylemotion_preview::table::Table;
 
 fn minutes(frames: usize, fps: f64) -> String {
     format!("{:.2}", frames as f64 / fps / 60.0)

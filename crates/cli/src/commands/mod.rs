@@ -1,7 +1,5 @@
 //! One module per verb of the command line.
 
-pub mod bench;
-pub mod bench_sample;
 mod clip_out;
 pub mod data;
 pub mod eval;
@@ -9,7 +7,6 @@ pub mod eval_transfer;
 mod model_source;
 pub mod retarget;
 pub mod sample;
-mod torch_ref;
 pub mod train;
 pub mod train_classifiers;
 pub mod transfer;

@@ -1,10 +1,10 @@
-//! `stylemotion bench train` and `bench infer`: the time of one training step (`Trainer::step`:
+//! `stylemotion-bench train` and `infer`: the time of one training step (`Trainer::step`:
 //! forward, every loss, backward, both Adam updates, EMA) and of a no-grad forward, per preset,
 //! next to the same network in PyTorch (`bench/torch_reference.py`, run by Debian's
 //! `python3-torch` through `/usr/bin/python3`) measured in the same run.
 //!
-//! Sizes are Bandai-Namco's: 126 rotation channels, 4 root, 4 contact channels, 18 contents,
-//! 19 styles, 32-frame windows. Inputs are synthetic (normal noise, random contacts and labels);
+//! Sizes are Bandai-Namco's (`stylemotion_data::sizes::BANDAI_NAMCO`), with 4 root and 4
+//! contact channels and 32-frame windows. Inputs are synthetic (normal noise, random contacts and labels);
 //! the time does not depend on the values. Each figure is the median of `steps` after `warmup`.
 
 use std::path::{Path, PathBuf};
@@ -18,12 +18,10 @@ use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::norm::{set_norm_path, NormPath};
 use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
 
-use crate::commands::torch_ref::{TorchReference, TorchRun};
-use crate::table::Table;
+use stylemotion_data::sizes::BANDAI_NAMCO;
+use stylemotion_preview::table::Table;
 
-const N_ROT: usize = 126;
-const N_CONTENTS: usize = 18;
-const N_STYLES: usize = 19;
+use crate::torch_ref::{TorchReference, TorchRun};
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
@@ -168,7 +166,8 @@ pub fn run(command: BenchCommand) -> Result<()> {
 }
 
 fn config(preset: &str) -> Result<ModelConfig> {
-    ModelConfig::preset(preset, N_ROT, N_CONTENTS, N_STYLES).map_err(anyhow::Error::msg)
+    let sizes = BANDAI_NAMCO;
+    ModelConfig::preset(preset, sizes.rotation_channels, sizes.contents, sizes.styles).map_err(anyhow::Error::msg)
 }
 
 /// The reference, or `None` (and why, on stderr) when it was not asked for or cannot run.
@@ -566,7 +565,7 @@ mod tests {
     #[test]
     fn presets_have_bandai_namco_sizes() {
         let c = config("cpu").unwrap();
-        assert_eq!((c.n_rot, c.n_root, c.n_contact, c.n_contents, c.n_styles, c.window), (126, 4, 4, 18, 19, 32));
+        assert_eq!((c.n_rot, c.n_root, c.n_contact, c.n_contents, c.n_styles, c.window), (126, 4, 4, 21, 19, 32));
         assert!(config("huge").is_err());
     }
 }

@@ -2,7 +2,7 @@
 //! batch 128, forward and forward + backward, with burn's `Conv1d` (flex backend) and with
 //! stylemotion's `conv1d` (flex's forward, the one-GEMM weight gradient; crates/model/src/conv.rs).
 //!
-//! `cargo run --release -p stylemotion --example conv_ops -- [batch] [repeats]`
+//! `cargo run --release -p stylemotion-bench --example conv_ops -- [batch] [repeats]`
 //!
 //! Layer list: every k=3 conv of the former `cpu` preset's U-Net (64→128→128 channels, T =
 //! 32/16/8; today's is 128→128→256, the same kinds of shape, wider) with how many times it occurs

@@ -3,7 +3,7 @@
 //! `GroupNorm` and element-wise ops and with stylemotion's fused operation
 //! (crates/model/src/norm.rs), interleaved so that both see the same machine.
 //!
-//! `cargo run --release -p stylemotion --example norm_ops -- [batch] [repeats]`
+//! `cargo run --release -p stylemotion-bench --example norm_ops -- [batch] [repeats]`
 
 mod timing;
 

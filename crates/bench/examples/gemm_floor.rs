@@ -1,7 +1,7 @@
 //! Profiling aid for docs/performance.md: how fast one `cpu`-preset forward pass could be if it
 //! were nothing but its matrix products.
 //!
-//! `cargo run --release -p stylemotion --example gemm_floor -- [batch] [repeats]`
+//! `cargo run --release -p stylemotion-bench --example gemm_floor -- [batch] [repeats]`
 //!
 //! Every convolution and linear layer of the `cpu` preset's U-Net (128→128→256 channels, T =
 //! 32/16/8) is timed as the one matrix product an im2col convolution reduces to, `[B·T_out, C_in·K]

@@ -1,33 +1,32 @@
-//! `stylemotion bench sample`: milliseconds per generated clip for DDPM-1000 and DDIM with 50, 20
+//! `stylemotion-bench sample`: milliseconds per generated clip for DDPM-1000 and DDIM with 50, 20
 //! and 10 steps, at several batch sizes, on untrained weights (the time does not depend on the
-//! values). The other bench verbs live in `bench.rs`; this file adds `sample` beside them.
+//! values).
 
 use std::time::Instant;
 
 use anyhow::{bail, Result};
 use burn::prelude::*;
-use clap::{Args, Subcommand};
+use clap::{Args, ValueEnum};
 use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
 use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
 
-use crate::choices::{Device as DeviceChoice, Preset, Sampler};
-use crate::commands::bench::BenchCommand;
-use crate::table::Table;
+use stylemotion_data::sizes::BANDAI_NAMCO;
+use stylemotion_preview::table::Table;
 
-/// `bench`'s verbs: `sample` here, the rest from `bench.rs`.
-#[derive(Subcommand)]
-pub enum BenchVerbs {
-    /// Milliseconds per generated clip for each sampler and batch size.
-    Sample(SampleBench),
-    #[command(flatten)]
-    Other(BenchCommand),
+/// The reverse processes to time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Sampler {
+    /// 1000 ancestral steps.
+    Ddpm,
+    /// DDIM at each of `--steps`.
+    Ddim,
 }
 
 #[derive(Args)]
 pub struct SampleBench {
-    /// Model preset, with Bandai-Namco's sizes.
-    #[arg(long, value_enum, default_value_t = Preset::Cpu)]
-    preset: Preset,
+    /// Model preset (tiny, cpu, paper), with Bandai-Namco's sizes.
+    #[arg(long, default_value = "cpu")]
+    preset: String,
     /// Batch sizes, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,64")]
     batches: Vec<usize>,
@@ -35,20 +34,14 @@ pub struct SampleBench {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "ddpm,ddim")]
     sampler: Vec<Sampler>,
     /// DDIM step counts, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "50,20,10", value_parser = crate::choices::at_least_one)]
-    steps: Vec<usize>,
+    #[arg(long, value_delimiter = ',', default_value = "50,20,10", value_parser = clap::value_parser!(u64).range(1..))]
+    steps: Vec<u64>,
     /// Classifier-free guidance scale (anything but 1 doubles the batch of every forward).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
-    #[arg(long, value_enum, default_value_t = DeviceChoice::Flex)]
-    device: DeviceChoice,
-}
-
-pub fn run(verbs: BenchVerbs) -> Result<()> {
-    match verbs {
-        BenchVerbs::Sample(args) => sample(&args),
-        BenchVerbs::Other(command) => crate::commands::bench::run(command),
-    }
+    /// Backend: flex (CPU), or wgpu / cuda when built with them.
+    #[arg(long, default_value = "flex")]
+    device: String,
 }
 
 /// The methods to time: DDPM once, DDIM at each step count.
@@ -57,19 +50,20 @@ fn methods(args: &SampleBench) -> Vec<Method> {
     for s in &args.sampler {
         match s {
             Sampler::Ddpm => out.push(Method::Ddpm),
-            Sampler::Ddim => out.extend(args.steps.iter().map(|&steps| Method::Ddim { steps })),
+            Sampler::Ddim => out.extend(args.steps.iter().map(|&steps| Method::Ddim { steps: steps as usize })),
         }
     }
     out
 }
 
-fn sample(args: &SampleBench) -> Result<()> {
+pub fn run(args: &SampleBench) -> Result<()> {
     let methods = methods(args);
     if args.batches.contains(&0) {
         bail!("batch sizes must be at least 1");
     }
-    let device = backend::device(args.device.name())?;
-    let config = ModelConfig::preset(args.preset.name(), 126, 18, 19)?;
+    let device = backend::device(&args.device)?;
+    let sizes = BANDAI_NAMCO;
+    let config = ModelConfig::preset(&args.preset, sizes.rotation_channels, sizes.contents, sizes.styles)?;
     device.seed(0);
     let model = Model::new(&config, &device);
     init_params(&model);
@@ -77,9 +71,7 @@ fn sample(args: &SampleBench) -> Result<()> {
     let (c, t) = (config.diffused_channels(), config.window);
     println!(
         "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
-        args.preset.name(),
-        args.guidance,
-        args.device.name()
+        args.preset, args.guidance, args.device
     );
     let mut table = Table::new(["sampler", "batch", "forwards", "total s", "ms per clip"]);
     for &b in &args.batches {
