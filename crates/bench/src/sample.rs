@@ -7,10 +7,9 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use burn::prelude::*;
 use clap::{Args, ValueEnum};
+use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
 use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
-
-use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_preview::table::Table;
 
 /// The reverse processes to time.

@@ -14,11 +14,10 @@ use anyhow::{bail, Result};
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use clap::{Args, Subcommand};
+use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::norm::{set_norm_path, NormPath};
 use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
-
-use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_preview::table::Table;
 
 use crate::torch_ref::{TorchReference, TorchRun};

@@ -5,12 +5,12 @@
 //! bincode. The key hashes the format version, the settings, and the path, size and modification
 //! time of every clip and label file.
 
-use crate::error::DataError;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Instant, UNIX_EPOCH};
 
 use crate::dataset::{PrepareSettings, PreparedDataset};
+use crate::error::DataError;
 use crate::prepare::prepare;
 use crate::sources::{list_clips, SourceList};
 use crate::split::fnv1a;

@@ -1,13 +1,13 @@
 //! Round-trip checks of the representation: encode → f32 (what training sees) → decode, compared
 //! joint by joint in world space.
 
-use crate::error::DataError;
+use stylemotion_motion::contacts::contact_ratio;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::Motion;
 
+use crate::error::DataError;
 use crate::representation::{decode, encode, EncodeSettings, CONTACT_CHANNELS};
 use crate::rig::Rig;
-use stylemotion_motion::contacts::contact_ratio;
 
 /// Errors in millimetres, and the share of foot-contact labels that are on.
 ///

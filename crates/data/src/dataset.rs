@@ -1,11 +1,11 @@
 //! A prepared dataset: every clip encoded at 30 fps, its split, the training windows and the
 //! normalisation statistics, ready for training in seconds.
 
-use crate::error::DataError;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::DataError;
 use crate::representation::{EncodeSettings, FrameLayout, Start, CONTACT_CHANNELS, ROOT_CHANNELS};
 use crate::rig::Rig;
 use crate::sources::Layout;

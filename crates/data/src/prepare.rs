@@ -1,16 +1,15 @@
 //! Building a prepared dataset from a folder: every clip read, resampled, encoded and windowed,
 //! in parallel; unusable clips are reported with their path and the rest still load.
 
-use crate::error::DataError;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
+use rayon::prelude::*;
 use stylemotion_motion::mirror::mirror;
 use stylemotion_motion::resample::resample;
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::dataset::{PrepareSettings, PreparedClip, PreparedDataset, Window};
+use crate::error::DataError;
 use crate::representation::{encode, FrameLayout, Start, CONTACT_CHANNELS};
 use crate::rig::Rig;
 use crate::sources::{known_units_per_metre, vocabularies, ClipSource, Layout, SourceList};
@@ -31,24 +30,9 @@ pub fn load_clip(source: &ClipSource, fps: f64) -> Result<LoadedClip, DataError>
     Ok(LoadedClip { source: source.clone(), source_fps: bvh.fps(), motion: resample(&motion, fps) })
 }
 
-/// Runs `work` on every item with one thread per core, keeping the input order.
-pub fn parallel_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(items.len().max(1));
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= items.len() {
-                    break;
-                }
-                let r = work(&items[i]);
-                results.lock().expect("no worker panics while holding the lock")[i] = Some(r);
-            });
-        }
-    });
-    results.into_inner().expect("workers are done").into_iter().map(|r| r.expect("every item was processed")).collect()
+/// Runs `work` on every item on rayon's pool (one thread per core), keeping the input order.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], work: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    items.par_iter().map(work).collect()
 }
 
 /// Encodes every clip of `list` into a prepared dataset.

@@ -6,15 +6,15 @@
 //! frame, the heading's angular velocity (per frame) and the pelvis height. Integrating them from a
 //! start position and heading gives back the world trajectory exactly.
 
-use crate::error::DataError;
 use serde::{Deserialize, Serialize};
+use stylemotion_motion::contacts::{foot_contacts, ContactThresholds};
 use stylemotion_motion::filter::smooth_vec3;
 use stylemotion_motion::geom::wrap_angle;
 use stylemotion_motion::kinematics::world_transforms;
 use stylemotion_motion::{Mat3, Motion, Quat, Vec3};
 
+use crate::error::DataError;
 use crate::rig::Rig;
-use stylemotion_motion::contacts::{foot_contacts, ContactThresholds};
 
 pub const ROOT_CHANNELS: usize = 4;
 pub const CONTACT_CHANNELS: usize = 4;

@@ -1,8 +1,9 @@
 //! The reference skeleton of a dataset, with what the representation needs to know about it.
 
-use crate::error::DataError;
 use stylemotion_motion::bvh::{parse_bvh, to_bvh_string};
 use stylemotion_motion::{Bvh, KeyJoints, Motion, Quat, Skeleton, Vec3};
+
+use crate::error::DataError;
 
 /// A skeleton prepared for encoding and decoding.
 ///

@@ -2,9 +2,10 @@
 //! normalisation statistics, the reference skeleton and the prepare settings. A sampler needs
 //! all of it to turn network outputs back into BVH.
 
+use serde::{Deserialize, Serialize};
+
 use crate::stats::NormStats;
 use crate::{PrepareSettings, PreparedDataset};
-use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {

@@ -2,12 +2,13 @@
 //! Bandai-Namco (`cfg/*.txt` + a JSON per clip), Xia (`{style}_{NN}_{take}.bvh` +
 //! `xia_dataset.yml`) and a plain folder with `labels.csv` (`file,content,style`).
 
-use crate::error::DataError;
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+
+use crate::error::DataError;
 
 /// Which on-disk layout a dataset folder uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

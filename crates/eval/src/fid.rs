@@ -124,10 +124,7 @@ mod tests {
     fn samples(n: usize, mean: &[f64], l: &[f64], seed: u64) -> Vec<f32> {
         let d = mean.len();
         let mut rng = SplitMix64::new(seed);
-        let mut normal = || {
-            let (u1, u2) = (1.0 - rng.uniform(), rng.uniform());
-            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-        };
+        let mut normal = || rng.normal_pair().0;
         let mut out = Vec::with_capacity(n * d);
         for _ in 0..n {
             let z: Vec<f64> = (0..d).map(|_| normal()).collect();
@@ -215,10 +212,7 @@ mod evaluation_size {
 
     fn correlated(n: usize, d: usize, seed: u64) -> Vec<f32> {
         let mut rng = SplitMix64::new(seed);
-        let mut normal = || {
-            let (u1, u2) = (1.0 - rng.uniform(), rng.uniform());
-            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-        };
+        let mut normal = || rng.normal_pair().0;
         let mut out = Vec::new();
         for _ in 0..n {
             let z: Vec<f64> = (0..d).map(|_| normal()).collect();

@@ -37,13 +37,9 @@ impl Noise {
         if let Some(z) = self.spare[i].take() {
             return z;
         }
-        let rng = &mut self.streams[i];
-        let u1 = 1.0 - rng.uniform(); // (0, 1], so the log is finite
-        let u2 = rng.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare[i] = Some((r * s) as f32);
-        (r * c) as f32
+        let (c, s) = self.streams[i].normal_pair();
+        self.spare[i] = Some(s as f32);
+        c as f32
     }
 }
 

@@ -5,6 +5,7 @@
 //! follows the input's path. Long inputs go through the same overlapping windows as sampling.
 
 use anyhow::{bail, Result};
+use burn::prelude::Tensor;
 use stylemotion_data::representation::ROOT_CHANNELS;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::Motion;
@@ -17,7 +18,6 @@ use crate::path_guide::PathGuide;
 use crate::retime::{retime_root, RootRow};
 use crate::sampler::{invert, Method, SamplerSettings};
 use crate::windows::{denoise_windows_steered, Plan, WindowSteer};
-use burn::prelude::Tensor;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TransferMethod {

@@ -10,10 +10,10 @@ use crate::config::{ModelConfig, Variant};
 use crate::discriminator::Discriminator;
 use crate::ema::init_params;
 use crate::io::{load_model, load_module, read_header, save_model, with_path_ids, FORMAT_VERSION};
-use crate::rng::SplitMix64;
 use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
 use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
 use crate::unet::{one_hot, Model};
+use crate::SplitMix64;
 
 const N_ROT: usize = 12;
 const N_CONTENTS: usize = 3;

@@ -19,8 +19,8 @@ use crate::geometric::{geometric_losses, Body};
 use crate::losses::{
     acceleration_loss, batch_mean, discriminator_loss, generator_adv_loss, per_sample_mse, velocity_loss,
 };
-use crate::rng::SplitMix64;
 use crate::unet::{Model, ModelOutput};
+use crate::SplitMix64;
 
 /// One batch of training windows, all on the training (autodiff) device, `[B, C, T]`.
 #[derive(Debug, Clone)]

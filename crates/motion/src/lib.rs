@@ -15,6 +15,7 @@ pub mod motion_kept;
 pub mod postprocess;
 pub mod resample;
 pub mod retarget;
+pub mod rng;
 pub mod skeleton;
 pub mod synthetic;
 

@@ -6,6 +6,7 @@ use std::path::Path;
 use crate::bvh::to_bvh_string;
 use crate::geom::{Axis, Quat, Vec3};
 use crate::motion::Motion;
+use crate::rng::SplitMix64;
 use crate::skeleton::{Channel, Joint, Skeleton};
 
 fn rot_channels(order: [Axis; 3]) -> Vec<Channel> {
@@ -70,28 +71,11 @@ pub fn humanoid_without_toes(order: [Axis; 3]) -> Skeleton {
     Skeleton { joints }
 }
 
-/// A small deterministic generator (SplitMix64), so tests need no RNG crate.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// A smooth walking-like motion: sinusoidal joint rotations and a root moving and turning.
 pub fn wavy_motion(skeleton: &Skeleton, frames: usize, fps: f64, seed: u64) -> Motion {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64::new(seed);
     let n = skeleton.len();
-    let params: Vec<[f64; 6]> = (0..n).map(|_| std::array::from_fn(|_| rng.uniform(-1.0, 1.0))).collect();
+    let params: Vec<[f64; 6]> = (0..n).map(|_| std::array::from_fn(|_| rng.uniform_in(-1.0, 1.0))).collect();
     let mut m = Motion::rest(skeleton, frames, 1.0 / fps);
     for f in 0..frames {
         let t = f as f64 / fps;

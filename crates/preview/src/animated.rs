@@ -2,12 +2,12 @@
 //! last frame), the figure drawn at twice the size and smoothed down over the floor, in one fixed
 //! palette. Frames are drawn on all cores and written in order.
 
-use crate::error::PreviewError;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::mpsc;
 
+use crate::error::PreviewError;
 use crate::look;
 use crate::palette::Palette;
 use crate::raster::{Canvas, CLEAR};

@@ -1,11 +1,11 @@
 //! Tests of the written previews, read back as a viewer would: GIF frames decoded to pixels, the
 //! HTML page's embedded data parsed.
 
-use super::*;
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::synthetic::{humanoid, walking_clip, wavy_motion};
 use stylemotion_motion::{Motion, Side};
 
+use super::*;
 use crate::look::{self, Part};
 
 /// Decoded frames of a GIF as RGB rows, with the image size and the frame delays.

@@ -6,9 +6,8 @@ use anyhow::{anyhow, Result};
 use stylemotion_data::representation::ROOT_CHANNELS;
 use stylemotion_data::rig::Rig;
 use stylemotion_data::stats::NormStats;
-use stylemotion_model::{Body, BodyJoint, JointRotation};
-
 use stylemotion_data::RunInfo;
+use stylemotion_model::{Body, BodyJoint, JointRotation};
 
 /// The body of the run's stored rig and statistics.
 pub fn body_of(info: &RunInfo) -> Result<Body> {

@@ -15,11 +15,11 @@ use burn::prelude::*;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
+use stylemotion_data::RunInfo;
 use stylemotion_model::step::adam;
 use stylemotion_model::{io, Discriminator, Ema, Model, ModelConfig, Trainer};
 
 use crate::atomic::write_atomic;
-use stylemotion_data::RunInfo;
 
 /// The value of the header's `format` field.
 pub const FORMAT: &str = "stylemotion-checkpoint";

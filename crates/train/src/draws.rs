@@ -79,13 +79,9 @@ pub fn noise(seed: u64, step: u64, len: usize) -> Vec<f32> {
     let mut rng = generator(seed, Stream::Noise, step);
     let mut out = Vec::with_capacity(len + 1);
     while out.len() < len {
-        // 1 − u is in (0, 1], so the logarithm is finite.
-        let u1 = 1.0 - rng.uniform();
-        let u2 = rng.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let a = std::f64::consts::TAU * u2;
-        out.push((r * a.cos()) as f32);
-        out.push((r * a.sin()) as f32);
+        let (a, b) = rng.normal_pair();
+        out.push(a as f32);
+        out.push(b as f32);
     }
     out.truncate(len);
     out

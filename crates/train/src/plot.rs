@@ -2,9 +2,9 @@
 //! decade grid lines and a legend. Drawn pixel by pixel (see [`stylemotion_preview::chart`]).
 
 use anyhow::Result;
+use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 use crate::metrics::Record;
-use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 const W: usize = 900;
 const H: usize = 500;

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
+use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
 use stylemotion_model::{backend, io, Batch, RunPaths, StepLosses, Trainer};
 
@@ -21,7 +22,6 @@ use crate::options::RunOptions;
 use crate::plot::plot_losses;
 use crate::progress::{describe, Progress};
 use crate::setup::{build_config, check_fits};
-use stylemotion_data::RunInfo;
 
 /// What a run did.
 #[derive(Clone, Debug)]

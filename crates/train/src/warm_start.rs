@@ -9,9 +9,8 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
-use stylemotion_model::{io, Ema, ModelConfig, Trainer};
-
 use stylemotion_data::RunInfo;
+use stylemotion_model::{io, Ema, ModelConfig, Trainer};
 
 /// How the label tables were carried over by [`init_from`].
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -13,7 +13,6 @@ use stylemotion_data::{
     default_cache_dir, list_clips, load_or_prepare, ClipSource, Layout, PrepareSettings, PreparedDataset, Split,
 };
 use stylemotion_motion::write_bvh;
-
 use stylemotion_preview::table::Table;
 
 fn minutes(frames: usize, fps: f64) -> String {

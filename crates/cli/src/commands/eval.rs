@@ -9,9 +9,9 @@ use clap::Args;
 use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
 use stylemotion_generate::{SamplerSettings, TransferMethod};
+use stylemotion_model::backend;
 
 use crate::commands::model_source::{load_classifiers, load_model};
-use stylemotion_model::backend;
 
 #[derive(Args)]
 pub struct EvalArgs {

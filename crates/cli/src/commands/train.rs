@@ -3,12 +3,13 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use crate::choices::{Ablate, Baseline, Device, Physical, Prediction, Preset, Schedule, Weighting};
 use anyhow::Result;
 use clap::Args;
 use stylemotion_data::default_cache_dir;
 use stylemotion_model::RunPaths;
 use stylemotion_train::{train, Ablation, RunOptions};
+
+use crate::choices::{Ablate, Baseline, Device, Physical, Prediction, Preset, Schedule, Weighting};
 
 #[derive(Args)]
 pub struct TrainArgs {

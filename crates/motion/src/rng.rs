@@ -1,5 +1,7 @@
-//! A small seeded generator for the host-side random choices of training (timesteps, condition
-//! dropout), so that a run is reproducible from its seed without depending on a backend's RNG.
+//! The project's one random-number source: a small seeded generator for every host-side draw
+//! (training's timesteps, noise and condition dropout, the sampler's noise, evaluation's picks,
+//! synthetic test clips), so that results follow from their seeds without depending on a backend's
+//! RNG or an RNG crate's version.
 
 /// SplitMix64 (Steele, Lea & Flood 2014): fast, well mixed, 64 bits of state.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -23,6 +25,21 @@ impl SplitMix64 {
     /// Uniform in [0, 1) with 53 bits.
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Two independent standard normal values (Box–Muller on two uniforms; 1 − u is in (0, 1], so
+    /// the logarithm is finite).
+    pub fn normal_pair(&mut self) -> (f64, f64) {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        (r * c, r * s)
     }
 
     /// Uniform integer in `0..n` (n > 0), by rejection so there is no modulo bias.
@@ -62,5 +79,14 @@ mod tests {
             assert!((0.0..1.0).contains(&u));
         }
         assert!(counts.iter().all(|&c| (900..1100).contains(&c)), "{counts:?}");
+    }
+
+    #[test]
+    fn normal_pairs_are_standard_normal() {
+        let mut rng = SplitMix64::new(1);
+        let xs: Vec<f64> = (0..20_000).flat_map(|_| <[f64; 2]>::from(rng.normal_pair())).collect();
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
+        assert!(mean.abs() < 0.02 && (var - 1.0).abs() < 0.03, "mean {mean}, variance {var}");
     }
 }
