@@ -55,11 +55,11 @@ fn main() {
     let config = ModelConfig::preset("cpu", 126, 21, 19).expect("the cpu preset");
     let model = Model::new(&config, &device);
     init_params(&model);
-    let mut style = vec![0.0; config.n_styles + 1];
+    let mut style = vec![0.0; config.network.n_styles + 1];
     style[0] = 1.0;
     let cond = Conditions::repeat(0, style, batch);
     let x = Tensor::<3>::random(
-        [batch, config.diffused_channels(), config.window],
+        [batch, config.diffused_channels(), config.network.window],
         Distribution::Normal(0.0, 1.0),
         &device,
     );

@@ -66,8 +66,8 @@ pub fn run(args: &SampleBench) -> Result<()> {
     device.seed(0);
     let model = Model::new(&config, &device);
     init_params(&model);
-    let diffusion = Diffusion::new(&config.diffusion);
-    let (c, t) = (config.diffused_channels(), config.window);
+    let diffusion = Diffusion::new(&config.network.diffusion);
+    let (c, t) = (config.diffused_channels(), config.network.window);
     println!(
         "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
         args.preset, args.guidance, args.device

@@ -371,12 +371,20 @@ fn steps_of(common: &Common) -> Result<usize> {
 
 /// A synthetic batch with Bandai-Namco's sizes on `device`.
 fn random_batch(config: &ModelConfig, b: usize, device: &Device, rng: &mut SplitMix64) -> Batch {
-    let frames = config.window;
+    let frames = config.network.window;
     let normal = |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
-    let contacts = Tensor::<3>::random([b, config.n_contact, frames], Distribution::Bernoulli(0.5), device);
-    let content = (0..b).map(|_| rng.below(config.n_contents)).collect();
-    let style = (0..b).map(|_| rng.below(config.n_styles)).collect();
-    Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, rng)
+    let contacts = Tensor::<3>::random([b, config.network.n_contact, frames], Distribution::Bernoulli(0.5), device);
+    let content = (0..b).map(|_| rng.below(config.network.n_contents)).collect();
+    let style = (0..b).map(|_| rng.below(config.network.n_styles)).collect();
+    Batch::with_random_noise(
+        config,
+        normal(config.network.n_rot),
+        normal(config.network.n_root),
+        contacts,
+        content,
+        style,
+        rng,
+    )
 }
 
 /// One row of `bench train`: the thread count, the kernels and the shards of a step.
@@ -406,7 +414,7 @@ fn ours_train_interleaved(
         .iter()
         .map(|row| {
             let mut trainer = Trainer::new(config, &device, 1);
-            trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
+            trainer.body = Some(stylemotion_model::Body::chain(config.network.n_rot));
             trainer.shards = row.shards;
             Ok(Running { trainer, pool: pool(row.threads)?, rng: SplitMix64::new(2), times: Vec::new() })
         })
@@ -445,7 +453,7 @@ fn ours_phases(config: &ModelConfig, batch: usize, common: &Common) -> Result<[f
     let total = steps_of(common)?;
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(config, &device, 1);
-    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
+    trainer.body = Some(stylemotion_model::Body::chain(config.network.n_rot));
     let mut rng = SplitMix64::new(2);
     let mut phases: [Vec<f64>; 4] = Default::default();
     for i in 0..total {
@@ -490,10 +498,14 @@ fn ours_infer(config: &ModelConfig, batch: usize, common: &Common) -> Result<Mea
     };
     let mut times = Vec::new();
     for i in 0..total {
-        let x_t = Tensor::<3>::random([batch, config.n_rot, config.window], Distribution::Normal(0.0, 1.0), &device);
-        let t = ints((0..batch).map(|_| rng.below(config.diffusion.steps)).collect());
-        let content = ints((0..batch).map(|_| rng.below(config.n_contents)).collect());
-        let style = ints((0..batch).map(|_| rng.below(config.n_styles)).collect());
+        let x_t = Tensor::<3>::random(
+            [batch, config.network.n_rot, config.network.window],
+            Distribution::Normal(0.0, 1.0),
+            &device,
+        );
+        let t = ints((0..batch).map(|_| rng.below(config.network.diffusion.steps)).collect());
+        let content = ints((0..batch).map(|_| rng.below(config.network.n_contents)).collect());
+        let style = ints((0..batch).map(|_| rng.below(config.network.n_styles)).collect());
         let start = Instant::now();
         let out = model.forward(x_t, t, content, style);
         let _ = out.pred.sum().into_scalar::<f32>();
@@ -564,7 +576,17 @@ mod tests {
     #[test]
     fn presets_have_bandai_namco_sizes() {
         let c = config("cpu").unwrap();
-        assert_eq!((c.n_rot, c.n_root, c.n_contact, c.n_contents, c.n_styles, c.window), (126, 4, 4, 21, 19, 32));
+        assert_eq!(
+            (
+                c.network.n_rot,
+                c.network.n_root,
+                c.network.n_contact,
+                c.network.n_contents,
+                c.network.n_styles,
+                c.network.window
+            ),
+            (126, 4, 4, 21, 19, 32)
+        );
         assert!(config("huge").is_err());
     }
 }

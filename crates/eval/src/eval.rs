@@ -40,11 +40,11 @@ pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &Prepare
         (&loaded.info.contents, &loaded.info.styles),
         (&m.contents, &m.styles),
     )?;
-    if loaded.config.n_rot != m.frame_layout.rotations {
-        bail!("{model}: {} rotation channels, {cls} expect {}", loaded.config.n_rot, m.frame_layout.rotations);
+    if loaded.config.network.n_rot != m.frame_layout.rotations {
+        bail!("{model}: {} rotation channels, {cls} expect {}", loaded.config.network.n_rot, m.frame_layout.rotations);
     }
-    if loaded.config.window != ds.settings.window {
-        bail!("{model}: {}-frame windows, the dataset has {}", loaded.config.window, ds.settings.window);
+    if loaded.config.network.window != ds.settings.window {
+        bail!("{model}: {}-frame windows, the dataset has {}", loaded.config.network.window, ds.settings.window);
     }
     Ok(shared)
 }
@@ -80,7 +80,7 @@ fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
 /// does not raise skating, as `sample` writes them), and the post-processed clips themselves.
 fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> ((f64, f64), Vec<Motion>) {
     let th = loaded.info.prepare.encode.contacts;
-    let layout = FrameLayout { rotations: loaded.config.n_rot };
+    let layout = FrameLayout { rotations: loaded.config.network.n_rot };
     let (mut s, mut j) = (0.0, 0.0);
     let mut posts = Vec::with_capacity(clips.len());
     for (clip, raw) in clips.iter().zip(motions) {

@@ -284,7 +284,7 @@ impl Report {
             format: FORMAT.into(),
             version: FORMAT_VERSION,
             model: loaded.path.display().to_string(),
-            model_variant: format!("{:?}", loaded.config.variant),
+            model_variant: format!("{:?}", loaded.config.network.variant),
             model_steps: loaded.step,
             data: ds.source.display().to_string(),
             classifiers: classifiers.origin.clone(),

@@ -22,10 +22,10 @@ pub fn sample_labelled(
     seed: u64,
     batch: usize,
 ) -> anyhow::Result<Vec<Clip>> {
-    let window = loaded.config.window;
+    let window = loaded.config.network.window;
     let plan = Plan::new(window, window, 0)?;
     let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
-    let n_styles = loaded.config.n_styles;
+    let n_styles = loaded.config.network.n_styles;
     let mut clips = Vec::with_capacity(labels.len());
     for (k, chunk) in labels.chunks(batch.max(1)).enumerate() {
         let cond = Conditions {

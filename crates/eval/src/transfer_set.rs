@@ -179,13 +179,13 @@ impl<'a> TransferData<'a> {
             };
             let model_labels = shared.to_model((content, target));
             let req = TransferRequest {
-                content: if settings.content_known { model_labels.0 } else { loaded.config.n_contents },
-                style_weights: one_hot_style(model_labels.1, loaded.config.n_styles),
+                content: if settings.content_known { model_labels.0 } else { loaded.config.network.n_contents },
+                style_weights: one_hot_style(model_labels.1, loaded.config.network.n_styles),
                 strength: settings.strength,
                 method: settings.method,
                 source: (settings.method == TransferMethod::Inversion).then(|| {
                     let own = shared.to_model((content, style));
-                    (own.0, one_hot_style(own.1, loaded.config.n_styles))
+                    (own.0, one_hot_style(own.1, loaded.config.network.n_styles))
                 }),
                 root: settings.root,
                 path_guidance: settings.path_guidance,

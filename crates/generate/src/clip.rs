@@ -50,7 +50,7 @@ fn host(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
 /// Splits a batch of sampler outputs into clips: x0 `[B, diffused, T]`, and the heads' root
 /// `[B, 4, T]` and contacts `[B, 4, T]` for the full model.
 pub fn to_clips(loaded: &Loaded, x0: Tensor<3>, root: Option<Tensor<3>>, contacts: Option<Tensor<3>>) -> Vec<Clip> {
-    let n_rot = loaded.config.n_rot;
+    let n_rot = loaded.config.network.n_rot;
     let (x, [b, c, t]) = host(x0);
     let root = root.map(host);
     let contacts = contacts.map(host);
@@ -122,7 +122,7 @@ impl Input {
     /// The diffused channels, normalised, as `[1, diffused, frames]` (frames padded to at least
     /// `min_frames` by repeating the last frame).
     pub fn diffused(&self, loaded: &Loaded, min_frames: usize) -> Tensor<3> {
-        let n_rot = loaded.config.n_rot;
+        let n_rot = loaded.config.network.n_rot;
         // Baselines diffuse contacts as 2f − 1; the statistics leave contacts unnormalised.
         self.channels(loaded, min_frames, 0..loaded.config.diffused_channels(), |ch, v| {
             if ch >= n_rot + ROOT_CHANNELS {
@@ -135,7 +135,7 @@ impl Input {
 
     /// The normalised root channels, `[1, 4, frames]`, padded as [`Input::diffused`].
     pub fn normalised_root(&self, loaded: &Loaded, min_frames: usize) -> Tensor<3> {
-        let n_rot = loaded.config.n_rot;
+        let n_rot = loaded.config.network.n_rot;
         self.channels(loaded, min_frames, n_rot..n_rot + ROOT_CHANNELS, |_, v| v)
     }
 
@@ -148,7 +148,7 @@ impl Input {
         range: std::ops::Range<usize>,
         map: impl Fn(usize, f32) -> f32,
     ) -> Tensor<3> {
-        let w = loaded.config.n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
+        let w = loaded.config.network.n_rot + ROOT_CHANNELS + CONTACT_CHANNELS;
         let (t, c) = (self.frames.max(min_frames), range.len());
         let mut out = vec![0.0f32; c * t];
         for f in 0..t {

@@ -32,7 +32,7 @@ pub struct Samples {
 
 /// Samples `req.n` clips of `req.frames` frames; the same request gives the same clips.
 pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
-    let window = loaded.config.window;
+    let window = loaded.config.network.window;
     let plan = Plan::new(req.frames, window, req.overlap)?;
     let cond = Conditions::repeat(req.content, req.style_weights.clone(), req.n);
     let mut noise = Noise::new(req.seed, req.n);

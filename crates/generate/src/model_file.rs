@@ -69,7 +69,7 @@ fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> R
             serde_json::from_value(v).with_context(|| format!("{}: bad `info` in the header", path.display()))
         })?;
     let config = header.config;
-    let sizes = (config.n_contents, config.n_styles);
+    let sizes = (config.network.n_contents, config.network.n_styles);
     if sizes != (info.contents.len(), info.styles.len()) {
         bail!(
             "{}: the config has {} contents and {} styles but the vocabulary {} and {}",
@@ -82,14 +82,14 @@ fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> R
     }
     let rig = Rig::from_bvh_text(&info.rig_bvh, info.units_per_metre)
         .map_err(|e| anyhow::anyhow!("{}: the stored skeleton does not load: {e}", path.display()))?;
-    if rig.rotation_channels() != config.n_rot || info.stats.mean.len() != config.n_rot + 8 {
+    if rig.rotation_channels() != config.network.n_rot || info.stats.mean.len() != config.network.n_rot + 8 {
         bail!(
             "{}: the skeleton or statistics do not match the config's {} rotation channels",
             path.display(),
-            config.n_rot
+            config.network.n_rot
         );
     }
     let step = header.extra.get("step").and_then(|s| s.as_u64()).unwrap_or(0);
-    let diffusion = Diffusion::new(&config.diffusion);
+    let diffusion = Diffusion::new(&config.network.diffusion);
     Ok(Loaded { path, model, config, diffusion, info, rig, step, device: device.clone() })
 }

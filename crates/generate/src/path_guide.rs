@@ -28,7 +28,7 @@ pub struct PathGuide<'a> {
 impl<'a> PathGuide<'a> {
     /// `None` for the baselines, which have no root head to guide with.
     pub fn new(loaded: &'a Loaded, input: &Input, min_frames: usize, cond: &Conditions, weight: f32) -> Option<Self> {
-        if loaded.config.variant != stylemotion_model::config::Variant::Full {
+        if loaded.config.network.variant != stylemotion_model::config::Variant::Full {
             return None;
         }
         let target = input.normalised_root(loaded, min_frames);

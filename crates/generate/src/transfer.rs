@@ -86,7 +86,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         return Ok(clip);
     }
     let t0 = steps - 1;
-    let window = loaded.config.window;
+    let window = loaded.config.network.window;
     let plan = Plan::new(input.frames, window, req.overlap)?;
     let x_in = input.diffused(loaded, window);
     let cond = Conditions::repeat(req.content, req.style_weights.clone(), 1);
@@ -133,7 +133,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
     }
     // Keep the input's root channels (raw rows), so the result walks the input's path.
     let w = made.rows.len() / made.frames;
-    let n_rot = loaded.config.n_rot;
+    let n_rot = loaded.config.network.n_rot;
     for f in 0..clip.frames {
         let (dst, src) = (&mut clip.rows[f * w..(f + 1) * w], &made.rows[f * w..(f + 1) * w]);
         dst[..n_rot].copy_from_slice(&src[..n_rot]);
@@ -157,7 +157,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
 }
 
 fn model_none(loaded: &Loaded) -> usize {
-    loaded.config.n_contents
+    loaded.config.network.n_contents
 }
 
 /// Mean planar distance between the pelvis paths of two clips on one skeleton, in its units.

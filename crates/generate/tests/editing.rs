@@ -17,7 +17,7 @@ use stylemotion_motion::synthetic::{humanoid, wavy_motion};
 fn inpainting_keeps_the_known_frames() {
     let dir = temp_dir("inpaint");
     let loaded = tiny_loaded(&dir);
-    let (c, d) = (loaded.config.n_rot, &loaded.device);
+    let (c, d) = (loaded.config.network.n_rot, &loaded.device);
     let values = Noise::new(1, 1).next(c, 32, d) * 0.5;
     let mask = Tensor::cat(vec![Tensor::<3>::ones([1, 1, 8], d), Tensor::zeros([1, 1, 24], d)], 2);
     let known = Known { values: values.clone(), mask, exact: true };
@@ -75,7 +75,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
     let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
     let input = Input::encode(&loaded, &wavy_motion(&sk, 45, 30.0, 9)).unwrap();
     let mut req = TransferRequest {
-        content: loaded.config.n_contents,
+        content: loaded.config.network.n_contents,
         style_weights: style_weights(&loaded.info.styles, "old").unwrap(),
         strength: 0.0,
         method: TransferMethod::Sdedit,
@@ -88,7 +88,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
     };
     let same = transfer(&loaded, &input, &req).unwrap();
     assert_eq!(same.rows, input.rows);
-    let w = loaded.config.n_rot + 8;
+    let w = loaded.config.network.n_rot + 8;
     for method in [TransferMethod::Sdedit, TransferMethod::Inversion] {
         req.strength = 0.6;
         req.method = method;
@@ -96,14 +96,16 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         assert_eq!(out.frames, 45);
         assert_ne!(out.rows, input.rows);
         for f in 0..45 {
-            let r = f * w + loaded.config.n_rot;
+            let r = f * w + loaded.config.network.n_rot;
             assert_eq!(out.rows[r..r + 4], input.rows[r..r + 4], "{method:?}: root of frame {f}");
         }
     }
     // With a free root the model's own root head decides the path.
     req.root = RootPath::Free;
     let free = transfer(&loaded, &input, &req).unwrap();
-    let root = |rows: &[f32], f: usize| rows[f * w + loaded.config.n_rot..f * w + loaded.config.n_rot + 4].to_vec();
+    let root = |rows: &[f32], f: usize| {
+        rows[f * w + loaded.config.network.n_rot..f * w + loaded.config.network.n_rot + 4].to_vec()
+    };
     assert!((0..45).any(|f| root(&free.rows, f) != root(&input.rows, f)), "the root is the model's");
     assert_eq!(free.start, input.start);
     req.root = RootPath::Kept;
@@ -132,7 +134,7 @@ fn path_guidance_steps_down_the_root_heads_disagreement_with_the_kept_path() {
     let input = Input::encode(&loaded, &wavy_motion(&sk, 40, 30.0, 4)).unwrap();
     let cond = Conditions::repeat(0, style_weights(&loaded.info.styles, "old").unwrap(), 1);
     let guide = stylemotion_generate::path_guide::PathGuide::new(&loaded, &input, 32, &cond, 1.0).unwrap();
-    let x = Noise::new(3, 1).next(loaded.config.n_rot, 32, &loaded.device);
+    let x = Noise::new(3, 1).next(loaded.config.network.n_rot, 32, &loaded.device);
     let step = guide.correction(4, &x, 300);
     assert_eq!(step.dims(), x.dims());
     let before = guide.disagreement(4, &x, 300);

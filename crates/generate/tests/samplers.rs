@@ -67,7 +67,7 @@ fn guidance_scale_one_is_the_conditional_model_and_zero_the_unconditional() {
     let dir = temp_dir("cfg");
     let loaded = tiny_loaded(&dir);
     let m = &loaded.model;
-    let x = Noise::new(4, 2).next(loaded.config.n_rot, 32, &loaded.device);
+    let x = Noise::new(4, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
     let cond = Conditions { content: vec![0, 1], style_weights: vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.5, 0.5]] };
     let c = floats(m.predict(x.clone(), 500, &cond).pred);
     let u = floats(m.predict(x.clone(), 500, &cond.unconditional(m.none_content())).pred);
@@ -107,7 +107,7 @@ fn separated_guidance_weighs_content_and_style_on_their_own() {
     let dir = temp_dir("separated");
     let loaded = tiny_loaded(&dir);
     let m = &loaded.model;
-    let x = Noise::new(5, 2).next(loaded.config.n_rot, 32, &loaded.device);
+    let x = Noise::new(5, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
     let cond = Conditions { content: vec![0, 1], style_weights: vec![vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.0]] };
     let pred = |c: &Conditions| floats(m.predict(x.clone(), 400, c).pred);
     let (full, content_only, none) =
@@ -136,7 +136,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
     let run = |method: Method, seed: u64| {
         let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
         let settings = SamplerSettings { method, guidance: 2.0, style_guidance: None, clamp_x0: None };
-        let x = Noise::new(seed, 2).next(loaded.config.n_rot, 32, &loaded.device);
+        let x = Noise::new(seed, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
         let out =
             denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);
         (floats(out.x0), floats(out.root.unwrap()), floats(out.contacts.unwrap()))

@@ -17,8 +17,8 @@ fn main() {
     let mut config = ModelConfig::preset(preset, 126, 10, 17).expect("preset");
     for flag in args.iter().skip(4) {
         match flag.as_str() {
-            "weighted" => config.train.alpha_bar_weighting = true,
-            "matched" => config.physical_form = PhysicalForm::Matched,
+            "weighted" => config.training.train.alpha_bar_weighting = true,
+            "matched" => config.training.physical_form = PhysicalForm::Matched,
             "ddpm" => config = config.with_variant(Variant::Ddpm),
             "findlay" => config = config.with_variant(Variant::Findlay),
             other => panic!("unknown flag {other}"),
@@ -26,14 +26,14 @@ fn main() {
     }
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(&config, &device, 1);
-    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
+    trainer.body = Some(stylemotion_model::Body::chain(config.network.n_rot));
     println!(
         "preset {preset}: model {} params, discriminator {} params",
         trainer.model.num_params(),
         trainer.disc.as_ref().map_or(0, |d| d.num_params())
     );
     let mut rng = SplitMix64::new(2);
-    let frames = config.window;
+    let frames = config.network.window;
     let randn =
         |c: usize| Tensor::<3>::random([batch_size, c, frames], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
     let mut times = Vec::new();

@@ -19,17 +19,17 @@ fn main() {
     let mut config = ModelConfig::tiny(channels, contents, styles)
         .with_variant(Variant::Ddpm)
         .with_prediction(PredictionTarget::Eps);
-    config.train.lr = lr;
-    config.net.base_channels = arg(3, "16").parse().expect("BASE is a whole number");
-    config.diffusion.noise_skip = arg(4, "") == "skip";
+    config.training.train.lr = lr;
+    config.network.net.base_channels = arg(3, "16").parse().expect("BASE is a whole number");
+    config.network.diffusion.noise_skip = arg(4, "") == "skip";
     let optimum = {
-        let schedule = stylemotion_model::Diffusion::new(&config.diffusion);
+        let schedule = stylemotion_model::Diffusion::new(&config.network.diffusion);
         schedule.alpha_bars().iter().sum::<f64>() / schedule.steps() as f64
     };
 
     let device = Device::flex().autodiff();
     let mut trainer = Trainer::new(&config, &device, 1);
-    trainer.body = Some(stylemotion_model::Body::chain(config.n_rot));
+    trainer.body = Some(stylemotion_model::Body::chain(config.network.n_rot));
     let mut rng = SplitMix64::new(3);
     let mut recent = Vec::new();
     for k in 0..steps {

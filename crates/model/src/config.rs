@@ -1,4 +1,5 @@
-//! Every size, loss weight and optimiser setting of a model, in one TOML-loadable struct.
+//! Every size, loss weight and optimiser setting of a model, in one TOML-loadable struct of two
+//! halves: [`NetworkConfig`], what the weights need, and [`TrainingConfig`], how they are trained.
 //!
 //! A config is saved inside every model file, and loading refuses a file whose config
 //! differs, so nothing that changes the network or its training may live outside it.
@@ -21,7 +22,7 @@ pub enum Variant {
     /// Ho et al.'s DDPM on the same U-Net body: the noise loss only, no extra heads.
     Ddpm,
     /// Findlay et al. 2022's barebone prototype: DDPM plus the discriminator on the small
-    /// plain network `findlay_net`, no extra heads.
+    /// plain network of [`barebone`], no extra heads.
     Findlay,
 }
 
@@ -178,9 +179,10 @@ pub enum DenoiseWeighting {
     MinSnr,
 }
 
-/// Optimisers, batch, EMA and condition dropout.
+/// Optimisers, batch, EMA, condition dropout and the denoising term's weighting over t: the
+/// `train` section of a config.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainingConfig {
+pub struct OptimConfig {
     pub lr: f64,
     pub disc_lr: f64,
     pub adam_beta1: f64,
@@ -216,9 +218,10 @@ fn default_min_snr_gamma() -> f64 {
     5.0
 }
 
-/// The whole model: data sizes, network, diffusion, losses and training.
+/// What the weights need, and the only part a model file must match: the data's sizes, the
+/// network and the diffusion process it was trained in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ModelConfig {
+pub struct NetworkConfig {
     /// Joint-rotation channels (6 × animated joints); the only diffused channels.
     pub n_rot: usize,
     /// Root channels: planar velocity (2), heading angular velocity, height.
@@ -232,15 +235,53 @@ pub struct ModelConfig {
     /// Training window length in frames.
     pub window: usize,
     pub variant: Variant,
+    /// The network the variant trains: the preset's U-Net, or for `findlay` its barebone
+    /// version ([`barebone`]).
     pub net: NetConfig,
-    /// The network of the `findlay` baseline (unused otherwise).
-    pub findlay_net: NetConfig,
+    pub diffusion: DiffusionConfig,
+}
+
+impl NetworkConfig {
+    /// Field-by-field differences, as `path: ours != theirs` lines (empty when equal).
+    pub fn diff(&self, other: &Self) -> Vec<String> {
+        diff_serialised(self, other)
+    }
+}
+
+/// How the network is trained: the loss terms on and their weights, the discriminator, the
+/// optimiser and the per-step draws. A run may change all of it and keep the weights (a warm
+/// start from a model file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingConfig {
     pub disc: DiscConfig,
     pub weights: LossWeights,
     pub terms: Terms,
     pub physical_form: PhysicalForm,
-    pub diffusion: DiffusionConfig,
-    pub train: TrainingConfig,
+    pub train: OptimConfig,
+}
+
+/// The whole model: what the weights need ([`NetworkConfig`]) and how they are trained
+/// ([`TrainingConfig`]). Stored flat, the two halves' fields side by side, as files were before
+/// the halves were named.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    #[serde(flatten)]
+    pub network: NetworkConfig,
+    #[serde(flatten)]
+    pub training: TrainingConfig,
+}
+
+/// The barebone network of the `findlay` baseline from a preset's: half the channels, two
+/// levels, one block, no attention, no heads.
+pub fn barebone(net: &NetConfig) -> NetConfig {
+    NetConfig {
+        base_channels: (net.base_channels / 2).max(net.groups),
+        channel_mult: vec![1, 2],
+        res_blocks: 1,
+        attention_levels: vec![],
+        head_channels: 0,
+        ..net.clone()
+    }
 }
 
 impl ModelConfig {
@@ -324,16 +365,7 @@ impl ModelConfig {
     }
 
     fn with_net(n_rot: usize, n_contents: usize, n_styles: usize, net: NetConfig, disc: DiscConfig) -> Self {
-        // The barebone baseline: half the channels, two levels, one block, no attention.
-        let findlay_net = NetConfig {
-            base_channels: (net.base_channels / 2).max(net.groups),
-            channel_mult: vec![1, 2],
-            res_blocks: 1,
-            attention_levels: vec![],
-            head_channels: 0,
-            ..net.clone()
-        };
-        Self {
+        let network = NetworkConfig {
             n_rot,
             n_root: 4,
             n_contact: 4,
@@ -342,7 +374,12 @@ impl ModelConfig {
             window: 32,
             variant: Variant::Full,
             net,
-            findlay_net,
+            // x0-prediction with Min-SNR-5 (docs/training.md "What the network predicts": at equal compute it removes
+            // 97 % of the ε + noise-skip model's jitter and improves FID and both accuracies);
+            // `with_prediction(PredictionTarget::Eps)` gives the paper's form back.
+            diffusion: DiffusionConfig { prediction: PredictionTarget::X0, ..DiffusionConfig::paper() },
+        };
+        let training = TrainingConfig {
             disc,
             weights: LossWeights {
                 noise: 1.0,
@@ -359,11 +396,7 @@ impl ModelConfig {
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`
             // does not pull generated motion towards standing still.
             physical_form: PhysicalForm::Matched,
-            // x0-prediction with Min-SNR-5 (docs/training.md "What the network predicts": at equal compute it removes
-            // 97 % of the ε + noise-skip model's jitter and improves FID and both accuracies);
-            // `with_prediction(PredictionTarget::Eps)` gives the paper's form back.
-            diffusion: DiffusionConfig { prediction: PredictionTarget::X0, ..DiffusionConfig::paper() },
-            train: TrainingConfig {
+            train: OptimConfig {
                 lr: 2e-4,
                 disc_lr: 1e-4,
                 adam_beta1: 0.9,
@@ -377,41 +410,38 @@ impl ModelConfig {
                 denoise_weighting: DenoiseWeighting::MinSnr,
                 min_snr_gamma: default_min_snr_gamma(),
             },
-        }
+        };
+        Self { network, training }
     }
 
     /// Switch the prediction target, with the companions each was measured with: ε with the
     /// noise skip and uniform weighting (the paper's form as stylemotion first trained it), x0
     /// and v with Min-SNR-γ and no skip.
     pub fn with_prediction(mut self, prediction: PredictionTarget) -> Self {
-        self.diffusion.prediction = prediction;
-        self.diffusion.noise_skip = prediction == PredictionTarget::Eps;
-        self.train.denoise_weighting =
+        self.network.diffusion.prediction = prediction;
+        self.network.diffusion.noise_skip = prediction == PredictionTarget::Eps;
+        self.training.train.denoise_weighting =
             if prediction == PredictionTarget::Eps { DenoiseWeighting::Uniform } else { DenoiseWeighting::MinSnr };
         self
     }
 
-    /// Switch to a baseline of paper Table 2 (or back to the full model), setting the terms
-    /// that baseline trains.
+    /// Switch a preset's config to a baseline of paper Table 2, setting the terms that baseline
+    /// trains; `findlay` replaces the network by its [`barebone`] version.
     pub fn with_variant(mut self, variant: Variant) -> Self {
-        self.variant = variant;
-        let full = variant == Variant::Full;
-        self.terms = Terms { foot: full, root: full, physical: full, disc: variant != Variant::Ddpm, geometric: full };
-        self
-    }
-
-    /// The network the variant trains.
-    pub fn active_net(&self) -> &NetConfig {
-        match self.variant {
-            Variant::Findlay => &self.findlay_net,
-            Variant::Full | Variant::Ddpm => &self.net,
+        if variant == Variant::Findlay && self.network.variant != Variant::Findlay {
+            self.network.net = barebone(&self.network.net);
         }
+        self.network.variant = variant;
+        let full = variant == Variant::Full;
+        self.training.terms =
+            Terms { foot: full, root: full, physical: full, disc: variant != Variant::Ddpm, geometric: full };
+        self
     }
 
     /// Whether the network has root and contact heads. Only the full model does; the baselines
     /// diffuse root and contacts together with the rotations instead (see `diffused_channels`).
     pub fn has_heads(&self) -> bool {
-        self.variant == Variant::Full
+        self.network.variant == Variant::Full
     }
 
     /// Channels of the diffused tensor x: the rotations for the full model (as in the paper);
@@ -419,29 +449,29 @@ impl ModelConfig {
     /// would otherwise generate no trajectory.
     pub fn diffused_channels(&self) -> usize {
         if self.has_heads() {
-            self.n_rot
+            self.network.n_rot
         } else {
-            self.n_rot + self.n_root + self.n_contact
+            self.network.n_rot + self.network.n_root + self.network.n_contact
         }
     }
 
     /// Channels the discriminator reads: rotations, root and contacts.
     pub fn disc_channels(&self) -> usize {
-        self.n_rot + self.n_root + self.n_contact
+        self.network.n_rot + self.network.n_root + self.network.n_contact
     }
 
     /// Frames must be divisible by this.
     pub fn frame_multiple(&self) -> usize {
-        let net = 1usize << (self.active_net().channel_mult.len() - 1);
-        let disc = if self.terms.disc { 1usize << self.disc.down } else { 1 };
+        let net = 1usize << (self.network.net.channel_mult.len() - 1);
+        let disc = if self.training.terms.disc { 1usize << self.training.disc.down } else { 1 };
         net.max(disc)
     }
 
     /// Checks what the network code assumes; every constructor calls it.
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |m: String| Err(ModelError::Config(m));
-        let net = self.active_net();
-        if self.n_rot == 0 || self.n_contents == 0 || self.n_styles == 0 {
+        let net = &self.network.net;
+        if self.network.n_rot == 0 || self.network.n_contents == 0 || self.network.n_styles == 0 {
             return bad("n_rot, n_contents and n_styles must be positive".into());
         }
         if net.channel_mult.is_empty() {
@@ -465,24 +495,24 @@ impl ModelConfig {
         if self.has_heads() && net.head_channels == 0 {
             return bad("the full model needs head_channels > 0".into());
         }
-        if !self.window.is_multiple_of(self.frame_multiple()) {
-            return bad(format!("window {} not divisible by {}", self.window, self.frame_multiple()));
+        if !self.network.window.is_multiple_of(self.frame_multiple()) {
+            return bad(format!("window {} not divisible by {}", self.network.window, self.frame_multiple()));
         }
-        let d = &self.diffusion;
+        let d = &self.network.diffusion;
         if d.steps == 0 || !(0.0 < d.beta_start && d.beta_start <= d.beta_end && d.beta_end < 1.0) {
             return bad(format!(
                 "need steps > 0 and 0 < beta_start <= beta_end < 1, got {} steps, {}..{}",
                 d.steps, d.beta_start, d.beta_end
             ));
         }
-        if self.train.min_snr_gamma.is_nan() || self.train.min_snr_gamma <= 0.0 {
-            return bad(format!("min_snr_gamma must be positive, got {}", self.train.min_snr_gamma));
+        if self.training.train.min_snr_gamma.is_nan() || self.training.train.min_snr_gamma <= 0.0 {
+            return bad(format!("min_snr_gamma must be positive, got {}", self.training.train.min_snr_gamma));
         }
-        if !(0.0..1.0).contains(&self.train.cond_dropout) {
-            return bad(format!("cond_dropout must be in [0, 1), got {}", self.train.cond_dropout));
+        if !(0.0..1.0).contains(&self.training.train.cond_dropout) {
+            return bad(format!("cond_dropout must be in [0, 1), got {}", self.training.train.cond_dropout));
         }
-        if !(0.0..1.0).contains(&self.train.both_dropout) {
-            return bad(format!("both_dropout must be in [0, 1), got {}", self.train.both_dropout));
+        if !(0.0..1.0).contains(&self.training.train.both_dropout) {
+            return bad(format!("both_dropout must be in [0, 1), got {}", self.training.train.both_dropout));
         }
         Ok(())
     }
@@ -520,17 +550,14 @@ impl ModelConfig {
 
     /// Field-by-field differences, as `path: ours != theirs` lines (empty when equal).
     pub fn diff(&self, other: &Self) -> Vec<String> {
-        let a = serde_json::to_value(self).expect("serialisable");
-        let b = serde_json::to_value(other).expect("serialisable");
-        let mut out = Vec::new();
-        diff_values("", &a, &b, &mut out);
-        out
+        diff_serialised(self, other)
     }
 }
 
 /// Rewrites a config written by an older build into today's fields, in place:
 /// - `net.noise_skip` (and `findlay_net.noise_skip`) moved to `diffusion.noise_skip` when the
 ///   diffusion took over the skip; such files predate the prediction choice, so they are ε-models.
+/// - `findlay_net` is gone: a `findlay` config's network is its `net`, the others never used it.
 ///
 /// Fields added since (the schedule, the prediction target, the output path, the denoising
 /// weighting) have serde defaults that mean what those older builds did.
@@ -544,6 +571,23 @@ pub fn upgrade(value: &mut serde_json::Value) {
     if let (Some(skip), Some(diffusion)) = (skip, value.get_mut("diffusion").and_then(|d| d.as_object_mut())) {
         diffusion.entry("noise_skip").or_insert(serde_json::Value::Bool(skip));
     }
+    // `findlay_net` was carried by every config; the `findlay` baseline now holds its network in `net`.
+    if let Some(config) = value.as_object_mut() {
+        if let Some(findlay_net) = config.remove("findlay_net") {
+            if config.get("variant").and_then(|v| v.as_str()) == Some("findlay") {
+                config.insert("net".into(), findlay_net);
+            }
+        }
+    }
+}
+
+/// Field-by-field differences of two values' JSON forms.
+fn diff_serialised<T: Serialize>(a: &T, b: &T) -> Vec<String> {
+    let a = serde_json::to_value(a).expect("serialisable");
+    let b = serde_json::to_value(b).expect("serialisable");
+    let mut out = Vec::new();
+    diff_values("", &a, &b, &mut out);
+    out
 }
 
 fn diff_values(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
@@ -599,9 +643,9 @@ mod tests {
     #[test]
     fn paper_defaults_and_the_two_measured_departures() {
         let c = ModelConfig::cpu(126, 10, 17);
-        let w = &c.weights;
+        let w = &c.training.weights;
         assert_eq!((w.noise, w.foot, w.root, w.adv, w.vel, w.acc), (1.0, 1.0, 1.0, 1.0, 0.01, 0.01));
-        let t = &c.train;
+        let t = &c.training.train;
         assert_eq!((t.lr, t.disc_lr, t.batch_size), (2e-4, 1e-4, 128));
         assert_eq!((t.adam_beta1, t.adam_beta2, t.adam_eps), (0.9, 0.999, 1e-8));
         assert_eq!((t.ema_decay, t.cond_dropout), (0.9999, 0.1));
@@ -609,13 +653,19 @@ mod tests {
         // training.md "What the network predicts").
         assert!(t.alpha_bar_weighting);
         assert_eq!((t.denoise_weighting, t.min_snr_gamma), (DenoiseWeighting::MinSnr, 5.0));
-        assert_eq!((c.diffusion.steps, c.diffusion.beta_start, c.diffusion.beta_end), (1000, 1e-4, 0.02));
-        assert_eq!((c.diffusion.schedule, c.diffusion.prediction), (BetaSchedule::Linear, PredictionTarget::X0));
-        assert!(!c.diffusion.noise_skip && c.net.linear_output);
+        assert_eq!(
+            (c.network.diffusion.steps, c.network.diffusion.beta_start, c.network.diffusion.beta_end),
+            (1000, 1e-4, 0.02)
+        );
+        assert_eq!(
+            (c.network.diffusion.schedule, c.network.diffusion.prediction),
+            (BetaSchedule::Linear, PredictionTarget::X0)
+        );
+        assert!(!c.network.diffusion.noise_skip && c.network.net.linear_output);
         let eps = c.clone().with_prediction(PredictionTarget::Eps);
-        assert!(eps.diffusion.noise_skip && eps.train.denoise_weighting == DenoiseWeighting::Uniform);
-        assert_eq!((c.n_root, c.n_contact, c.window), (4, 4, 32));
-        assert_eq!(c.physical_form, PhysicalForm::Matched);
+        assert!(eps.network.diffusion.noise_skip && eps.training.train.denoise_weighting == DenoiseWeighting::Uniform);
+        assert_eq!((c.network.n_root, c.network.n_contact, c.network.window), (4, 4, 32));
+        assert_eq!(c.training.physical_form, PhysicalForm::Matched);
     }
 
     #[test]
@@ -623,23 +673,27 @@ mod tests {
         let full = ModelConfig::tiny(12, 3, 4);
         assert_eq!(full.diffused_channels(), 12);
         let ddpm = full.clone().with_variant(Variant::Ddpm);
-        assert_eq!(ddpm.terms, Terms { foot: false, root: false, physical: false, disc: false, geometric: false });
+        assert_eq!(
+            ddpm.training.terms,
+            Terms { foot: false, root: false, physical: false, disc: false, geometric: false }
+        );
         assert_eq!(ddpm.diffused_channels(), 20);
-        assert_eq!(ddpm.active_net(), &full.net);
+        assert_eq!(ddpm.network.net, full.network.net);
         let findlay = full.clone().with_variant(Variant::Findlay);
-        assert!(findlay.terms.disc && !findlay.terms.physical);
-        assert_eq!(findlay.active_net(), &full.findlay_net);
-        assert!(findlay.active_net().attention_levels.is_empty());
+        assert!(findlay.training.terms.disc && !findlay.training.terms.physical);
+        assert_eq!(findlay.network.net, barebone(&full.network.net));
+        assert!(findlay.network.net.attention_levels.is_empty());
+        assert_eq!(findlay.clone().with_variant(Variant::Findlay), findlay, "the network is replaced once");
     }
 
     #[test]
     fn invalid_configs_say_why() {
         let mut c = ModelConfig::tiny(12, 3, 4);
-        c.net.groups = 5;
+        c.network.net.groups = 5;
         let msg = c.validate().unwrap_err().to_string();
         assert!(msg.contains("not divisible by 5 groups"), "{msg}");
         let mut c = ModelConfig::tiny(12, 3, 4);
-        c.window = 30;
+        c.network.window = 30;
         assert!(c.validate().unwrap_err().to_string().contains("window 30"));
         let text = ModelConfig::tiny(12, 3, 4).to_toml().replace("groups = 4", "groups = 3");
         assert!(ModelConfig::from_toml(&text).is_err());
@@ -650,6 +704,7 @@ mod tests {
     fn older_configs_upgrade_to_eps_with_the_skip_in_the_diffusion() {
         let today = ModelConfig::cpu(126, 10, 17).with_prediction(PredictionTarget::Eps);
         let mut old = serde_json::to_value(&today).unwrap();
+        old["findlay_net"] = serde_json::to_value(barebone(&today.network.net)).unwrap();
         for net in ["net", "findlay_net"] {
             let net = old[net].as_object_mut().unwrap();
             net.remove("linear_output");
@@ -663,14 +718,30 @@ mod tests {
         t.remove("denoise_weighting");
         t.remove("min_snr_gamma");
         let back = ModelConfig::from_value(old).unwrap();
-        assert_eq!(back.diffusion.prediction, PredictionTarget::Eps);
-        assert!(back.diffusion.noise_skip);
-        assert!(!back.net.linear_output);
-        assert_eq!(back.train.denoise_weighting, DenoiseWeighting::Uniform);
+        assert_eq!(back.network.diffusion.prediction, PredictionTarget::Eps);
+        assert!(back.network.diffusion.noise_skip);
+        assert!(!back.network.net.linear_output);
+        assert_eq!(back.training.train.denoise_weighting, DenoiseWeighting::Uniform);
         let mut expected = today;
-        expected.net.linear_output = false;
-        expected.findlay_net.linear_output = false;
+        expected.network.net.linear_output = false;
         assert_eq!(back, expected);
+        // An old `findlay` config held its network in `findlay_net`.
+        let findlay = ModelConfig::tiny(12, 3, 4).with_variant(Variant::Findlay);
+        let mut old = serde_json::to_value(&findlay).unwrap();
+        old["findlay_net"] = old["net"].clone();
+        old["net"] = serde_json::to_value(&ModelConfig::tiny(12, 3, 4).network.net).unwrap();
+        assert_eq!(ModelConfig::from_value(old).unwrap(), findlay);
+    }
+
+    #[test]
+    fn the_stored_form_is_flat() {
+        // The two halves' fields side by side, as in files written before they were named.
+        let value = serde_json::to_value(ModelConfig::tiny(12, 3, 4)).unwrap();
+        let keys: Vec<&str> = value.as_object().unwrap().keys().map(String::as_str).collect();
+        for key in ["n_rot", "net", "diffusion", "disc", "weights", "terms", "physical_form", "train"] {
+            assert!(keys.contains(&key), "{key} missing from {keys:?}");
+        }
+        assert!(!keys.contains(&"network") && !keys.contains(&"training"), "{keys:?}");
     }
 
     #[test]
@@ -678,8 +749,8 @@ mod tests {
         let a = ModelConfig::tiny(12, 3, 4);
         let mut b = a.clone();
         assert!(a.diff(&b).is_empty());
-        b.net.base_channels = 32;
-        b.train.lr = 1e-3;
+        b.network.net.base_channels = 32;
+        b.training.train.lr = 1e-3;
         let d = a.diff(&b);
         assert_eq!(d.len(), 2, "{d:?}");
         assert!(d[0].starts_with("net.base_channels: 16 != 32"), "{d:?}");

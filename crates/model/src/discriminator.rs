@@ -28,8 +28,8 @@ impl Discriminator {
     /// Channels `c, 2c, 4c, …`: a k=3 conv, then `down` k=3 stride-2 convs, each followed by
     /// LeakyReLU(0.2), then a k=3 conv to one score channel.
     pub fn new(config: &ModelConfig, device: &Device) -> Self {
-        let c = config.disc.channels;
-        let down = (0..config.disc.down)
+        let c = config.training.disc.channels;
+        let down = (0..config.training.disc.down)
             .map(|i| {
                 Conv1dConfig::new(c << i, c << (i + 1), 3)
                     .with_stride(2)
@@ -37,7 +37,11 @@ impl Discriminator {
                     .init(device)
             })
             .collect();
-        Self { input: conv3(config.disc_channels(), c, device), down, output: conv3(c << config.disc.down, 1, device) }
+        Self {
+            input: conv3(config.disc_channels(), c, device),
+            down,
+            output: conv3(c << config.training.disc.down, 1, device),
+        }
     }
 
     /// `[B, n_rot + n_root + n_contact, T]` → scores `[B, 1, T / 2^down]`.

@@ -3,7 +3,7 @@
 //! The header carries a format name and version, the kind of module, the full [`ModelConfig`],
 //! a free `extra` object where the trainer puts what belongs with the weights (label
 //! vocabulary, normalisation statistics, step count), and the SHA-256 checksum of the file's
-//! contents. Loading refuses a file whose checksum, format, version, kind or config differs from
+//! contents. Loading refuses a file whose checksum, format, version, kind or network differs from
 //! what the caller expects, and says what differs.
 //!
 //! Version 1 files (before the checksum and the prediction target) still load: their config is
@@ -234,9 +234,10 @@ fn load_parts<M: Module>(
     if header.kind != kind {
         return Err(file_err(path, format!("holds `{}` weights, expected `{kind}`", header.kind)));
     }
-    let diff = expected.diff(&header.config);
+    // The weights need the network half; how they were trained may differ.
+    let diff = expected.network.diff(&header.config.network);
     if !diff.is_empty() {
-        return Err(file_err(path, format!("config differs (expected != file):\n  {}", diff.join("\n  "))));
+        return Err(file_err(path, format!("network differs (expected != file):\n  {}", diff.join("\n  "))));
     }
     let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(weights)).map_err(|e| file_err(path, e.to_string()))?;
     let module = module.try_load_record(record).map_err(|e| file_err(path, e.to_string()))?;

@@ -99,7 +99,9 @@ mod model_tests;
 #[cfg(test)]
 mod testutil;
 
-pub use config::{BetaSchedule, DenoiseWeighting, ModelConfig, PhysicalForm, PredictionTarget, Variant};
+pub use config::{
+    BetaSchedule, DenoiseWeighting, ModelConfig, NetworkConfig, PhysicalForm, PredictionTarget, TrainingConfig, Variant,
+};
 pub use diffusion::Diffusion;
 pub use discriminator::Discriminator;
 pub use ema::{init_params, Ema};

@@ -26,7 +26,7 @@ fn tiny() -> ModelConfig {
 /// A trainer with the stand-in skeleton that the geometric terms need.
 fn new_trainer(config: &ModelConfig, device: &Device, seed: u64) -> Trainer {
     let mut trainer = Trainer::new(config, device, seed);
-    trainer.body = Some(crate::geometric::Body::chain(config.n_rot));
+    trainer.body = Some(crate::geometric::Body::chain(config.network.n_rot));
     trainer
 }
 
@@ -34,7 +34,7 @@ fn new_trainer(config: &ModelConfig, device: &Device, seed: u64) -> Trainer {
 /// the same 0 for any input and label until trained.
 fn random_output() -> ModelConfig {
     let mut config = tiny();
-    config.net.linear_output = false;
+    config.network.net.linear_output = false;
     config
 }
 
@@ -53,11 +53,19 @@ fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {
 fn batch(config: &ModelConfig, b: usize, frames: usize, seed: u64, device: &Device) -> Batch {
     device.seed(seed);
     let normal = |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
-    let contacts = Tensor::<3>::random([b, config.n_contact, frames], Distribution::Bernoulli(0.5), device);
+    let contacts = Tensor::<3>::random([b, config.network.n_contact, frames], Distribution::Bernoulli(0.5), device);
     let mut rng = SplitMix64::new(seed);
-    let content = (0..b).map(|_| rng.below(config.n_contents)).collect();
-    let style = (0..b).map(|_| rng.below(config.n_styles)).collect();
-    Batch::with_random_noise(config, normal(config.n_rot), normal(config.n_root), contacts, content, style, &mut rng)
+    let content = (0..b).map(|_| rng.below(config.network.n_contents)).collect();
+    let style = (0..b).map(|_| rng.below(config.network.n_styles)).collect();
+    Batch::with_random_noise(
+        config,
+        normal(config.network.n_rot),
+        normal(config.network.n_root),
+        contacts,
+        content,
+        style,
+        &mut rng,
+    )
 }
 
 #[test]
@@ -93,7 +101,7 @@ fn every_preset_and_variant_runs_forward() {
             let out = model.forward(x, ints(&[999], &device), ints(&[10], &device), ints(&[17], &device));
             assert_eq!(out.pred.dims(), [1, config.diffused_channels(), 32], "{name} {variant:?}");
             assert_eq!(out.root.is_some(), variant == Variant::Full);
-            if config.terms.disc {
+            if config.training.terms.disc {
                 let d = Discriminator::new(&config, &device);
                 assert_eq!(d.forward(Tensor::zeros([1, 134, 32], &device)).dims(), [1, 1, 8]);
             }
@@ -289,7 +297,7 @@ fn losses_with(config: &ModelConfig) -> StepLosses {
 }
 
 fn assert_total(l: &StepLosses, config: &ModelConfig) {
-    let w = &config.weights;
+    let w = &config.training.weights;
     let sum = w.noise as f32 * l.noise
         + w.foot as f32 * l.foot
         + w.root as f32 * l.root
@@ -328,31 +336,31 @@ fn full_model_computes_every_term() {
 fn ablation_switches_zero_their_terms() {
     let _rng = rng_lock();
     let mut config = tiny();
-    config.terms.foot = false;
+    config.training.terms.foot = false;
     let l = losses_with(&config);
     assert!(l.foot == 0.0 && l.root > 0.0 && l.vel > 0.0 && l.adv > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
-    config.terms.root = false;
+    config.training.terms.root = false;
     let l = losses_with(&config);
     assert!(l.root == 0.0 && l.foot > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
-    config.terms.physical = false;
+    config.training.terms.physical = false;
     let l = losses_with(&config);
     assert!(l.vel == 0.0 && l.acc == 0.0 && l.foot > 0.0 && l.adv > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
-    config.terms.geometric = false;
+    config.training.terms.geometric = false;
     let l = losses_with(&config);
     assert!(l.position == 0.0 && l.joint_velocity == 0.0 && l.foot_velocity == 0.0 && l.vel > 0.0, "{l:?}");
     assert_total(&l, &config);
 
     let mut config = tiny();
-    config.terms.disc = false;
+    config.training.terms.disc = false;
     let device = autodiff();
     assert!(new_trainer(&config, &device, 1).disc.is_none());
     let l = losses_with(&config);
@@ -383,7 +391,8 @@ fn the_denoising_weighting_is_the_normalised_min_snr_mean() {
     let _rng = rng_lock();
     let device = autodiff();
     let mut config = tiny();
-    config.terms = crate::config::Terms { foot: false, root: false, physical: false, disc: false, geometric: false };
+    config.training.terms =
+        crate::config::Terms { foot: false, root: false, physical: false, disc: false, geometric: false };
     let trainer = new_trainer(&config, &device, 5);
     let mut b = batch(&config, 4, 32, 9, &device);
     b.t = vec![0, 100, 500, 999];
@@ -404,9 +413,9 @@ fn alpha_bar_weighting_changes_only_the_weighted_terms() {
     // physical terms; under x0-prediction it need not.
     let eps = tiny().with_prediction(crate::config::PredictionTarget::Eps);
     let mut plain = eps.clone();
-    plain.train.alpha_bar_weighting = false;
+    plain.training.train.alpha_bar_weighting = false;
     let mut weighted = eps;
-    weighted.train.alpha_bar_weighting = true;
+    weighted.training.train.alpha_bar_weighting = true;
     let a = losses_with(&plain);
     let b = losses_with(&weighted);
     assert_eq!((a.noise, a.foot, a.root, a.disc), (b.noise, b.foot, b.root, b.disc));
@@ -429,12 +438,12 @@ fn condition_dropout_rate() {
     };
     // Independent drops at 0.1 only: 1 % unconditional, 9 % each one-sided.
     let mut independent = config.clone();
-    independent.train.both_dropout = 0.0;
+    independent.training.train.both_dropout = 0.0;
     let [both, content_only, style_only] = branches(&independent);
     assert!((120..280).contains(&both) && (1_600..2_000).contains(&content_only), "{both} {content_only}");
     assert!((1_600..2_000).contains(&style_only), "{style_only}");
     // The presets also drop both together at 0.1: 10.9 %, 8.1 %, 8.1 %.
-    assert_eq!(config.train.both_dropout, 0.1);
+    assert_eq!(config.training.train.both_dropout, 0.1);
     let [both, content_only, style_only] = branches(&config);
     assert!((1_980..2_380).contains(&both), "{both}");
     assert!(
@@ -442,7 +451,7 @@ fn condition_dropout_rate() {
         "{content_only} {style_only}"
     );
     let mut off = config.clone();
-    (off.train.cond_dropout, off.train.both_dropout) = (0.0, 0.0);
+    (off.training.train.cond_dropout, off.training.train.both_dropout) = (0.0, 0.0);
     let (c, _) = drop_conditions(&off, &labels, &labels, &mut SplitMix64::new(3));
     assert_eq!(c, labels);
 }
@@ -452,8 +461,8 @@ fn training_reduces_the_loss_on_a_fixed_batch() {
     let _rng = rng_lock();
     let device = autodiff();
     let mut config = tiny();
-    config.train.lr = 2e-3;
-    config.terms.disc = false;
+    config.training.train.lr = 2e-3;
+    config.training.terms.disc = false;
     let mut trainer = new_trainer(&config, &device, 4);
     let mut fixed = batch(&config, 8, 32, 2, &device);
     fixed.t = vec![5, 50, 100, 150, 200, 250, 300, 350];
@@ -626,8 +635,7 @@ fn version_one_model_files_load_as_eps_models() {
     let _rng = rng_lock();
     let device = autodiff();
     let mut config = tiny().with_prediction(crate::config::PredictionTarget::Eps);
-    config.net.linear_output = false;
-    config.findlay_net.linear_output = false;
+    config.network.net.linear_output = false;
     let model = seeded_model(&config, 1, &device);
     let path = temp_path("version-one.smm");
     save_model(&path, &model, "ema", &config, serde_json::json!({})).unwrap();
@@ -636,6 +644,8 @@ fn version_one_model_files_load_as_eps_models() {
     let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
     header["version"] = 1.into();
     header.as_object_mut().unwrap().remove("checksum");
+    // Version 1 configs carried the barebone baseline's network too.
+    header["config"]["findlay_net"] = header["config"]["net"].clone();
     for net in ["net", "findlay_net"] {
         let net = header["config"][net].as_object_mut().unwrap();
         net.remove("linear_output");
@@ -673,9 +683,14 @@ fn model_files_refuse_mismatches_and_say_what_differs() {
     save_model(&path, &model, "model", &config, serde_json::Value::Null).unwrap();
 
     let mut wider = config.clone();
-    wider.net.base_channels = 32;
+    wider.network.net.base_channels = 32;
     let err = load_module(&path, Model::new(&wider, &device), "model", &wider).unwrap_err().to_string();
-    assert!(err.contains("config differs") && err.contains("net.base_channels: 32 != 16"), "{err}");
+    assert!(err.contains("network differs") && err.contains("net.base_channels: 32 != 16"), "{err}");
+    // Another way of training the same network loads.
+    let mut retrained = config.clone();
+    retrained.training.train.lr = 1e-3;
+    retrained.training.terms.disc = false;
+    assert!(load_module(&path, Model::new(&retrained, &device), "model", &retrained).is_ok());
 
     let err = load_model(&path, "ema", &device).unwrap_err().to_string();
     assert!(err.contains("holds `model` weights, expected `ema`"), "{err}");
@@ -707,10 +722,10 @@ fn sharded_steps_equal_the_whole_batch_step() {
     let _rng = rng_lock();
     let device = autodiff();
     let mut config = random_output();
-    config.train.alpha_bar_weighting = true;
-    config.train.denoise_weighting = crate::config::DenoiseWeighting::MinSnr;
-    (config.train.lr, config.train.disc_lr, config.train.adam_eps) = (1e3, 1e3, 1e3);
-    assert!(config.terms.disc && config.terms.geometric && config.terms.physical);
+    config.training.train.alpha_bar_weighting = true;
+    config.training.train.denoise_weighting = crate::config::DenoiseWeighting::MinSnr;
+    (config.training.train.lr, config.training.train.disc_lr, config.training.train.adam_eps) = (1e3, 1e3, 1e3);
+    assert!(config.training.terms.disc && config.training.terms.geometric && config.training.terms.physical);
     let run = |shards: usize| {
         let mut trainer = new_trainer(&config, &device, 3);
         trainer.shards = shards;

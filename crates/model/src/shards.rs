@@ -101,7 +101,7 @@ impl Trainer {
             let (grads, values): (Vec<_>, Vec<_>) = disc_shares.into_iter().flatten().unzip();
             disc_loss = values.iter().sum();
             let grads = sum_gradients(&disc, grads);
-            self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
+            self.disc = Some(opt.step(self.config.training.train.disc_lr, disc, grads));
         }
 
         let context = self.context();

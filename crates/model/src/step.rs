@@ -54,7 +54,7 @@ impl Batch {
         rng: &mut SplitMix64,
     ) -> Self {
         let [b, _, frames] = x0.dims();
-        let t = (0..b).map(|_| rng.below(config.diffusion.steps)).collect();
+        let t = (0..b).map(|_| rng.below(config.network.diffusion.steps)).collect();
         let eps = Tensor::random(
             [b, config.diffused_channels(), frames],
             burn::tensor::Distribution::Normal(0.0, 1.0),
@@ -71,16 +71,16 @@ impl Batch {
         let want = |name: &str, got: [usize; 3], channels: usize| {
             assert!(got == [b, channels, frames], "batch: {name} is {got:?}, expected [{b}, {channels}, {frames}]");
         };
-        assert_eq!(c, config.n_rot, "batch: x0 has {c} channels, config n_rot is {}", config.n_rot);
-        want("root", self.root.dims(), config.n_root);
-        want("contacts", self.contacts.dims(), config.n_contact);
+        assert_eq!(c, config.network.n_rot, "batch: x0 has {c} channels, config n_rot is {}", config.network.n_rot);
+        want("root", self.root.dims(), config.network.n_root);
+        want("contacts", self.contacts.dims(), config.network.n_contact);
         want("eps", self.eps.dims(), config.diffused_channels());
         for (name, labels) in [("content", &self.content), ("style", &self.style), ("t", &self.t)] {
             assert_eq!(labels.len(), b, "batch: {} {name} values for {b} windows", labels.len());
         }
-        assert!(self.content.iter().all(|&c| c < config.n_contents), "batch: content label out of range");
-        assert!(self.style.iter().all(|&s| s < config.n_styles), "batch: style label out of range");
-        assert!(self.t.iter().all(|&t| t < config.diffusion.steps), "batch: t out of range");
+        assert!(self.content.iter().all(|&c| c < config.network.n_contents), "batch: content label out of range");
+        assert!(self.style.iter().all(|&s| s < config.network.n_styles), "batch: style label out of range");
+        assert!(self.t.iter().all(|&t| t < config.network.diffusion.steps), "batch: t out of range");
     }
 }
 
@@ -130,7 +130,7 @@ pub struct Trainer {
 
 /// Adam with the config's β1, β2 and ε (burn's default ε of 1e-5 is never used).
 pub fn adam(config: &ModelConfig) -> ModuleOptimizer {
-    let tc = &config.train;
+    let tc = &config.training.train;
     AdamConfig::new()
         .with_beta_1(tc.adam_beta1 as f32)
         .with_beta_2(tc.adam_beta2 as f32)
@@ -146,15 +146,15 @@ impl Trainer {
         device.seed(seed);
         let model = Model::new(config, device);
         init_params(&model);
-        let disc = config.terms.disc.then(|| {
+        let disc = config.training.terms.disc.then(|| {
             let d = Discriminator::new(config, device);
             init_params(&d);
             d
         });
         Self {
             config: config.clone(),
-            diffusion: Diffusion::new(&config.diffusion),
-            ema: Ema::new(&model, config.train.ema_decay),
+            diffusion: Diffusion::new(&config.network.diffusion),
+            ema: Ema::new(&model, config.training.train.ema_decay),
             model,
             opt_disc: disc.as_ref().map(|_| adam(config)),
             disc,
@@ -199,7 +199,7 @@ impl Trainer {
         let loss = discriminator_loss(disc.forward(real), disc.forward(prediction.fake.clone().detach()));
         let value = scalar(&loss);
         let grads = GradientsParams::from_grads(loss.backward(), &disc);
-        self.disc = Some(opt.step(self.config.train.disc_lr, disc, grads));
+        self.disc = Some(opt.step(self.config.training.train.disc_lr, disc, grads));
         value
     }
 
@@ -218,7 +218,7 @@ impl Trainer {
 
     /// The generator's Adam step on `grads`, then the EMA update.
     pub(crate) fn apply(&mut self, grads: GradientsParams) {
-        self.model = self.opt_model.step(self.config.train.lr, self.model.clone(), grads);
+        self.model = self.opt_model.step(self.config.training.train.lr, self.model.clone(), grads);
         self.ema.update(&self.model);
         self.steps += 1;
     }
@@ -260,11 +260,13 @@ pub(crate) fn predict(
     let target = diffusion.target(clean, batch.eps.clone(), &batch.t);
     let (x0_hat, _) = diffusion.from_target(x_t, target_hat.clone(), &batch.t);
     let fake = match (&output.root, &output.contacts) {
-        (Some(r), Some(f)) => Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.n_rot), r.clone(), f.clone()], 1),
+        (Some(r), Some(f)) => {
+            Tensor::cat(vec![x0_hat.clone().narrow(1, 0, cfg.network.n_rot), r.clone(), f.clone()], 1)
+        }
         // Baselines: the diffused tensor already holds root and ±1 contacts.
         _ => {
-            let n = cfg.n_rot + cfg.n_root;
-            let f = (x0_hat.clone().narrow(1, n, cfg.n_contact) + 1.0) / 2.0;
+            let n = cfg.network.n_rot + cfg.network.n_root;
+            let f = (x0_hat.clone().narrow(1, n, cfg.network.n_contact) + 1.0) / 2.0;
             Tensor::cat(vec![x0_hat.clone().narrow(1, 0, n), f], 1)
         }
     };
@@ -312,10 +314,12 @@ impl Weighting {
 impl StepContext<'_> {
     /// Per-sample denoising weights as host values, `None` for uniform.
     fn denoise_weight(&self, t: usize) -> Option<f64> {
-        match self.config.train.denoise_weighting {
+        match self.config.training.train.denoise_weighting {
             DenoiseWeighting::Uniform => None,
             DenoiseWeighting::AlphaBar => Some(self.diffusion.alpha_bars()[t]),
-            DenoiseWeighting::MinSnr => Some(self.diffusion.min_snr_weight(t, self.config.train.min_snr_gamma)),
+            DenoiseWeighting::MinSnr => {
+                Some(self.diffusion.min_snr_weight(t, self.config.training.train.min_snr_gamma))
+            }
         }
     }
 
@@ -325,12 +329,12 @@ impl StepContext<'_> {
         let samples = t.len() as f32;
         Denominators {
             samples,
-            physical: if self.config.train.alpha_bar_weighting {
+            physical: if self.config.training.train.alpha_bar_weighting {
                 sum(&|i| self.diffusion.alpha_bars()[i])
             } else {
                 samples
             },
-            denoise: match self.config.train.denoise_weighting {
+            denoise: match self.config.training.train.denoise_weighting {
                 DenoiseWeighting::Uniform => samples,
                 _ => sum(&|i| self.denoise_weight(i).expect("a weighted denoising term")),
             },
@@ -348,9 +352,9 @@ impl StepContext<'_> {
         reduction: Reduction,
     ) -> Vec<(Term, Tensor<1>)> {
         let cfg = self.config;
-        let w = &cfg.weights;
+        let w = &cfg.training.weights;
         let Prediction { output, target_hat, target, x0_hat, fake } = prediction;
-        let rot_hat = x0_hat.narrow(1, 0, cfg.n_rot);
+        let rot_hat = x0_hat.narrow(1, 0, cfg.network.n_rot);
         let device = batch.x0.device();
         let shares = match reduction {
             Reduction::Mean => None,
@@ -358,11 +362,11 @@ impl StepContext<'_> {
         };
         let plain = Weighting { weights: None, denominator: shares.map(|d| d.samples) };
         let physical = Weighting {
-            weights: cfg.train.alpha_bar_weighting.then(|| self.diffusion.alpha_bar_tensor(&batch.t, &device)),
+            weights: cfg.training.train.alpha_bar_weighting.then(|| self.diffusion.alpha_bar_tensor(&batch.t, &device)),
             denominator: shares.map(|d| d.physical),
         };
         let denoise = Weighting {
-            weights: (cfg.train.denoise_weighting != DenoiseWeighting::Uniform)
+            weights: (cfg.training.train.denoise_weighting != DenoiseWeighting::Uniform)
                 .then(|| self.diffusion.per_sample(&batch.t, |t| self.denoise_weight(t).expect("weighted"), &device)),
             denominator: shares.map(|d| d.denoise),
         };
@@ -373,26 +377,26 @@ impl StepContext<'_> {
         logged.push((Term::Noise, l_noise.clone()));
         let mut total = l_noise * w.noise;
 
-        if let (true, Some(contacts_hat)) = (cfg.terms.foot, output.contacts) {
+        if let (true, Some(contacts_hat)) = (cfg.training.terms.foot, output.contacts) {
             let l = plain.reduce(per_sample_mse(contacts_hat, batch.contacts.clone()));
             logged.push((Term::Foot, l.clone()));
             total = total + l * w.foot;
         }
         let root_hat = output.root;
-        if let (true, Some(root_hat)) = (cfg.terms.root, root_hat.clone()) {
+        if let (true, Some(root_hat)) = (cfg.training.terms.root, root_hat.clone()) {
             let l = plain.reduce(per_sample_mse(root_hat, batch.root.clone()));
             logged.push((Term::Root, l.clone()));
             total = total + l * w.root;
         }
-        if cfg.terms.physical {
-            let form = cfg.physical_form;
+        if cfg.training.terms.physical {
+            let form = cfg.training.physical_form;
             let vel = physical.reduce(velocity_loss(rot_hat.clone(), batch.x0.clone(), form));
             let acc = physical.reduce(acceleration_loss(rot_hat.clone(), batch.x0.clone(), form));
             logged.push((Term::Vel, vel.clone()));
             logged.push((Term::Acc, acc.clone()));
             total = total + vel * w.vel + acc * w.acc;
         }
-        if cfg.terms.geometric {
+        if cfg.training.terms.geometric {
             let body = self.body.expect("the geometric terms need the skeleton (set Trainer::body)");
             let root_for_feet = root_hat.unwrap_or_else(|| batch.root.clone());
             let g = geometric_losses(
@@ -484,8 +488,8 @@ pub fn drop_conditions(
     style: &[usize],
     rng: &mut SplitMix64,
 ) -> (Vec<usize>, Vec<usize>) {
-    let (p, both) = (config.train.cond_dropout, config.train.both_dropout);
-    let (none_c, none_s) = (config.n_contents, config.n_styles);
+    let (p, both) = (config.training.train.cond_dropout, config.training.train.both_dropout);
+    let (none_c, none_s) = (config.network.n_contents, config.network.n_styles);
     let together: Vec<bool> = content.iter().map(|_| both > 0.0 && rng.uniform() < both).collect();
     let mut drop = |labels: &[usize], none: usize| -> Vec<usize> {
         labels.iter().zip(&together).map(|(&l, &t)| if t || rng.uniform() < p { none } else { l }).collect()

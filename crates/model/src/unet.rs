@@ -82,7 +82,7 @@ impl Model {
         if let Err(e) = config.validate() {
             panic!("{e}");
         }
-        let net = config.active_net();
+        let net = &config.network.net;
         let ch: Vec<usize> = net.channel_mult.iter().map(|m| m * net.base_channels).collect();
         let levels = ch.len();
         let n_in = config.diffused_channels();
@@ -111,7 +111,13 @@ impl Model {
         let heads = config.has_heads();
         let head = |c_out: usize| heads.then(|| Head::new(ch[0], net.head_channels, c_out, net.groups, device));
         Self {
-            cond: Conditioning::new(net.time_embed_dim, net.cond_dim, config.n_contents, config.n_styles, device),
+            cond: Conditioning::new(
+                net.time_embed_dim,
+                net.cond_dim,
+                config.network.n_contents,
+                config.network.n_styles,
+                device,
+            ),
             input: conv3(n_in, ch[0], device),
             encoder,
             downsample,
@@ -126,11 +132,11 @@ impl Model {
             } else {
                 conv3(ch[0], n_in, device)
             },
-            root_head: head(config.n_root),
-            contact_head: head(config.n_contact),
+            root_head: head(config.network.n_root),
+            contact_head: head(config.network.n_contact),
             linear_output: net.linear_output,
-            n_contents: config.n_contents,
-            n_styles: config.n_styles,
+            n_contents: config.network.n_contents,
+            n_styles: config.network.n_styles,
             frame_multiple: 1 << (levels - 1),
         }
     }

@@ -151,14 +151,14 @@ impl Checkpoint {
         let mut trainer = Trainer::new(config, device, self.header.seed);
         trainer.model = self.load("model", trainer.model)?;
         let ema = self.load("ema", Model::new(config, device))?;
-        trainer.ema = Ema::from_parts(ema, config.train.ema_decay, self.header.ema_updates);
+        trainer.ema = Ema::from_parts(ema, config.training.train.ema_decay, self.header.ema_updates);
         let opt = |name: &str| -> Result<burn::optim::ModuleOptimizer> {
             adam(config)
                 .from_bytes(Bytes::from_bytes_vec(self.section(name)?.to_vec()))
                 .map_err(|e| anyhow!("checkpoint section `{name}`: {e}"))
         };
         trainer.opt_model = opt("opt_model")?;
-        if config.terms.disc {
+        if config.training.terms.disc {
             trainer.disc = Some(self.load("disc", Discriminator::new(config, device))?);
             trainer.opt_disc = Some(opt("opt_disc")?);
         }

@@ -57,7 +57,7 @@ pub fn train(opts: &RunOptions) -> Result<Summary> {
 
     let mut log = Log::open(&paths.metrics, started_at)?;
     let windows = ds.train_windows();
-    let mut picker = BatchPicker::new(seed, windows.len(), trainer.config.train.batch_size);
+    let mut picker = BatchPicker::new(seed, windows.len(), trainer.config.training.train.batch_size);
     let progress = Progress::new(started_at, opts.steps, opts.progress);
     let mut last_saved = (started_at > 0).then_some(started_at);
     let clock = Instant::now();
@@ -153,12 +153,12 @@ fn make_batch(
     let tensor = |v: Vec<f32>, c: usize| Tensor::<3>::from_data(TensorData::new(v, [n, c, t]), device);
     let c = cfg.diffused_channels();
     Batch {
-        x0: tensor(b.rotations, cfg.n_rot),
-        root: tensor(b.root, cfg.n_root),
-        contacts: tensor(b.contacts, cfg.n_contact),
+        x0: tensor(b.rotations, cfg.network.n_rot),
+        root: tensor(b.root, cfg.network.n_root),
+        contacts: tensor(b.contacts, cfg.network.n_contact),
         content: b.content,
         style: b.style,
-        t: timesteps(seed, k, n, cfg.diffusion.steps),
+        t: timesteps(seed, k, n, cfg.network.diffusion.steps),
         eps: tensor(noise(seed, k, n * c * t), c),
     }
 }

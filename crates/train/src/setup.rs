@@ -16,7 +16,7 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
         (Some(path), None) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
             let c = ModelConfig::from_toml(&text).with_context(|| format!("config {}", path.display()))?;
-            let ours = (c.n_rot, c.n_contents, c.n_styles);
+            let ours = (c.network.n_rot, c.network.n_contents, c.network.n_styles);
             if ours != (n_rot, n_contents, n_styles) {
                 bail!(
                     "config {} is for {} rotation channels, {} contents and {} styles; the dataset has {n_rot}, \
@@ -35,7 +35,7 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
         config = config.with_variant(v);
     }
     for a in &opts.ablate {
-        let terms = &mut config.terms;
+        let terms = &mut config.training.terms;
         match a {
             Ablation::Foot => terms.foot = false,
             Ablation::Root => terms.root = false,
@@ -45,25 +45,25 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
         }
     }
     if let Some(form) = opts.physical_form {
-        config.physical_form = form;
+        config.training.physical_form = form;
     }
     if let Some(target) = opts.prediction {
         config = config.with_prediction(target);
     }
     if let Some(schedule) = opts.schedule {
-        config.diffusion.schedule = schedule;
+        config.network.diffusion.schedule = schedule;
     }
     if let Some(weighting) = opts.denoise_weighting {
-        config.train.denoise_weighting = weighting;
+        config.training.train.denoise_weighting = weighting;
     }
     if let Some(on) = opts.alpha_bar_weighting {
-        config.train.alpha_bar_weighting = on;
+        config.training.train.alpha_bar_weighting = on;
     }
     if let Some(b) = opts.batch {
         if b == 0 {
             return Err(RunError::EmptyBatch.into());
         }
-        config.train.batch_size = b;
+        config.training.train.batch_size = b;
     }
     config.validate()?;
     check_fits(&config, ds)?;
@@ -72,16 +72,20 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
 
 /// Refuses a config whose sizes do not match the dataset, or a dataset with nothing to train on.
 pub fn check_fits(config: &ModelConfig, ds: &PreparedDataset) -> Result<()> {
-    if config.window != ds.settings.window {
-        bail!("the model's window is {} frames, the dataset's windows are {}", config.window, ds.settings.window);
+    if config.network.window != ds.settings.window {
+        bail!(
+            "the model's window is {} frames, the dataset's windows are {}",
+            config.network.window,
+            ds.settings.window
+        );
     }
     let sizes = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
-    if (config.n_rot, config.n_contents, config.n_styles) != sizes {
+    if (config.network.n_rot, config.network.n_contents, config.network.n_styles) != sizes {
         bail!(
             "the model has {} rotation channels, {} contents and {} styles; the dataset has {}, {} and {}",
-            config.n_rot,
-            config.n_contents,
-            config.n_styles,
+            config.network.n_rot,
+            config.network.n_contents,
+            config.network.n_styles,
             sizes.0,
             sizes.1,
             sizes.2

@@ -10,6 +10,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
 use stylemotion_data::RunInfo;
+use stylemotion_model::config::NetworkConfig;
 use stylemotion_model::{io, Ema, ModelConfig, Trainer};
 
 /// How the label tables were carried over by [`init_from`].
@@ -49,7 +50,7 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
     let (content_rows, new_contents, dropped_contents) = carry(&info.contents, &theirs.contents);
     let (style_rows, new_styles, dropped_styles) = carry(&info.styles, &theirs.styles);
     let model = model.remap_labels(&content_rows, &style_rows);
-    trainer.ema = Ema::new(&model, trainer.config.train.ema_decay);
+    trainer.ema = Ema::new(&model, trainer.config.training.train.ema_decay);
     trainer.model = model;
     Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles })
 }
@@ -65,18 +66,13 @@ fn carry(ours: &[String], theirs: &[String]) -> (Vec<usize>, Vec<String>, Vec<St
     (rows, new, dropped)
 }
 
-/// The differences between two configs in what shapes the network and the diffusion process,
-/// ignoring the losses, terms and training settings, and the label counts (carried by name).
+/// The differences between two configs' networks ([`NetworkConfig`]: the network and the
+/// diffusion process), ignoring the label counts (labels are carried by name); how the network is
+/// trained may differ.
 pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String> {
-    let mut comparable = file.clone();
-    comparable.weights = ours.weights.clone();
-    comparable.terms = ours.terms.clone();
-    comparable.physical_form = ours.physical_form;
-    comparable.train = ours.train.clone();
-    comparable.disc = ours.disc.clone();
-    comparable.n_contents = ours.n_contents;
-    comparable.n_styles = ours.n_styles;
-    ours.diff(&comparable)
+    let theirs =
+        NetworkConfig { n_contents: ours.network.n_contents, n_styles: ours.network.n_styles, ..file.network.clone() };
+    ours.network.diff(&theirs)
 }
 
 #[cfg(test)]
@@ -87,12 +83,12 @@ mod tests {
     fn losses_and_label_counts_may_differ_but_the_network_may_not() {
         let a = ModelConfig::tiny(12, 3, 4);
         let mut b = a.clone();
-        b.terms.disc = false;
-        b.train.lr = 1e-3;
-        b.physical_form = stylemotion_model::PhysicalForm::Matched;
-        b.n_contents = 5;
+        b.training.terms.disc = false;
+        b.training.train.lr = 1e-3;
+        b.training.physical_form = stylemotion_model::PhysicalForm::Matched;
+        b.network.n_contents = 5;
         assert!(network_differences(&a, &b).is_empty());
-        b.net.base_channels = 32;
+        b.network.net.base_channels = 32;
         let d = network_differences(&a, &b);
         assert!(d.iter().any(|line| line.contains("base_channels")), "{d:?}");
     }

@@ -48,7 +48,7 @@ fn a_non_finite_loss_stops_the_run_and_keeps_the_last_good_checkpoint() {
     train(&options(&root, "probe", 1, 1)).unwrap();
     let text = std::fs::read_to_string(RunPaths::new(&root.join("probe")).config).unwrap();
     let mut config = ModelConfig::from_toml(&text).unwrap();
-    config.train.lr = 1e30;
+    config.training.train.lr = 1e30;
     let file = root.join("diverge.toml");
     std::fs::write(&file, config.to_toml()).unwrap();
     let mut opts = options(&root, "run", 20, 1);

@@ -105,7 +105,7 @@ pub fn write_clip(
     onto: Option<OntoRig>,
 ) -> Result<Written> {
     let raw = clip.decode(loaded);
-    let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.n_rot });
+    let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.network.n_rot });
     let (motion, skate) = if post {
         let (rig, th) = (&loaded.rig, loaded.info.prepare.encode.contacts);
         let (motion, kept, before, after) =

@@ -74,7 +74,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     };
     let onto = bridge.as_ref().map(|b| move |m: &Motion| b.onto_rig(m));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
-    let window = loaded.config.window;
+    let window = loaded.config.network.window;
     let req = Request {
         content,
         style_weights,
@@ -130,9 +130,9 @@ pub fn labels(model: Option<&std::path::Path>) -> Result<()> {
     println!(
         "{} ({:?} model, {} training steps, {}-frame windows at {} fps)",
         loaded.path.display(),
-        c.variant,
+        c.network.variant,
         loaded.step,
-        c.window,
+        c.network.window,
         loaded.info.prepare.fps
     );
     println!("contents: {}", loaded.info.contents.join(", "));

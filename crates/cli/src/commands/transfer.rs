@@ -110,7 +110,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         .then(|| source_labels(args, &loaded, &input, bridge.is_some()))
         .transpose()?;
     let content = match args.content.as_deref() {
-        Some("none") => loaded.config.n_contents,
+        Some("none") => loaded.config.network.n_contents,
         Some(c) => content_index(&loaded.info.contents, c)?,
         None => own.as_ref().expect("the input's labels").0,
     };
@@ -132,7 +132,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             ),
             clamp_x0: None,
         },
-        overlap: args.overlap.unwrap_or(loaded.config.window / 4),
+        overlap: args.overlap.unwrap_or(loaded.config.network.window / 4),
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
@@ -158,7 +158,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let motion = written.on_model;
     let d = root_path_distance(&motion, &input.motion, loaded.rig.keys.pelvis) / loaded.rig.units_per_metre;
     println!("root path distance to the input: {:.1} mm (mean over frames, ground plane)", 1000.0 * d);
-    let plan = Plan::new(input.frames, loaded.config.window, req.overlap)?;
+    let plan = Plan::new(input.frames, loaded.config.network.window, req.overlap)?;
     let borders = plan.borders();
     if !borders.is_empty() {
         crate::commands::sample::report_borders(&loaded, &clip, &borders);
@@ -188,15 +188,15 @@ pub fn run(args: &TransferArgs) -> Result<()> {
 /// know, or an input the classifiers cannot read (another representation), gives "none".
 fn source_labels(args: &TransferArgs, loaded: &Loaded, input: &Input, retargeted: bool) -> Result<(usize, Vec<f32>)> {
     let info = &loaded.info;
-    let none_content = loaded.config.n_contents;
-    let mut none_style = vec![0.0; loaded.config.n_styles + 1];
-    none_style[loaded.config.n_styles] = 1.0;
+    let none_content = loaded.config.network.n_contents;
+    let mut none_style = vec![0.0; loaded.config.network.n_styles + 1];
+    none_style[loaded.config.network.n_styles] = 1.0;
     let mut estimated: Option<(String, String)> = None;
     let mut unreadable = false;
     if args.source_content.is_none() || args.source_style.is_none() {
         let classifiers = load_classifiers(None, &burn::prelude::Device::flex())?;
         let m = &classifiers.meta;
-        if m.frame_layout == (FrameLayout { rotations: loaded.config.n_rot }) {
+        if m.frame_layout == (FrameLayout { rotations: loaded.config.network.n_rot }) {
             let out = classifiers.classify(&[input.rows.as_slice()]);
             estimated = Some((m.contents[out.content[0]].clone(), m.styles[out.style[0]].clone()));
         } else {

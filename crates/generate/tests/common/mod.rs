@@ -58,7 +58,7 @@ pub fn tiny_loaded(root: &Path) -> Loaded {
     let mut config = ModelConfig::tiny(ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
     // The presets' zero-initialised output predicts the data mean for any input and label; the
     // older random output layer makes an untrained model whose predictions depend on both.
-    config.net.linear_output = false;
+    config.network.net.linear_output = false;
     let device = Device::flex();
     device.seed(3);
     let model = Model::new(&config, &device);
