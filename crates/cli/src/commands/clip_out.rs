@@ -13,7 +13,7 @@ use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::{write_bvh, Motion};
 use stylemotion_preview::{write_pair_preview, write_preview, Scene};
 
-/// The flags `sample` and `transfer` share: guidance, seed, what is written, and the device.
+/// The flags `sample` and `transfer` share: guidance, seed and what is written.
 #[derive(clap::Args)]
 pub struct ClipFlags {
     /// Classifier-free guidance scale; 1 is the plain conditional model. With --style-guidance,
@@ -33,9 +33,6 @@ pub struct ClipFlags {
     /// Skip the GIF previews.
     #[arg(long)]
     pub no_preview: bool,
-    /// Backend: flex (CPU), or wgpu / cuda when built with them.
-    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
-    pub device: crate::choices::Device,
 }
 
 /// How the guidance of `settings` is described in printouts.

@@ -4,27 +4,19 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
-use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::{evaluate, EvalSettings};
 use stylemotion_generate::{SamplerSettings, TransferMethod};
-use stylemotion_model::backend;
 
-use crate::commands::model_source::{load_classifiers, load_model};
+use crate::commands::model_source::{load_classifiers, ModelArgs, ScoringArgs};
 
 #[derive(Args)]
 pub struct EvalArgs {
-    /// A run folder (or its model.smm); default: the model built into stylemotion.
-    #[arg(long)]
-    model: Option<PathBuf>,
-    /// The dataset folder the model and the classifiers were trained on.
-    #[arg(long)]
-    data: PathBuf,
-    /// Folder written by `stylemotion train-classifiers`; default: the classifiers built into
-    /// stylemotion (trained on the Bandai-Namco training split).
-    #[arg(long)]
-    classifiers: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    scoring: ScoringArgs,
     /// Classifiers trained with `train-classifiers --rotations-only`: the style transfer is
     /// scored a second time with them, to separate what the (copied) root path carries.
     #[arg(long)]
@@ -78,11 +70,6 @@ pub struct EvalArgs {
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Folder for prepared-dataset caches (default: $STYLEMOTION_CACHE or ~/.cache/stylemotion).
-    #[arg(long)]
-    cache: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
-    device: crate::choices::Device,
 }
 
 /// `-n`: FID and diversity need two samples.
@@ -96,13 +83,8 @@ fn at_least_two(text: &str) -> Result<usize, String> {
 
 pub fn run(args: &EvalArgs) -> Result<()> {
     let method = args.sampler.method(50)?;
-    let device = backend::device(args.device.name())?;
-    let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
-    let loaded = load_model(args.model.as_deref(), &device)?;
-    let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
-    let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("preparing {}", args.data.display()))?;
+    let (classifiers, ds) = args.scoring.load()?;
+    let loaded = args.model.load()?;
     let settings =
         EvalSettings {
             n: args.n,
@@ -133,7 +115,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             },
             ..EvalSettings::default()
         };
-    let out = args.out.clone().unwrap_or_else(|| match &args.model {
+    let out = args.out.clone().unwrap_or_else(|| match &args.model.model {
         Some(run) if run.is_dir() => run.join("eval"),
         _ => PathBuf::from("eval"),
     });

@@ -4,27 +4,20 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
-use stylemotion_data::{default_cache_dir, load_or_prepare};
 use stylemotion_eval::transfer_curve::transfer_curve;
 use stylemotion_eval::transfer_set::TransferSettings;
 use stylemotion_generate::{Method, SamplerSettings, TransferMethod};
-use stylemotion_model::backend;
 
-use crate::commands::model_source::{load_classifiers, load_model};
+use crate::commands::model_source::{ModelArgs, ScoringArgs};
 
 #[derive(Args)]
 pub struct EvalTransferArgs {
-    /// A run folder (or its model.smm); default: the built-in model.
-    #[arg(long)]
-    model: Option<PathBuf>,
-    /// The dataset folder the model and the classifiers were trained on.
-    #[arg(long)]
-    data: PathBuf,
-    /// Classifiers folder; default: the built-in classifiers.
-    #[arg(long)]
-    classifiers: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    scoring: ScoringArgs,
     /// Methods, comma-separated: sdedit, inversion.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "sdedit,inversion")]
     methods: Vec<crate::choices::Transfer>,
@@ -63,10 +56,6 @@ pub struct EvalTransferArgs {
     /// Output folder.
     #[arg(long, default_value = "eval-transfer")]
     out: PathBuf,
-    #[arg(long)]
-    cache: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
-    device: crate::choices::Device,
 }
 
 fn list<T>(flag: &str, text: &str, parse: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
@@ -132,13 +121,8 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
             }
         }
     }
-    let device = backend::device(args.device.name())?;
-    let classifiers = load_classifiers(args.classifiers.as_deref(), &burn::prelude::Device::flex())?;
-    let loaded = load_model(args.model.as_deref(), &device)?;
-    let cache = args.cache.clone().unwrap_or_else(default_cache_dir);
-    let (ds, _) = load_or_prepare(&args.data, &classifiers.meta.prepare, &cache)
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("preparing {}", args.data.display()))?;
+    let (classifiers, ds) = args.scoring.load()?;
+    let loaded = args.model.load()?;
     println!("{} settings × {} pairs", grid.len(), args.pairs);
     let curve = transfer_curve(&loaded, &classifiers, &ds, &grid, args.seed, &mut |line| println!("{line}"))?;
     curve.write(&args.out)?;

@@ -2,12 +2,60 @@
 //! (trained on Bandai-Namco; docs/model-card.md), so that an installed `stylemotion` makes
 //! motion from any folder with no dataset and no training; likewise the evaluation classifiers.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use burn::prelude::Device;
+use stylemotion_data::{default_cache_dir, load_or_prepare, PreparedDataset};
 use stylemotion_eval::Classifiers;
 use stylemotion_generate::{load, load_bytes, Loaded};
+use stylemotion_model::backend;
+
+/// `--model` and `--device`, as every command that runs a model takes them.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ModelArgs {
+    /// A run folder (or its model.smm); default: the model built into stylemotion.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Backend: flex (CPU), or wgpu / cuda when built with them.
+    #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
+    pub device: crate::choices::Device,
+}
+
+impl ModelArgs {
+    /// The model on its device.
+    pub fn load(&self) -> Result<Loaded> {
+        load_model(self.model.as_deref(), &backend::device(self.device.name())?)
+    }
+}
+
+/// `--data`, `--classifiers` and `--cache`: the real data a model is scored against and the
+/// frozen classifiers that score it.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ScoringArgs {
+    /// The dataset folder the model and the classifiers were trained on.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Folder written by `stylemotion train-classifiers`; default: the classifiers built into
+    /// stylemotion (trained on the Bandai-Namco training split).
+    #[arg(long)]
+    pub classifiers: Option<PathBuf>,
+    /// Folder for prepared-dataset caches (default: $STYLEMOTION_CACHE or ~/.cache/stylemotion).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+impl ScoringArgs {
+    /// The classifiers (on the CPU) and the dataset, prepared as the classifiers were trained.
+    pub fn load(&self) -> Result<(Classifiers, PreparedDataset)> {
+        let classifiers = load_classifiers(self.classifiers.as_deref(), &Device::flex())?;
+        let cache = self.cache.clone().unwrap_or_else(default_cache_dir);
+        let (ds, _) = load_or_prepare(&self.data, &classifiers.meta.prepare, &cache)
+            .map_err(anyhow::Error::msg)
+            .with_context(|| format!("preparing {}", self.data.display()))?;
+        Ok((classifiers, ds))
+    }
+}
 
 /// What messages call the built-in model.
 pub const BUILTIN_NAME: &str = "built-in model (models/default/model.smm)";

@@ -8,17 +8,15 @@ use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::{sample, Request, SamplerSettings, UserRig};
-use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, ClipFlags, DEFAULT_DDIM_STEPS};
-use crate::commands::model_source::load_model;
+use crate::commands::model_source::{load_model, ModelArgs};
 
 #[derive(Args)]
 pub struct SampleArgs {
-    /// A run folder (or its model.smm); default: the model built into stylemotion.
-    #[arg(long)]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Content label (`stylemotion labels` lists them; `none` for unconditional).
     #[arg(long)]
     content: String,
@@ -57,8 +55,7 @@ const DEFAULT_WINDOWS: usize = 3;
 
 pub fn run(args: &SampleArgs) -> Result<()> {
     let method = args.sampler.method(DEFAULT_DDIM_STEPS)?;
-    let device = backend::device(args.flags.device.name())?;
-    let loaded = load_model(args.model.as_deref(), &device)?;
+    let loaded = args.model.load()?;
     let content = content_index(&loaded.info.contents, &args.content)?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
     // Read the user's rig before sampling, so that a bad file fails at once.

@@ -11,11 +11,10 @@ use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::windows::Plan;
 use stylemotion_generate::{transfer, Input, Loaded, SamplerSettings, TransferMethod, TransferRequest, UserRig};
-use stylemotion_model::backend;
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags, DEFAULT_DDIM_STEPS};
-use crate::commands::model_source::{load_classifiers, load_model};
+use crate::commands::model_source::{load_classifiers, ModelArgs};
 
 #[derive(Args)]
 pub struct TransferArgs {
@@ -27,9 +26,8 @@ pub struct TransferArgs {
     /// names the guess gets wrong (docs/retargeting.md).
     #[arg(long)]
     rig_map: Option<PathBuf>,
-    /// A run folder (or its model.smm); default: the model built into stylemotion.
-    #[arg(long)]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Target style, or a blend such as `angry=0.5,old=0.5`.
     #[arg(long)]
     style: String,
@@ -82,8 +80,7 @@ pub struct TransferArgs {
 pub fn run(args: &TransferArgs) -> Result<()> {
     let method = TransferMethod::from(args.method);
     let sampler = args.sampler.method(DEFAULT_DDIM_STEPS)?;
-    let device = backend::device(args.flags.device.name())?;
-    let loaded = load_model(args.model.as_deref(), &device)?;
+    let loaded = args.model.load()?;
     let style_weights = style_weights(&loaded.info.styles, &args.style)?;
     let bvh = read_bvh(&args.input)?;
     if bvh.frames < 2 {
