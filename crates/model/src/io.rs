@@ -199,13 +199,13 @@ fn split_parts(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<u8>), ModelErro
         ));
     }
     let weights = &bytes[split + 1..];
-    let mut value = value;
-    if version == Some(1) {
-        if let Some(config) = value.get_mut("config") {
-            crate::config::upgrade(config);
-        }
-    } else {
+    if version != Some(1) {
         verify_checksum(&bytes[..split], weights).map_err(|m| file_err(path, m.to_string()))?;
+    }
+    // Any version's config may hold fields an older build wrote (`findlay_net` in version 2).
+    let mut value = value;
+    if let Some(config) = value.get_mut("config") {
+        crate::config::upgrade(config);
     }
     let header: Header = serde_json::from_value(value).map_err(|e| file_err(path, format!("bad header: {e}")))?;
     Ok((header, weights.to_vec()))

@@ -628,6 +628,33 @@ fn damaged_model_files_are_refused() {
     std::fs::remove_file(&path).unwrap();
 }
 
+/// A version 2 file of the `findlay` baseline written before the config's halves held its network
+/// in `findlay_net`, next to the preset's unused one in `net`: it loads with the network it holds.
+#[test]
+fn findlay_model_files_with_the_old_network_field_load() {
+    let _rng = rng_lock();
+    let device = autodiff();
+    let config = tiny().with_variant(Variant::Findlay);
+    let model = seeded_model(&config, 1, &device);
+    let path = temp_path("old-findlay.smm");
+    save_model(&path, &model, "ema", &config, serde_json::json!({})).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
+    header.as_object_mut().unwrap().remove("checksum");
+    header["config"]["findlay_net"] = header["config"]["net"].clone();
+    header["config"]["net"] = serde_json::to_value(&tiny().network.net).unwrap();
+    let body = &bytes[newline + 1..];
+    let mut old = crate::io::seal(&serde_json::to_vec(&header).unwrap(), body);
+    old.push(b'\n');
+    old.extend_from_slice(body);
+    std::fs::write(&path, &old).unwrap();
+    let (loaded, header) = load_model(&path, "ema", &device).unwrap();
+    assert_eq!(header.config, config);
+    assert!(params(&loaded) == params(&with_path_ids(model.clone())), "loaded weights differ");
+    std::fs::remove_file(&path).unwrap();
+}
+
 /// A version 1 file (no checksum, the noise skip in the network, no prediction target) loads as
 /// the ε-model with the skip that it is; a version this build does not know is refused.
 #[test]

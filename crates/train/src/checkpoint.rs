@@ -107,6 +107,11 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
         }
     }
     io::verify_checksum(&bytes[..split], &bytes[split + 1..]).map_err(|e| bad(e.to_string()))?;
+    // A checkpoint's config may hold fields an older build wrote (`findlay_net`).
+    let mut value = value;
+    if let Some(config) = value.get_mut("config") {
+        stylemotion_model::config::upgrade(config);
+    }
     let header: Header = serde_json::from_value(value).map_err(|e| bad(format!("bad header: {e}")))?;
     let mut at = split + 1;
     let mut sections = Vec::new();
