@@ -20,13 +20,10 @@ pub enum DataError {
     /// A file or folder that cannot be read or written, or whose contents are wrong.
     #[error("{}", Located(path, *line, message))]
     File { path: PathBuf, line: Option<usize>, message: String },
-    /// A problem with one clip of a dataset, and the clip's file.
-    #[error("{}: {source}", path.display())]
-    InClip {
-        path: PathBuf,
-        #[source]
-        source: Box<DataError>,
-    },
+    /// A problem with one clip of a dataset, and the clip's file. The inner error is part of
+    /// the message, not a `source`, so that chain printers (anyhow's `{:#}`) say it once.
+    #[error("{}: {error}", path.display())]
+    InClip { path: PathBuf, error: Box<DataError> },
 }
 
 impl DataError {
@@ -42,7 +39,7 @@ impl DataError {
 
     /// This error, said of the clip at `path`.
     pub fn in_clip(self, path: &Path) -> Self {
-        DataError::InClip { path: path.to_path_buf(), source: Box::new(self) }
+        DataError::InClip { path: path.to_path_buf(), error: Box::new(self) }
     }
 }
 

@@ -5,7 +5,7 @@
 //! The diffused tensor holds the rotations for the full model; for the baselines it also holds
 //! the normalised root and the contacts mapped to ±1 (see `ModelConfig::diffused_channels`).
 
-use anyhow::{bail, Result};
+use crate::error::{GenerateError, Result};
 use burn::prelude::*;
 use stylemotion_data::representation::{decode, encode, FrameLayout, Start, CONTACT_CHANNELS, ROOT_CHANNELS};
 use stylemotion_motion::resample::resample;
@@ -105,16 +105,16 @@ impl Input {
                 Some((a, b)) => format!("the first difference is `{b}` where the model has `{a}`"),
                 None => "the parents of some joints differ".into(),
             };
-            bail!(
+            return Err(GenerateError::Input(format!(
                 "the input's skeleton is not the model's: it has {} joints, the model's {} ({detail}); \
                  style transfer needs a clip on the skeleton the model was trained on",
                 theirs.len(),
                 ours.len()
-            );
+            )));
         }
         let fps = loaded.info.prepare.fps;
         let motion = if (motion.fps() - fps).abs() > 1e-6 { resample(motion, fps) } else { motion.clone() };
-        let enc = encode(&motion, &loaded.rig, &loaded.info.prepare.encode).map_err(anyhow::Error::msg)?;
+        let enc = encode(&motion, &loaded.rig, &loaded.info.prepare.encode)?;
         let rows = enc.values.iter().map(|&v| v as f32).collect();
         Ok(Self { motion, rows, frames: enc.frames, start: enc.start })
     }

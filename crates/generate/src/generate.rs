@@ -1,6 +1,6 @@
 //! Sampling new clips of a content in a style (or a blend of styles) from a loaded model.
 
-use anyhow::Result;
+use crate::error::Result;
 
 use crate::clip::{to_clips, Clip};
 use crate::denoiser::Conditions;

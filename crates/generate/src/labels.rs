@@ -2,10 +2,10 @@
 //! (`angry=0.5,old=0.5`) to a row of weights over the style table. `none` names the
 //! unconditional row of either table.
 
-use anyhow::{bail, Result};
+use crate::error::{GenerateError, Result};
 
-fn unknown(kind: &str, name: &str, known: &[String]) -> anyhow::Error {
-    anyhow::anyhow!("unknown {kind} `{name}`; known {kind}s: {} (or `none`)", known.join(", "))
+fn unknown(kind: &'static str, name: &str, known: &[String]) -> GenerateError {
+    GenerateError::UnknownLabel { kind, name: name.to_string(), known: known.to_vec() }
 }
 
 /// The index of content `name` among `contents`; `none` gives `contents.len()`.
@@ -25,10 +25,13 @@ pub fn style_weights(styles: &[String], spec: &str) -> Result<Vec<f32>> {
         let (name, weight) = match part.split_once('=') {
             None => (part, 1.0),
             Some((n, v)) => {
-                let v: f64 =
-                    v.trim().parse().map_err(|_| anyhow::anyhow!("style weight `{v}` in `{part}` is not a number"))?;
+                let v: f64 = v.trim().parse().map_err(|_| {
+                    GenerateError::StyleBlend(format!("style weight `{v}` in `{part}` is not a number"))
+                })?;
                 if !v.is_finite() || v < 0.0 {
-                    bail!("style weight in `{part}` must be a finite number ≥ 0");
+                    return Err(GenerateError::StyleBlend(format!(
+                        "style weight in `{part}` must be a finite number ≥ 0"
+                    )));
                 }
                 (n.trim(), v)
             }
@@ -42,7 +45,9 @@ pub fn style_weights(styles: &[String], spec: &str) -> Result<Vec<f32>> {
     }
     let sum: f64 = w.iter().sum();
     if sum <= 0.0 {
-        bail!("style `{spec}` has no positive weight (give a style such as `old`, or a blend such as `angry=0.5,old=0.5`)");
+        return Err(GenerateError::StyleBlend(format!(
+            "style `{spec}` has no positive weight (give a style such as `old`, or a blend such as `angry=0.5,old=0.5`)"
+        )));
     }
     Ok(w.iter().map(|v| (v / sum) as f32).collect())
 }

@@ -16,6 +16,7 @@
 
 pub mod clip;
 pub mod denoiser;
+pub mod error;
 pub mod generate;
 pub mod jump;
 pub mod labels;
@@ -30,6 +31,7 @@ pub mod windows;
 
 pub use clip::{Clip, Input};
 pub use denoiser::{Conditions, Denoiser};
+pub use error::GenerateError;
 pub use generate::{sample, Request, Samples};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;

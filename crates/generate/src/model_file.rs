@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use crate::error::{GenerateError, Result};
 use burn::prelude::*;
 use stylemotion_data::rig::Rig;
 use stylemotion_data::RunInfo;
@@ -29,32 +29,36 @@ pub fn model_path(run: &Path) -> Result<PathBuf> {
     if run.is_dir() {
         let p = RunPaths::new(run).model;
         if !p.exists() {
-            bail!(
-                "{} has no model.smm (a run folder holds one once its training has written a checkpoint)",
-                run.display()
-            );
+            return Err(file_error(
+                run,
+                "has no model.smm (a run folder holds one once its training has written a checkpoint)",
+            ));
         }
         return Ok(p);
     }
     if !run.exists() {
-        bail!("{} does not exist (give a run folder or its model.smm)", run.display());
+        return Err(file_error(run, "does not exist (give a run folder or its model.smm)"));
     }
     Ok(run.to_path_buf())
+}
+
+fn file_error(path: &Path, message: impl Into<String>) -> GenerateError {
+    GenerateError::ModelFile { path: path.to_path_buf(), message: message.into() }
 }
 
 /// Loads the EMA weights and everything needed to decode from a run folder or model file.
 pub fn load(run: &Path, device: &Device) -> Result<Loaded> {
     let path = model_path(run)?;
     let (model, header) =
-        io::load_model(&path, "ema", device).with_context(|| format!("loading {}", path.display()))?;
+        io::load_model(&path, "ema", device).map_err(|error| GenerateError::Load { path: path.clone(), error })?;
     finish(path, model, header, device)
 }
 
 /// [`load`] from the bytes of a model file, e.g. one built into the binary; `name` stands for
 /// the file in messages.
 pub fn load_bytes(name: &Path, bytes: &[u8], device: &Device) -> Result<Loaded> {
-    let (model, header) =
-        io::load_model_bytes(name, bytes, "ema", device).with_context(|| format!("loading {}", name.display()))?;
+    let (model, header) = io::load_model_bytes(name, bytes, "ema", device)
+        .map_err(|error| GenerateError::Load { path: name.to_path_buf(), error })?;
     finish(name.to_path_buf(), model, header, device)
 }
 
@@ -64,30 +68,31 @@ fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> R
         .extra
         .get("info")
         .cloned()
-        .ok_or_else(|| anyhow::anyhow!("{}: the header has no `info` (labels, statistics, skeleton)", path.display()))
+        .ok_or_else(|| file_error(&path, "the header has no `info` (labels, statistics, skeleton)"))
         .and_then(|v| {
-            serde_json::from_value(v).with_context(|| format!("{}: bad `info` in the header", path.display()))
+            serde_json::from_value(v).map_err(|e| file_error(&path, format!("bad `info` in the header: {e}")))
         })?;
     let config = header.config;
     let sizes = (config.network.n_contents, config.network.n_styles);
     if sizes != (info.contents.len(), info.styles.len()) {
-        bail!(
-            "{}: the config has {} contents and {} styles but the vocabulary {} and {}",
-            path.display(),
-            sizes.0,
-            sizes.1,
-            info.contents.len(),
-            info.styles.len()
-        );
+        return Err(file_error(
+            &path,
+            format!(
+                "the config has {} contents and {} styles but the vocabulary {} and {}",
+                sizes.0,
+                sizes.1,
+                info.contents.len(),
+                info.styles.len()
+            ),
+        ));
     }
     let rig = Rig::from_bvh_text(&info.rig_bvh, info.units_per_metre)
-        .map_err(|e| anyhow::anyhow!("{}: the stored skeleton does not load: {e}", path.display()))?;
+        .map_err(|e| file_error(&path, format!("the stored skeleton does not load: {e}")))?;
     if rig.rotation_channels() != config.network.n_rot || info.stats.mean.len() != config.network.n_rot + 8 {
-        bail!(
-            "{}: the skeleton or statistics do not match the config's {} rotation channels",
-            path.display(),
-            config.network.n_rot
-        );
+        return Err(file_error(
+            &path,
+            format!("the skeleton or statistics do not match the config's {} rotation channels", config.network.n_rot),
+        ));
     }
     let step = header.extra.get("step").and_then(|s| s.as_u64()).unwrap_or(0);
     let diffusion = Diffusion::new(&config.network.diffusion);

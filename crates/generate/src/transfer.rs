@@ -4,7 +4,7 @@
 //! with guidance on the way back only). The input's root channels replace the result's, so the result
 //! follows the input's path. Long inputs go through the same overlapping windows as sampling.
 
-use anyhow::{bail, Result};
+use crate::error::{GenerateError, Result};
 use burn::prelude::Tensor;
 use stylemotion_data::representation::ROOT_CHANNELS;
 use stylemotion_motion::kinematics::world_positions;
@@ -73,7 +73,7 @@ pub struct TransferRequest {
 /// The number of noising steps for `strength`, refusing values outside [0, 1].
 pub fn noising_steps(strength: f64, steps: usize) -> Result<usize> {
     if !(0.0..=1.0).contains(&strength) {
-        bail!("the strength must be between 0 and 1 (got {strength})");
+        return Err(GenerateError::Request(format!("the strength must be between 0 and 1 (got {strength})")));
     }
     Ok((strength * steps as f64).round() as usize)
 }

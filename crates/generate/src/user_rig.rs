@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use crate::error::{GenerateError, Result};
 use stylemotion_motion::resample::resample_to_frames;
 use stylemotion_motion::retarget::{first_frame, read_map_file, Pose, Retargeter, Rig, RigMap};
 use stylemotion_motion::{Motion, Skeleton};
@@ -28,11 +28,15 @@ impl UserRig {
             Some(path) => read_map_file(path, sk).map_err(|e| e.to_string()),
             None => RigMap::find(sk).map_err(|e| format!("{e}; a rig map file can name the joints")),
         }
-        .map_err(|e| anyhow!("the input's skeleton is not the model's, and its rig cannot be mapped onto it: {e}"))?;
-        let user = Rig::new(sk, map, first_frame(clip)).map_err(|e| anyhow!("the input's rig: {e}"))?;
+        .map_err(|e| {
+            GenerateError::Input(format!(
+                "the input's skeleton is not the model's, and its rig cannot be mapped onto it: {e}"
+            ))
+        })?;
+        let user = Rig::new(sk, map, first_frame(clip)).map_err(GenerateError::rig("the input's rig"))?;
         let model = model_rig(loaded)?;
-        let into_model = Retargeter::new(&user, &model).map_err(anyhow::Error::msg)?;
-        let out_of_model = Retargeter::new(&model, &user).map_err(anyhow::Error::msg)?;
+        let into_model = Retargeter::new(&user, &model).map_err(GenerateError::rig("onto the model's rig"))?;
+        let out_of_model = Retargeter::new(&model, &user).map_err(GenerateError::rig("onto the input's rig"))?;
         Ok(UserRig { user, model, into_model, out_of_model })
     }
 
@@ -48,7 +52,7 @@ impl UserRig {
 
     /// `clip` on the model's skeleton, at the clip's own frame rate.
     pub fn to_model(&self, clip: &Motion) -> Result<Motion> {
-        self.into_model.retarget(clip, None).map_err(anyhow::Error::msg)
+        self.into_model.retarget(clip, None).map_err(GenerateError::rig("onto the model's rig"))
     }
 
     /// `motion` (on the model's skeleton) on the user's rig, frame for frame with `input`, the
@@ -56,14 +60,14 @@ impl UserRig {
     /// the model does not have (fingers, helper joints).
     pub fn from_model(&self, motion: &Motion, input: &Motion) -> Result<Motion> {
         let timed = resample_to_frames(motion, input.fps(), input.frames());
-        self.out_of_model.retarget(&timed, Some(input)).map_err(anyhow::Error::msg)
+        self.out_of_model.retarget(&timed, Some(input)).map_err(GenerateError::rig("onto the input's rig"))
     }
 
     /// `motion` (on the model's skeleton) on the user's rig at the model's frame rate, the joints
     /// the model does not have held in their reference pose: for generated clips, which have no
     /// input to take them from.
     pub fn onto_rig(&self, motion: &Motion) -> Result<Motion> {
-        self.out_of_model.retarget(motion, None).map_err(anyhow::Error::msg)
+        self.out_of_model.retarget(motion, None).map_err(GenerateError::rig("onto the input's rig"))
     }
 
     /// Which of the user's joints plays which role.
@@ -80,10 +84,10 @@ impl UserRig {
 /// was read from) stands in for Bandai-Namco's rest pose, which is no standing body.
 fn model_rig(loaded: &Loaded) -> Result<Rig> {
     let sk = &loaded.rig.skeleton;
-    let map = RigMap::find(sk).map_err(|e| anyhow!("the model's rig: {e}"))?;
+    let map = RigMap::find(sk).map_err(GenerateError::rig("the model's rig"))?;
     let pose = Pose {
         rotations: loaded.rig.fixed_rotations.clone(),
         translations: sk.joints.iter().map(|j| j.offset).collect(),
     };
-    Rig::new(sk, map, Some(pose)).map_err(|e| anyhow!("the model's rig: {e}"))
+    Rig::new(sk, map, Some(pose)).map_err(GenerateError::rig("the model's rig"))
 }

@@ -6,7 +6,7 @@
 //! to the other at once: with smooth output, a hard switch shows as a velocity jump at every
 //! border. The root channels are per-frame velocities, so integrating them runs across borders.
 
-use anyhow::{bail, Result};
+use crate::error::{GenerateError, Result};
 use burn::prelude::*;
 use stylemotion_model::Diffusion;
 
@@ -27,10 +27,12 @@ impl Plan {
     /// end at the clip's end (so it overlaps more). A clip shorter than a window is one window, cut.
     pub fn new(frames: usize, window: usize, overlap: usize) -> Result<Self> {
         if frames == 0 {
-            bail!("a clip needs at least 1 frame");
+            return Err(GenerateError::Request("a clip needs at least 1 frame".into()));
         }
         if overlap >= window {
-            bail!("the overlap ({overlap} frames) must be shorter than the model's window ({window} frames)");
+            return Err(GenerateError::Request(format!(
+                "the overlap ({overlap} frames) must be shorter than the model's window ({window} frames)"
+            )));
         }
         let mut starts = vec![0];
         while starts.last().unwrap() + window < frames {

@@ -537,15 +537,14 @@ impl ModelConfig {
     /// Reads and validates a TOML config file.
     pub fn load(path: &std::path::Path) -> Result<Self, ModelError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| ModelError::Io { path: path.display().to_string(), source })?;
+            .map_err(|error| ModelError::Io { path: path.display().to_string(), error })?;
         Self::from_toml(&text)
             .map_err(|e| ModelError::File { path: path.display().to_string(), message: e.to_string() })
     }
 
     /// Writes the config as TOML.
     pub fn save(&self, path: &std::path::Path) -> Result<(), ModelError> {
-        std::fs::write(path, self.to_toml())
-            .map_err(|source| ModelError::Io { path: path.display().to_string(), source })
+        std::fs::write(path, self.to_toml()).map_err(|error| ModelError::Io { path: path.display().to_string(), error })
     }
 
     /// Field-by-field differences, as `path: ours != theirs` lines (empty when equal).

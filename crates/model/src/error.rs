@@ -8,10 +8,8 @@ pub enum ModelError {
     Config(String),
     #[error("model file {path}: {message}")]
     File { path: String, message: String },
-    #[error("I/O error on {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The I/O error is part of the message, not a `source`, so that chain printers (anyhow's
+    /// `{:#}`) say it once.
+    #[error("I/O error on {path}: {error}")]
+    Io { path: String, error: std::io::Error },
 }

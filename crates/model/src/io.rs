@@ -162,7 +162,7 @@ pub fn save_module<M: Module>(path: &Path, module: &M, header: &Header) -> Resul
     let mut bytes = seal(&serde_json::to_vec(&header).expect("a header always serialises"), &weights);
     bytes.push(b'\n');
     bytes.extend_from_slice(&weights);
-    std::fs::write(path, bytes).map_err(|source| ModelError::Io { path: path.display().to_string(), source })
+    std::fs::write(path, bytes).map_err(|error| ModelError::Io { path: path.display().to_string(), error })
 }
 
 /// Reads only the header of a model file (e.g. to build the module from its own config).
@@ -171,7 +171,7 @@ pub fn read_header(path: &Path) -> Result<Header, ModelError> {
 }
 
 fn read_parts(path: &Path) -> Result<(Header, Vec<u8>), ModelError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io { path: path.display().to_string(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| ModelError::Io { path: path.display().to_string(), error })?;
     split_parts(path, &bytes)
 }
 

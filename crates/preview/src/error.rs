@@ -19,11 +19,8 @@ pub enum PreviewError {
     Png(#[from] png::EncodingError),
     #[error(transparent)]
     Io(#[from] std::io::Error),
-    /// Any of the above, said of the file being written.
-    #[error("{}: {source}", path.display())]
-    Writing {
-        path: PathBuf,
-        #[source]
-        source: Box<PreviewError>,
-    },
+    /// Any of the above, said of the file being written (part of the message, not a `source`,
+    /// so that chain printers say it once).
+    #[error("{}: {error}", path.display())]
+    Writing { path: PathBuf, error: Box<PreviewError> },
 }

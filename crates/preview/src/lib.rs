@@ -69,7 +69,7 @@ pub fn write_views(views: &[View], path: &Path, title: &str, gif: GifOptions) ->
         }
         Ok(std::fs::rename(&tmp, path)?)
     };
-    write().map_err(|e| PreviewError::Writing { path: path.to_path_buf(), source: Box::new(e) })
+    write().map_err(|e| PreviewError::Writing { path: path.to_path_buf(), error: Box::new(e) })
 }
 
 #[cfg(test)]

@@ -66,8 +66,8 @@ static BUILTIN_MODEL: &[u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"),
 /// Loads `--model` when given, else the built-in model.
 pub fn load_model(model: Option<&Path>, device: &Device) -> Result<Loaded> {
     match model {
-        Some(run) => load(run, device),
-        None => load_bytes(Path::new(BUILTIN_NAME), BUILTIN_MODEL, device),
+        Some(run) => Ok(load(run, device)?),
+        None => Ok(load_bytes(Path::new(BUILTIN_NAME), BUILTIN_MODEL, device)?),
     }
 }
 

@@ -69,7 +69,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         }
         None => None,
     };
-    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.onto_rig(m));
+    let onto = bridge.as_ref().map(|b| move |m: &Motion| Ok(b.onto_rig(m)?));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
     let window = loaded.config.network.window;
     let req = Request {

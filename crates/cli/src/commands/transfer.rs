@@ -146,7 +146,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let stem_in = args.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     let stem = args.out.join(format!("{stem_in}_to_{}", file_safe(&args.style)));
     let given_ref = &given;
-    let onto = bridge.as_ref().map(|b| move |m: &Motion| b.from_model(m, given_ref));
+    let onto = bridge.as_ref().map(|b| move |m: &Motion| Ok(b.from_model(m, given_ref)?));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
     let written = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, false, onto_rig)?;
     if !args.flags.no_preview {
