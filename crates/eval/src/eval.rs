@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
 use stylemotion_generate::{Clip, Loaded, SamplerSettings, TransferMethod};
@@ -33,7 +33,10 @@ pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &Prepare
     let m = &classifiers.meta;
     let (model, cls) = (loaded.path.display(), "the classifiers");
     if ds.frame_layout != m.frame_layout {
-        bail!("{}: the dataset's skeleton differs from the one {cls} were trained on", ds.source.display());
+        return Err(EvalError::Mismatch(format!(
+            "{}: the dataset's skeleton differs from the one {cls} were trained on",
+            ds.source.display()
+        )));
     }
     let shared = SharedLabels::new(
         (&ds.contents, &ds.styles),
@@ -41,10 +44,16 @@ pub fn check_compatible(loaded: &Loaded, classifiers: &Classifiers, ds: &Prepare
         (&m.contents, &m.styles),
     )?;
     if loaded.config.network.n_rot != m.frame_layout.rotations {
-        bail!("{model}: {} rotation channels, {cls} expect {}", loaded.config.network.n_rot, m.frame_layout.rotations);
+        return Err(EvalError::Mismatch(format!(
+            "{model}: {} rotation channels, {cls} expect {}",
+            loaded.config.network.n_rot, m.frame_layout.rotations
+        )));
     }
     if loaded.config.network.window != ds.settings.window {
-        bail!("{model}: {}-frame windows, the dataset has {}", loaded.config.network.window, ds.settings.window);
+        return Err(EvalError::Mismatch(format!(
+            "{model}: {}-frame windows, the dataset has {}",
+            loaded.config.network.window, ds.settings.window
+        )));
     }
     Ok(shared)
 }
@@ -221,17 +230,25 @@ pub fn evaluate(
     let shared = check_compatible(loaded, classifiers, ds)?;
     if let Some(rot) = rotations_only {
         if rot.meta.contents != classifiers.meta.contents || rot.meta.styles != classifiers.meta.styles {
-            bail!("{}: the rotations-only classifiers have other labels than {}", rot.origin, classifiers.origin);
+            return Err(EvalError::Mismatch(format!(
+                "{}: the rotations-only classifiers have other labels than {}",
+                rot.origin, classifiers.origin
+            )));
         }
         if rot.meta.frame_layout != classifiers.meta.frame_layout {
-            bail!("{}: the rotations-only classifiers read another skeleton", rot.origin);
+            return Err(EvalError::Mismatch(format!(
+                "{}: the rotations-only classifiers read another skeleton",
+                rot.origin
+            )));
         }
     }
     if !shared.left_out().is_empty() {
         log(&format!("scoring the labels all three share; left out: {}", shared.left_out().join(", ")));
     }
     if settings.n < 2 || settings.repeats == 0 {
-        bail!("an evaluation needs at least 2 samples per repeat and at least 1 repeat");
+        return Err(EvalError::Request(
+            "an evaluation needs at least 2 samples per repeat and at least 1 repeat".into(),
+        ));
     }
     let clock = Instant::now();
     let label_of = |w: Window| {
@@ -241,7 +258,10 @@ pub fn evaluate(
     let kept = |ws: Vec<Window>| -> Vec<Window> { ws.into_iter().filter(|w| shared.keeps(label_of(*w))).collect() };
     let (train, test) = (kept(ds.train_windows()), kept(ds.test_windows()));
     if train.len() < 2 || test.len() < 2 {
-        bail!("{}: FID needs at least two training and two test windows", ds.source.display());
+        return Err(EvalError::Dataset {
+            path: ds.source.clone(),
+            message: "FID needs at least two training and two test windows".into(),
+        });
     }
     let classify = |ws: &[Window]| {
         let rows: Vec<&[f32]> = ws.iter().map(|w| ds.window_frames(*w)).collect();

@@ -6,7 +6,7 @@
 //! prediction for generated clips (the frames the model says are planted, which post-processing
 //! pins too).
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::representation::{decode, FrameLayout, Start};
 use stylemotion_data::rig::Rig;
@@ -42,7 +42,10 @@ pub fn training_planted_heights(ds: &PreparedDataset, rig: &Rig) -> Result<[f64;
         })
         .collect();
     if clips.is_empty() {
-        bail!("{}: no training clip to measure the feet's planted heights on", ds.source.display());
+        return Err(EvalError::Dataset {
+            path: ds.source.clone(),
+            message: "no training clip to measure the feet's planted heights on".into(),
+        });
     }
     let n = rig.skeleton.len();
     let heights = planted_heights(clips.iter().map(|(p, c)| (p.as_slice(), c.as_slice())), n, &rig.keys.feet);

@@ -1,7 +1,7 @@
 //! `per_style_accuracy.png`: the style classifier's accuracy per style, generated next to real,
 //! as grouped bars (drawn on a [`stylemotion_preview::chart::Chart`], no plotting library).
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 

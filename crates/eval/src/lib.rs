@@ -12,6 +12,7 @@
 //!   [`report`]: `report.json` / `report.md`; [`figure`]: `per_style_accuracy.png`.
 
 pub mod classifier;
+pub mod error;
 pub mod eval;
 pub mod feet;
 pub mod fid;
@@ -29,6 +30,7 @@ pub mod transfer_curve;
 pub mod transfer_set;
 pub mod vocab;
 
+pub use error::EvalError;
 pub use eval::evaluate;
 pub use report::Report;
 pub use settings::EvalSettings;

@@ -11,7 +11,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_model::SplitMix64;
@@ -96,9 +96,9 @@ fn draw<T: Copy>(items: &[T], n: usize, rng: &mut SplitMix64) -> Vec<T> {
 /// Reference values of `ds` (see the module's documentation).
 pub fn real_reference(ds: &PreparedDataset, settings: &ReferenceSettings) -> Result<Reference> {
     if settings.n == 0 || settings.repeats == 0 {
-        bail!("the reference needs at least one window and one repeat");
+        return Err(EvalError::Request("the reference needs at least one window and one repeat".into()));
     }
-    let rig = ds.rig().map_err(|e| anyhow::anyhow!("{}: {e}", ds.source.display()))?;
+    let rig = ds.rig().map_err(|e| e.in_clip(&ds.source))?;
     let planted = training_planted_heights(ds, &rig)?;
     let th = ds.settings.encode.contacts;
     let fps = ds.settings.fps;

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, Method};
@@ -492,10 +492,10 @@ impl Report {
 
 /// Creates `dir` and writes `files` into it in order, naming the file that failed.
 pub fn write_files(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(EvalError::io("creating", dir))?;
     for (name, bytes) in files {
         let p = dir.join(name);
-        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(&p, bytes).map_err(EvalError::io("writing", &p))?;
     }
     Ok(())
 }

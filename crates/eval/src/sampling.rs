@@ -21,7 +21,7 @@ pub fn sample_labelled(
     settings: &SamplerSettings,
     seed: u64,
     batch: usize,
-) -> anyhow::Result<Vec<Clip>> {
+) -> crate::error::Result<Vec<Clip>> {
     let window = loaded.config.network.window;
     let plan = Plan::new(window, window, 0)?;
     let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{EvalError, Result};
 use burn::prelude::*;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -100,12 +100,16 @@ pub struct Classifiers {
     pub device: Device,
 }
 
+fn classifiers_error(origin: &str, message: String) -> EvalError {
+    EvalError::Classifiers { origin: origin.to_string(), message }
+}
+
 fn weights(bytes: &[u8], config: &ClassifierConfig, device: &Device, name: &str) -> Result<Classifier> {
     let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes.to_vec()))
-        .map_err(|e| anyhow::anyhow!("{name}: not burnpack weights ({e})"))?;
+        .map_err(|e| classifiers_error(name, format!("not burnpack weights ({e})")))?;
     Classifier::new(config, device)
         .try_load_record(record)
-        .map_err(|e| anyhow::anyhow!("{name}: the weights do not fit the classifier in {META_FILE} ({e})"))
+        .map_err(|e| classifiers_error(name, format!("the weights do not fit the classifier in {META_FILE} ({e})")))
 }
 
 pub fn to_bytes(net: &Classifier) -> Result<Vec<u8>> {
@@ -113,27 +117,29 @@ pub fn to_bytes(net: &Classifier) -> Result<Vec<u8>> {
         .into_record()
         .into_bytes()
         .map(|b| b.to_vec())
-        .map_err(|e| anyhow::anyhow!("serialising classifier weights: {e}"))
+        .map_err(|e| classifiers_error("the classifier", format!("serialising its weights: {e}")))
 }
 
 impl Classifiers {
     /// Reads `classifiers.json`, `content.bpk` and `style.bpk` from memory; `origin` names
     /// where they came from in error messages.
     pub fn load_from_bytes(meta: &[u8], content: &[u8], style: &[u8], origin: &str, device: &Device) -> Result<Self> {
-        let value: serde_json::Value = serde_json::from_slice(meta)
-            .with_context(|| format!("{origin}/{META_FILE} is not JSON (is this a classifiers folder?)"))?;
+        let value: serde_json::Value = serde_json::from_slice(meta).map_err(|e| {
+            classifiers_error(origin, format!("{META_FILE} is not JSON (is this a classifiers folder?): {e}"))
+        })?;
         let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
         if format != FORMAT {
-            bail!("{origin}/{META_FILE}: format is `{format}`, expected `{FORMAT}`");
+            return Err(classifiers_error(origin, format!("{META_FILE}: format is `{format}`, expected `{FORMAT}`")));
         }
         let version = value.get("version").and_then(|v| v.as_u64());
         if version != Some(FORMAT_VERSION as u64) {
-            bail!(
-                "{origin}/{META_FILE}: format version {version:?}, this build reads {FORMAT_VERSION}; \
-                 retrain with `stylemotion train-classifiers`"
-            );
+            return Err(classifiers_error(
+                origin,
+                format!("{META_FILE}: format version {version:?}, this build reads {FORMAT_VERSION}; retrain them"),
+            ));
         }
-        let meta: Meta = serde_json::from_value(value).with_context(|| format!("{origin}/{META_FILE}: bad fields"))?;
+        let meta: Meta = serde_json::from_value(value)
+            .map_err(|e| classifiers_error(origin, format!("{META_FILE}: bad fields: {e}")))?;
         let content = weights(content, &meta.content.config, device, &format!("{origin}/{CONTENT_FILE}"))?;
         let style = weights(style, &meta.style.config, device, &format!("{origin}/{STYLE_FILE}"))?;
         Ok(Self { origin: origin.to_string(), meta, content, style, device: device.clone() })
@@ -143,19 +149,17 @@ impl Classifiers {
     pub fn load(dir: &Path, device: &Device) -> Result<Self> {
         let read = |name: &str| {
             let p = dir.join(name);
-            std::fs::read(&p).with_context(|| {
-                format!("reading {} (train classifiers with `stylemotion train-classifiers`)", p.display())
-            })
+            std::fs::read(&p).map_err(EvalError::io("reading", &p))
         };
         let (meta, content, style) = (read(META_FILE)?, read(CONTENT_FILE)?, read(STYLE_FILE)?);
         Self::load_from_bytes(&meta, &content, &style, &dir.display().to_string(), device)
     }
 
     pub fn save(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(EvalError::io("creating", dir))?;
         let write = |name: &str, bytes: &[u8]| {
             let p = dir.join(name);
-            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
+            std::fs::write(&p, bytes).map_err(EvalError::io("writing", &p))
         };
         write(CONTENT_FILE, &to_bytes(&self.content)?)?;
         write(STYLE_FILE, &to_bytes(&self.style)?)?;

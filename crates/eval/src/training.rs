@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use burn::tensor::activation::log_softmax;
@@ -86,7 +86,10 @@ fn train_one(
         }
         let mean = sum / batches.max(1) as f64;
         if !mean.is_finite() {
-            bail!("the {target:?} classifier's loss is {mean} in epoch {}", epoch + 1);
+            return Err(EvalError::Diverged(format!(
+                "the {target:?} classifier's loss is {mean} in epoch {}",
+                epoch + 1
+            )));
         }
         log(&format!("{target:?} classifier: epoch {}/{}, cross-entropy {mean:.4}", epoch + 1, settings.epochs));
         epoch_losses.push(mean);
@@ -143,10 +146,13 @@ pub fn train_classifiers(
     log: &mut dyn FnMut(&str),
 ) -> Result<Classifiers> {
     if ds.train_windows().is_empty() {
-        bail!("{}: the dataset has no training windows", ds.source.display());
+        return Err(EvalError::Dataset {
+            path: ds.source.clone(),
+            message: "the dataset has no training windows".into(),
+        });
     }
     if settings.epochs == 0 || settings.batch == 0 {
-        bail!("epochs and batch size must be at least 1");
+        return Err(EvalError::Request("epochs and batch size must be at least 1".into()));
     }
     let c = channels(&ds.frame_layout);
     let configs = [ClassifierConfig::standard(c, ds.contents.len()), ClassifierConfig::standard(c, ds.styles.len())];
@@ -186,7 +192,7 @@ pub fn train_classifiers(
     let mut classifiers =
         Classifiers::load_from_bytes(&meta_bytes, &trained[0].0, &trained[1].0, "<just trained>", &Device::flex())?;
     let [(_, content_losses, content_s), (_, style_losses, style_s)] =
-        <[_; 2]>::try_from(trained).map_err(|_| anyhow::anyhow!("two classifiers expected"))?;
+        <[_; 2]>::try_from(trained).map_err(|_| EvalError::Request("two classifiers expected".into()))?;
     classifiers.meta.content = report(ds, &classifiers, Target::Content, content_losses, content_s);
     classifiers.meta.style = report(ds, &classifiers, Target::Style, style_losses, style_s);
     Ok(classifiers)

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, TransferMethod};
@@ -73,7 +73,9 @@ pub fn transfer_curve(
     seed: u64,
     log: &mut dyn FnMut(&str),
 ) -> Result<Curve> {
-    let Some(first) = grid.first() else { bail!("the transfer curve needs at least one setting") };
+    let Some(first) = grid.first() else {
+        return Err(EvalError::Request("the transfer curve needs at least one setting".into()));
+    };
     let shared = check_compatible(loaded, classifiers, ds)?;
     let test: Vec<_> = ds
         .test_windows()
@@ -86,7 +88,10 @@ pub fn transfer_curve(
     let planted = training_planted_heights(ds, &loaded.rig)?;
     let data = TransferData::new(loaded, classifiers, ds, &shared, &test, planted, first.min_target_clips);
     if data.is_empty() {
-        bail!("{}: no test window has a transfer target", ds.source.display());
+        return Err(EvalError::Dataset {
+            path: ds.source.clone(),
+            message: "no test window has a transfer target".into(),
+        });
     }
     let mut points = Vec::with_capacity(grid.len());
     let mut reference = (0.0, 0.0);

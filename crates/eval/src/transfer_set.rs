@@ -9,7 +9,7 @@
 
 use std::collections::HashMap;
 
-use anyhow::Result;
+use crate::error::Result;
 use stylemotion_data::representation::Start;
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_generate::transfer::root_path_distance;

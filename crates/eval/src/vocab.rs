@@ -5,7 +5,7 @@
 //! out, and translates each label to the model's index (to condition on) and the classifiers'
 //! (to score against).
 
-use anyhow::{bail, Result};
+use crate::error::{EvalError, Result};
 
 /// One label kind (contents or styles) across the three vocabularies.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,10 +28,10 @@ impl Kind {
             }
         }
         if map.iter().all(Option::is_none) {
-            bail!(
+            return Err(EvalError::Mismatch(format!(
                 "the dataset, the model and the classifiers share no {what} (dataset {data:?}, model {model:?}, \
                  classifiers {classifiers:?})"
-            );
+            )));
         }
         Ok(Kind { map, left_out })
     }

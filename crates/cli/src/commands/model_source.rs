@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use burn::prelude::Device;
 use stylemotion_data::{default_cache_dir, load_or_prepare, PreparedDataset};
-use stylemotion_eval::Classifiers;
+use stylemotion_eval::{Classifiers, EvalError};
 use stylemotion_generate::{load, load_bytes, Loaded};
 use stylemotion_model::backend;
 
@@ -84,14 +84,18 @@ macro_rules! classifier_file {
 /// default model (trained on the Bandai-Namco training split only).
 pub fn load_classifiers(dir: Option<&Path>, device: &Device) -> Result<Classifiers> {
     match dir {
-        Some(dir) => Classifiers::load(dir, device),
-        None => Classifiers::load_from_bytes(
+        Some(dir) => Classifiers::load(dir, device).map_err(|e| match e {
+            // A folder without the files: say how to make them.
+            EvalError::Io { .. } => anyhow::anyhow!("{e} (train classifiers with `stylemotion train-classifiers`)"),
+            e => e.into(),
+        }),
+        None => Ok(Classifiers::load_from_bytes(
             classifier_file!("classifiers.json"),
             classifier_file!("content.bpk"),
             classifier_file!("style.bpk"),
             BUILTIN_CLASSIFIERS,
             device,
-        ),
+        )?),
     }
 }
 
