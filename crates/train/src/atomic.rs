@@ -5,7 +5,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Result, RunError};
 
 /// The temporary name `path` is written under before the rename.
 pub fn temp_path(path: &Path) -> PathBuf {
@@ -21,14 +21,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         f.write_all(bytes)?;
         f.sync_all()
     };
-    write().with_context(|| format!("writing {}", tmp.display()))?;
+    write().map_err(RunError::io(format!("writing {}", tmp.display())))?;
     rename(&tmp, path)
 }
 
 /// Renames a finished temporary file over `path`, then syncs the folder so the rename survives a
 /// power cut.
 pub fn rename(tmp: &Path, path: &Path) -> Result<()> {
-    std::fs::rename(tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    std::fs::rename(tmp, path).map_err(RunError::io(format!("renaming {} to {}", tmp.display(), path.display())))?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         // Not every file system lets a folder be opened for syncing; the rename itself is done.
         if let Ok(d) = std::fs::File::open(dir) {

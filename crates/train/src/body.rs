@@ -2,7 +2,7 @@
 //! its bone offsets in metres, which joints the rotation channels animate, the feet, and the
 //! normalisation of the rotation and root channels.
 
-use anyhow::{anyhow, Result};
+use crate::error::{Result, RunError};
 use stylemotion_data::representation::ROOT_CHANNELS;
 use stylemotion_data::rig::Rig;
 use stylemotion_data::stats::NormStats;
@@ -12,7 +12,7 @@ use stylemotion_model::{Body, BodyJoint, JointRotation};
 /// The body of the run's stored rig and statistics.
 pub fn body_of(info: &RunInfo) -> Result<Body> {
     let rig = Rig::from_bvh_text(&info.rig_bvh, info.units_per_metre)
-        .map_err(|e| anyhow!("the run's stored skeleton does not load: {e}"))?;
+        .map_err(|e| RunError::Mismatch(format!("the run's stored skeleton does not load: {e}")))?;
     Ok(body_from_rig(&rig, &info.stats))
 }
 

@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{Result, RunError};
 use burn::prelude::*;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -52,13 +52,17 @@ pub struct Checkpoint {
 }
 
 fn module_bytes<M: Module>(m: &M) -> Result<Vec<u8>> {
-    Ok(m.clone().into_record().into_bytes().map_err(|e| anyhow!("serialising weights: {e}"))?.to_vec())
+    Ok(m.clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| RunError::Checkpoint(format!("serialising weights: {e}")))?
+        .to_vec())
 }
 
 /// Writes the trainer's whole state to `path` atomically.
 pub fn save(path: &Path, trainer: &Trainer, seed: u64, info: &RunInfo) -> Result<()> {
     let opt = |o: &burn::optim::ModuleOptimizer| -> Result<Vec<u8>> {
-        Ok(o.into_bytes().map_err(|e| anyhow!("serialising optimizer state: {e}"))?.to_vec())
+        Ok(o.into_bytes().map_err(|e| RunError::Checkpoint(format!("serialising optimizer state: {e}")))?.to_vec())
     };
     let mut sections = vec![
         ("model".to_string(), module_bytes(&trainer.model)?),
@@ -90,8 +94,8 @@ pub fn save(path: &Path, trainer: &Trainer, seed: u64, info: &RunInfo) -> Result
 
 /// Reads and checks a checkpoint: its format, both versions, and that its sections add up.
 pub fn read(path: &Path) -> Result<Checkpoint> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let bad = |m: String| anyhow!("checkpoint {}: {m}", path.display());
+    let bytes = std::fs::read(path).map_err(RunError::io(format!("reading {}", path.display())))?;
+    let bad = |m: String| RunError::Checkpoint(format!("checkpoint {}: {m}", path.display()));
     let split = bytes.iter().position(|&b| b == b'\n').ok_or_else(|| bad("no header line".into()))?;
     let value: serde_json::Value =
         serde_json::from_slice(&bytes[..split]).map_err(|_| bad("the header is not JSON".into()))?;
@@ -136,13 +140,13 @@ impl Checkpoint {
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, b)| b.as_slice())
-            .ok_or_else(|| anyhow!("checkpoint has no `{name}` section"))
+            .ok_or_else(|| RunError::Checkpoint(format!("checkpoint has no `{name}` section")))
     }
 
     fn load<M: Module>(&self, name: &str, module: M) -> Result<M> {
         let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(self.section(name)?.to_vec()))
-            .map_err(|e| anyhow!("checkpoint section `{name}`: {e}"))?;
-        module.try_load_record(record).map_err(|e| anyhow!("checkpoint section `{name}`: {e}"))
+            .map_err(|e| RunError::Checkpoint(format!("checkpoint section `{name}`: {e}")))?;
+        module.try_load_record(record).map_err(|e| RunError::Checkpoint(format!("checkpoint section `{name}`: {e}")))
     }
 
     /// Builds a trainer on `device` holding exactly the saved state. Refuses a checkpoint
@@ -150,7 +154,10 @@ impl Checkpoint {
     pub fn restore(&self, expected: &ModelConfig, device: &Device) -> Result<Trainer> {
         let diff = expected.diff(&self.header.config);
         if !diff.is_empty() {
-            bail!("the checkpoint's config differs (expected != checkpoint):\n  {}", diff.join("\n  "));
+            return Err(RunError::Mismatch(format!(
+                "the checkpoint's config differs (expected != checkpoint):\n  {}",
+                diff.join("\n  ")
+            )));
         }
         let config = &self.header.config;
         let mut trainer = Trainer::new(config, device, self.header.seed);
@@ -160,7 +167,7 @@ impl Checkpoint {
         let opt = |name: &str| -> Result<burn::optim::ModuleOptimizer> {
             adam(config)
                 .from_bytes(Bytes::from_bytes_vec(self.section(name)?.to_vec()))
-                .map_err(|e| anyhow!("checkpoint section `{name}`: {e}"))
+                .map_err(|e| RunError::Checkpoint(format!("checkpoint section `{name}`: {e}")))
         };
         trainer.opt_model = opt("opt_model")?;
         if config.training.terms.disc {

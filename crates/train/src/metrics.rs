@@ -7,7 +7,7 @@
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Result, RunError};
 use serde::{Deserialize, Serialize};
 use stylemotion_model::StepLosses;
 
@@ -55,11 +55,11 @@ pub fn read(path: &Path) -> Result<Vec<Record>> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        Err(e) => return Err(RunError::io(format!("reading {}", path.display()))(e)),
     };
     let mut out = Vec::new();
     for (i, line) in BufReader::new(file).lines().enumerate() {
-        let line = line.with_context(|| format!("reading {}", path.display()))?;
+        let line = line.map_err(RunError::io(format!("reading {}", path.display())))?;
         if line.trim().is_empty() {
             continue;
         }
@@ -67,14 +67,14 @@ pub fn read(path: &Path) -> Result<Vec<Record>> {
             Ok(r) => out.push(r),
             // A line cut short by a kill mid-write is the last one; anything else is damage.
             Err(_) if i + 1 == count_lines(path)? => break,
-            Err(e) => bail!("{}:{}: not a metrics record: {e}", path.display(), i + 1),
+            Err(e) => return Err(RunError::Metrics { path: path.to_path_buf(), line: i + 1, message: e.to_string() }),
         }
     }
     Ok(out)
 }
 
 fn count_lines(path: &Path) -> Result<usize> {
-    Ok(std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?.lines().count())
+    Ok(std::fs::read_to_string(path).map_err(RunError::io(format!("reading {}", path.display())))?.lines().count())
 }
 
 /// Appends records to a log, one flushed line per step.
@@ -96,15 +96,15 @@ impl Log {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
-            .with_context(|| format!("opening {}", path.display()))?;
+            .map_err(RunError::io(format!("opening {}", path.display())))?;
         Ok(Self { file })
     }
 
     pub fn append(&mut self, record: &Record) -> Result<()> {
         let mut line = serde_json::to_string(record).expect("a record serialises");
         line.push('\n');
-        self.file.write_all(line.as_bytes()).context("writing the metrics log")?;
-        self.file.flush().context("writing the metrics log")
+        self.file.write_all(line.as_bytes()).map_err(RunError::io("writing the metrics log"))?;
+        self.file.flush().map_err(RunError::io("writing the metrics log"))
     }
 }
 

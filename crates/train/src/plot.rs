@@ -1,7 +1,7 @@
 //! The loss curve of a run as a PNG: every switched-on term against the step, log-scaled, with
 //! decade grid lines and a legend. Drawn pixel by pixel (see [`stylemotion_preview::chart`]).
 
-use anyhow::Result;
+use crate::error::Result;
 use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
 use crate::metrics::Record;

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Result, RunError};
 use burn::prelude::*;
 use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
@@ -16,7 +16,6 @@ use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
 use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
-use crate::error::RunError;
 use crate::metrics::{terms, Log, Record};
 use crate::options::RunOptions;
 use crate::plot::plot_losses;
@@ -38,13 +37,14 @@ pub struct Summary {
 /// Trains as `opts` says and returns what happened; every failure is an error naming its cause.
 pub fn train(opts: &RunOptions) -> Result<Summary> {
     if opts.checkpoint_every == 0 {
-        return Err(RunError::NoCheckpointInterval.into());
+        return Err(RunError::NoCheckpointInterval);
     }
     let paths = RunPaths::new(&opts.out);
-    std::fs::create_dir_all(&paths.dir).with_context(|| format!("creating the run folder {}", paths.dir.display()))?;
-    let (ds, _) = load_or_prepare(&opts.data, &opts.prepare, &opts.cache_dir).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(&paths.dir)
+        .map_err(RunError::io(format!("creating the run folder {}", paths.dir.display())))?;
+    let (ds, _) = load_or_prepare(&opts.data, &opts.prepare, &opts.cache_dir)?;
     let info = RunInfo::of(&ds);
-    let device = backend::training_device(&opts.device)?;
+    let device = backend::training_device(&opts.device).map_err(RunError::model("the device"))?;
     let (mut trainer, seed) = start(opts, &paths, &ds, &info, &device)?;
     trainer.shards = opts.shards.max(1);
     write_atomic(&paths.config, trainer.config.to_toml().as_bytes())?;
@@ -97,7 +97,7 @@ fn start(
     let dir = paths.dir.display();
     if !paths.checkpoint.exists() {
         if opts.resume {
-            return Err(RunError::NothingToResume(paths.dir.clone()).into());
+            return Err(RunError::NothingToResume(paths.dir.clone()));
         }
         let seed = opts.seed.unwrap_or(0);
         let mut trainer = Trainer::new(&build_config(opts, ds)?, device, seed);
@@ -118,20 +118,24 @@ fn start(
         return Ok((trainer, seed));
     }
     if !opts.resume {
-        return Err(RunError::AlreadyHoldsRun(paths.dir.clone()).into());
+        return Err(RunError::AlreadyHoldsRun(paths.dir.clone()));
     }
     let ckpt = checkpoint::read(&paths.checkpoint)?;
     let h = &ckpt.header;
     let changed = h.info.differences(info);
     if !changed.is_empty() {
-        bail!("the dataset differs from the one {dir} was trained on:\n  {}", changed.join("\n  "));
+        return Err(RunError::Mismatch(format!(
+            "the dataset differs from the one {dir} was trained on:\n  {}",
+            changed.join("\n  ")
+        )));
     }
     if let Some(seed) = opts.seed.filter(|&s| s != h.seed) {
-        return Err(RunError::SeedDiffers { dir: paths.dir.clone(), run: h.seed, asked: seed }.into());
+        return Err(RunError::SeedDiffers { dir: paths.dir.clone(), run: h.seed, asked: seed });
     }
     let expected = if opts.shapes_config() { build_config(opts, ds)? } else { h.config.clone() };
     check_fits(&expected, ds)?;
-    let mut trainer = ckpt.restore(&expected, device).with_context(|| format!("resuming {dir}"))?;
+    let mut trainer =
+        ckpt.restore(&expected, device).map_err(|e| RunError::Checkpoint(format!("resuming {dir}: {e}")))?;
     trainer.body = Some(body_of(info)?);
     Ok((trainer, h.seed))
 }
@@ -173,7 +177,7 @@ pub fn check_finite(step: u64, losses: &StepLosses, last_saved: Option<u64>, che
         Some(s) => format!("the last good checkpoint, step {s}, is kept in {}", checkpoint.display()),
         None => "no checkpoint had been written yet".into(),
     };
-    bail!("step {step}: the `{name}` loss is {value}; training stopped ({kept})")
+    Err(RunError::NotFinite(format!("step {step}: the `{name}` loss is {value}; training stopped ({kept})")))
 }
 
 /// Writes the checkpoint, then the sampler's model file, then the loss curve.
@@ -181,7 +185,8 @@ fn save_all(paths: &RunPaths, trainer: &Trainer, seed: u64, info: &RunInfo) -> R
     checkpoint::save(&paths.checkpoint, trainer, seed, info)?;
     let extra = serde_json::json!({ "step": trainer.steps, "seed": seed, "info": info });
     let tmp = temp_path(&paths.model);
-    io::save_model(&tmp, trainer.ema.module(), "ema", &trainer.config, extra)?;
+    io::save_model(&tmp, trainer.ema.module(), "ema", &trainer.config, extra)
+        .map_err(RunError::model(format!("writing {}", tmp.display())))?;
     rename(&tmp, &paths.model)?;
     let records = crate::metrics::read(&paths.metrics)?;
     let png = plot_losses(&records)?;

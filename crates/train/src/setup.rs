@@ -1,31 +1,30 @@
 //! The model config of a run, from a preset or a TOML file, the dataset's sizes, the baseline,
 //! the ablations and the batch size, checked against the dataset.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Result, RunError};
 use stylemotion_data::PreparedDataset;
 use stylemotion_model::ModelConfig;
 
-use crate::error::RunError;
 use crate::options::{Ablation, RunOptions};
 
 /// Builds the config the options ask for on dataset `ds`.
 pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConfig> {
     let (n_rot, n_contents, n_styles) = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
     let mut config = match (&opts.config_file, &opts.preset) {
-        (Some(_), Some(_)) => return Err(RunError::ConfigAndPreset.into()),
+        (Some(_), Some(_)) => return Err(RunError::ConfigAndPreset),
         (Some(path), None) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-            let c = ModelConfig::from_toml(&text).with_context(|| format!("config {}", path.display()))?;
+            let text = std::fs::read_to_string(path).map_err(RunError::io(format!("reading {}", path.display())))?;
+            let c = ModelConfig::from_toml(&text).map_err(RunError::model(format!("config {}", path.display())))?;
             let ours = (c.network.n_rot, c.network.n_contents, c.network.n_styles);
             if ours != (n_rot, n_contents, n_styles) {
-                bail!(
+                return Err(RunError::Mismatch(format!(
                     "config {} is for {} rotation channels, {} contents and {} styles; the dataset has {n_rot}, \
                      {n_contents} and {n_styles}",
                     path.display(),
                     ours.0,
                     ours.1,
                     ours.2
-                );
+                )));
             }
             c
         }
@@ -61,7 +60,7 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
     }
     if let Some(b) = opts.batch {
         if b == 0 {
-            return Err(RunError::EmptyBatch.into());
+            return Err(RunError::EmptyBatch);
         }
         config.training.train.batch_size = b;
     }
@@ -73,26 +72,20 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
 /// Refuses a config whose sizes do not match the dataset, or a dataset with nothing to train on.
 pub fn check_fits(config: &ModelConfig, ds: &PreparedDataset) -> Result<()> {
     if config.network.window != ds.settings.window {
-        bail!(
+        return Err(RunError::Mismatch(format!(
             "the model's window is {} frames, the dataset's windows are {}",
-            config.network.window,
-            ds.settings.window
-        );
+            config.network.window, ds.settings.window
+        )));
     }
     let sizes = (ds.frame_layout.rotations, ds.contents.len(), ds.styles.len());
     if (config.network.n_rot, config.network.n_contents, config.network.n_styles) != sizes {
-        bail!(
+        return Err(RunError::Mismatch(format!(
             "the model has {} rotation channels, {} contents and {} styles; the dataset has {}, {} and {}",
-            config.network.n_rot,
-            config.network.n_contents,
-            config.network.n_styles,
-            sizes.0,
-            sizes.1,
-            sizes.2
-        );
+            config.network.n_rot, config.network.n_contents, config.network.n_styles, sizes.0, sizes.1, sizes.2
+        )));
     }
     if ds.train_windows().is_empty() {
-        bail!("the dataset at {} has no training windows", ds.source.display());
+        return Err(RunError::Mismatch(format!("the dataset at {} has no training windows", ds.source.display())));
     }
     Ok(())
 }

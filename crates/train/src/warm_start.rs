@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Result, RunError};
 use burn::prelude::*;
 use stylemotion_data::RunInfo;
 use stylemotion_model::config::NetworkConfig;
@@ -28,14 +28,14 @@ pub struct LabelCarry {
 /// averaged weights are loaded), with its label rows matched by name to `info`'s vocabulary;
 /// refuses a file whose network differs otherwise from `trainer.config`'s.
 pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &Device) -> Result<LabelCarry> {
-    let header = io::read_header(path).with_context(|| format!("warm start from {}", path.display()))?;
+    let refused = |message: String| RunError::WarmStart { path: path.to_path_buf(), message };
+    let header = io::read_header(path).map_err(|e| refused(e.to_string()))?;
     let differences = network_differences(&trainer.config, &header.config);
     if !differences.is_empty() {
-        bail!(
-            "warm start from {}: its network differs from this run's (this run != file):\n  {}",
-            path.display(),
+        return Err(refused(format!(
+            "its network differs from this run's (this run != file):\n  {}",
             differences.join("\n  ")
-        );
+        )));
     }
     let theirs: RunInfo = header
         .extra
@@ -43,10 +43,10 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
         .cloned()
         .map(serde_json::from_value)
         .transpose()
-        .with_context(|| format!("warm start from {}: bad `info` in the header", path.display()))?
-        .with_context(|| format!("warm start from {}: the file has no label vocabulary", path.display()))?;
+        .map_err(|e| refused(format!("bad `info` in the header: {e}")))?
+        .ok_or_else(|| refused("the file has no label vocabulary".into()))?;
     let (model, _) =
-        io::load_model(path, &header.kind, device).with_context(|| format!("loading {}", path.display()))?;
+        io::load_model(path, &header.kind, device).map_err(RunError::model(format!("loading {}", path.display())))?;
     let (content_rows, new_contents, dropped_contents) = carry(&info.contents, &theirs.contents);
     let (style_rows, new_styles, dropped_styles) = carry(&info.styles, &theirs.styles);
     let model = model.remap_labels(&content_rows, &style_rows);

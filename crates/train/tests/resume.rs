@@ -108,7 +108,7 @@ fn mismatched_resumes_are_refused_with_the_reason() {
     train(&options(&root, "run", 2, 2)).unwrap();
 
     let e = train(&options(&root, "run", 4, 2)).unwrap_err();
-    assert!(matches!(e.downcast_ref(), Some(RunError::AlreadyHoldsRun(dir)) if *dir == root.join("run")), "{e:#}");
+    assert!(matches!(&e, RunError::AlreadyHoldsRun(dir) if *dir == root.join("run")), "{e:#}");
     assert!(!format!("{e:#}").contains("--"), "library errors do not name flags: {e:#}");
 
     let mut other = options(&root, "run", 4, 2).with_resume();
@@ -119,7 +119,7 @@ fn mismatched_resumes_are_refused_with_the_reason() {
     let mut other = options(&root, "run", 4, 2).with_resume();
     other.seed = Some(12);
     let e = train(&other).unwrap_err();
-    assert!(matches!(e.downcast_ref(), Some(RunError::SeedDiffers { run: 11, asked: 12, .. })), "{e:#}");
+    assert!(matches!(e, RunError::SeedDiffers { run: 11, asked: 12, .. }), "{e:#}");
     assert!(format!("{e:#}").contains("seed 11, not 12"), "{e:#}");
 
     let e = format!("{:#}", train(&options(&root, "fresh", 4, 2).with_resume()).unwrap_err());
