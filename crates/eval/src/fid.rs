@@ -3,12 +3,12 @@
 //! FID = ‖μ₁ − μ₂‖² + Tr(Σ₁ + Σ₂ − 2 (Σ₁^{1/2} Σ₂ Σ₁^{1/2})^{1/2}).
 //!
 //! Tr((Σ₁Σ₂)^{1/2}) equals Tr((Σ₁^{1/2} Σ₂ Σ₁^{1/2})^{1/2}), and the second matrix is symmetric
-//! positive semi-definite, so both roots come from a symmetric eigen-decomposition (Jacobi, f64)
-//! instead of a general matrix square root: no complex parts to drop. Eigenvalues that rounding
+//! positive semi-definite, so both roots come from a symmetric eigen-decomposition (nalgebra's
+//! `SymmetricEigen`, f64) instead of a general matrix square root: no complex parts to drop. Eigenvalues that rounding
 //! pushes slightly below zero are clamped to zero, which is what makes a singular covariance
 //! (fewer samples than features) safe without scipy's ε·I retry.
 
-use stylemotion_motion::linalg::symmetric_eigen;
+use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Mean and covariance (denominator n − 1, as numpy's `np.cov`) of `n` rows of `d` features.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,36 +56,22 @@ impl Gaussian {
     }
 }
 
-/// `a · b` for row-major `d × d` matrices.
-fn matmul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
-    let mut out = vec![0.0; d * d];
-    for i in 0..d {
-        for k in 0..d {
-            let aik = a[i * d + k];
-            if aik == 0.0 {
-                continue;
-            }
-            for j in 0..d {
-                out[i * d + j] += aik * b[k * d + j];
-            }
-        }
-    }
-    out
+/// `d × d` row-major values as a matrix.
+fn matrix(values: &[f64], d: usize) -> DMatrix<f64> {
+    DMatrix::from_row_slice(d, d, values)
 }
 
 /// The symmetric PSD square root `V diag(√max(λ, 0)) Vᵀ` of a symmetric matrix.
+fn sqrt_psd_matrix(a: DMatrix<f64>) -> DMatrix<f64> {
+    let eigen = SymmetricEigen::new(a);
+    let roots = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
+    &eigen.eigenvectors * DMatrix::from_diagonal(&roots) * eigen.eigenvectors.transpose()
+}
+
+/// The symmetric PSD square root of a row-major `d × d` matrix, row-major.
 pub fn sqrt_psd(a: &[f64], d: usize) -> Vec<f64> {
-    let (values, vectors) = symmetric_eigen(a, d);
-    let roots: Vec<f64> = values.iter().map(|&l| l.max(0.0).sqrt()).collect();
-    let mut out = vec![0.0; d * d];
-    for i in 0..d {
-        for j in i..d {
-            let v: f64 = (0..d).map(|k| vectors[i * d + k] * roots[k] * vectors[j * d + k]).sum();
-            out[i * d + j] = v;
-            out[j * d + i] = v;
-        }
-    }
-    out
+    // nalgebra stores columns first; the transpose's storage is the row-major order.
+    sqrt_psd_matrix(matrix(a, d)).transpose().as_slice().to_vec()
 }
 
 /// The Fréchet distance between two Gaussians of the same dimension.
@@ -93,18 +79,11 @@ pub fn frechet_distance(a: &Gaussian, b: &Gaussian) -> f64 {
     assert_eq!(a.d, b.d, "feature dimensions differ");
     let d = a.d;
     let mean_term: f64 = a.mean.iter().zip(&b.mean).map(|(x, y)| (x - y).powi(2)).sum();
-    let s = sqrt_psd(&a.cov, d);
-    let mut m = matmul(&matmul(&s, &b.cov, d), &s, d);
-    // Symmetrise away rounding so the Jacobi solver sees an exactly symmetric matrix.
-    for i in 0..d {
-        for j in i + 1..d {
-            let v = 0.5 * (m[i * d + j] + m[j * d + i]);
-            m[i * d + j] = v;
-            m[j * d + i] = v;
-        }
-    }
-    let (values, _) = symmetric_eigen(&m, d);
-    let tr_sqrt: f64 = values.iter().map(|&l| l.max(0.0).sqrt()).sum();
+    let s = sqrt_psd_matrix(matrix(&a.cov, d));
+    let m = &s * matrix(&b.cov, d) * &s;
+    // Symmetrise away rounding so the eigen-solver sees an exactly symmetric matrix.
+    let m = (&m + m.transpose()) * 0.5;
+    let tr_sqrt: f64 = m.symmetric_eigenvalues().iter().map(|&l| l.max(0.0).sqrt()).sum();
     let trace = |c: &[f64]| (0..d).map(|i| c[i * d + i]).sum::<f64>();
     // Rounding can leave a tiny negative value for identical sets.
     (mean_term + trace(&a.cov) + trace(&b.cov) - 2.0 * tr_sqrt).max(0.0)

@@ -1,5 +1,6 @@
-//! Dense symmetric eigen-decomposition (cyclic Jacobi): exact enough for the small matrices of
-//! skeleton fitting and the feature covariances of evaluation, with no external dependency.
+//! Dense symmetric eigen-decomposition (cyclic Jacobi) for the 4 × 4 matrix of the mirror's
+//! rotation fit, with no external dependency: the motion crate builds in seconds, and the mirrored
+//! training data stays bit for bit what it was (evaluation's large covariances use nalgebra).
 
 /// Eigenvalues (descending) and eigenvectors (the columns of the returned row-major `n × n`
 /// matrix, in the same order) of the symmetric matrix `a` (row-major, `n × n`).
