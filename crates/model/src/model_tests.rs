@@ -628,6 +628,24 @@ fn damaged_model_files_are_refused() {
     std::fs::remove_file(&path).unwrap();
 }
 
+/// Rewrites the header of the model file at `path` as an older build wrote it: `edit` changes
+/// the header without its checksum, which is sealed again only when `seal` (version 2 files);
+/// returns the file's new bytes.
+fn rewrite_header(path: &std::path::Path, seal: bool, edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
+    header.as_object_mut().unwrap().remove("checksum");
+    edit(&mut header);
+    let body = &bytes[newline + 1..];
+    let json = serde_json::to_vec(&header).unwrap();
+    let mut out = if seal { crate::io::seal(&json, body) } else { json };
+    out.push(b'\n');
+    out.extend_from_slice(body);
+    std::fs::write(path, &out).unwrap();
+    out
+}
+
 /// A version 2 file of the `findlay` baseline written before the config's halves held its network
 /// in `findlay_net`, next to the preset's unused one in `net`: it loads with the network it holds.
 #[test]
@@ -638,17 +656,10 @@ fn findlay_model_files_with_the_old_network_field_load() {
     let model = seeded_model(&config, 1, &device);
     let path = temp_path("old-findlay.smm");
     save_model(&path, &model, "ema", &config, serde_json::json!({})).unwrap();
-    let bytes = std::fs::read(&path).unwrap();
-    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
-    let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
-    header.as_object_mut().unwrap().remove("checksum");
-    header["config"]["findlay_net"] = header["config"]["net"].clone();
-    header["config"]["net"] = serde_json::to_value(&tiny().network.net).unwrap();
-    let body = &bytes[newline + 1..];
-    let mut old = crate::io::seal(&serde_json::to_vec(&header).unwrap(), body);
-    old.push(b'\n');
-    old.extend_from_slice(body);
-    std::fs::write(&path, &old).unwrap();
+    rewrite_header(&path, true, |header| {
+        header["config"]["findlay_net"] = header["config"]["net"].clone();
+        header["config"]["net"] = serde_json::to_value(&tiny().network.net).unwrap();
+    });
     let (loaded, header) = load_model(&path, "ema", &device).unwrap();
     assert_eq!(header.config, config);
     assert!(params(&loaded) == params(&with_path_ids(model.clone())), "loaded weights differ");
@@ -666,26 +677,20 @@ fn version_one_model_files_load_as_eps_models() {
     let model = seeded_model(&config, 1, &device);
     let path = temp_path("version-one.smm");
     save_model(&path, &model, "ema", &config, serde_json::json!({})).unwrap();
-    let bytes = std::fs::read(&path).unwrap();
-    let newline = bytes.iter().position(|&b| b == b'\n').unwrap();
-    let mut header: serde_json::Value = serde_json::from_slice(&bytes[..newline]).unwrap();
-    header["version"] = 1.into();
-    header.as_object_mut().unwrap().remove("checksum");
-    // Version 1 configs carried the barebone baseline's network too.
-    header["config"]["findlay_net"] = header["config"]["net"].clone();
-    for net in ["net", "findlay_net"] {
-        let net = header["config"][net].as_object_mut().unwrap();
-        net.remove("linear_output");
-        net.insert("noise_skip".into(), true.into());
-    }
-    let diffusion = header["config"]["diffusion"].as_object_mut().unwrap();
-    for field in ["schedule", "prediction", "noise_skip"] {
-        diffusion.remove(field);
-    }
-    let mut old = serde_json::to_vec(&header).unwrap();
-    old.push(b'\n');
-    old.extend_from_slice(&bytes[newline + 1..]);
-    std::fs::write(&path, &old).unwrap();
+    let old = rewrite_header(&path, false, |header| {
+        header["version"] = 1.into();
+        // Version 1 configs carried the barebone baseline's network too.
+        header["config"]["findlay_net"] = header["config"]["net"].clone();
+        for net in ["net", "findlay_net"] {
+            let net = header["config"][net].as_object_mut().unwrap();
+            net.remove("linear_output");
+            net.insert("noise_skip".into(), true.into());
+        }
+        let diffusion = header["config"]["diffusion"].as_object_mut().unwrap();
+        for field in ["schedule", "prediction", "noise_skip"] {
+            diffusion.remove(field);
+        }
+    });
     let (loaded, header) = load_model(&path, "ema", &device).unwrap();
     assert_eq!(header.version, 1);
     assert_eq!(header.config, config);
