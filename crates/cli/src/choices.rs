@@ -7,6 +7,7 @@ use anyhow::{bail, Result};
 use clap::ValueEnum;
 use stylemotion_generate::{Method, RootPath, TransferMethod};
 use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
+use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
 use stylemotion_train::Ablation;
 
 /// The reverse process.
@@ -38,6 +39,52 @@ impl SamplerArgs {
             (Sampler::Ddpm, None) => Method::Ddpm,
             (Sampler::Ddim, steps) => Method::Ddim { steps: steps.unwrap_or(default_steps) },
         })
+    }
+}
+
+/// Which joints post-processing's Gaussian filter smooths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Smooth {
+    /// Every joint and the pelvis path (the paper's filter).
+    All,
+    /// Every joint, then the ankles and toes put back on the network's own paths by IK.
+    KeepFeet,
+}
+
+impl From<Smooth> for SmoothScope {
+    fn from(s: Smooth) -> Self {
+        match s {
+            Smooth::All => SmoothScope::All,
+            Smooth::KeepFeet => SmoothScope::KeepFeet,
+        }
+    }
+}
+
+/// `--smooth` and `--smooth-sigma`, as `sample`, `transfer` and `eval` take them.
+#[derive(clap::Args, Clone, Debug)]
+pub struct SmoothingArgs {
+    /// What post-processing's Gaussian filter smooths: keep-feet (the default) or all (the
+    /// paper's, with --smooth-sigma 1.5).
+    #[arg(long, value_enum, default_value_t = Smooth::KeepFeet)]
+    pub smooth: Smooth,
+    /// The filter's σ in frames (0: no smoothing, foot clean-up only).
+    #[arg(long, default_value_t = PostProcess::default().sigma, value_parser = non_negative)]
+    pub smooth_sigma: f64,
+}
+
+impl SmoothingArgs {
+    /// The post-processing these flags ask for.
+    pub fn post_process(&self) -> PostProcess {
+        PostProcess { sigma: self.smooth_sigma, scope: self.smooth.into(), ..PostProcess::default() }
+    }
+}
+
+/// A finite number of at least 0.
+pub fn non_negative(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a number of at least 0 (got {v})")),
+        Err(e) => Err(e.to_string()),
     }
 }
 

@@ -9,9 +9,10 @@ use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
 use stylemotion_generate::{Clip, Loaded, SamplerSettings, TransferMethod};
 use stylemotion_model::SplitMix64;
-use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
+use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::Motion;
 
+use crate::dynamics_gap::DynamicsGap;
 use crate::feet::{decode_rows, row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
 use crate::figure::PerStyle;
@@ -20,7 +21,9 @@ use crate::metrics::{
     accuracy, diversity, dynamics_features, motion_jitter, motion_metrics, multimodality, MeanCi, DIVERSITY_PAIRS,
     MULTIMODALITY_PAIRS,
 };
-use crate::report::{PostProcessedMetrics, Report, RotationsOnlyMetrics, SetMetrics, TransferGroup, TransferMetrics};
+use crate::report::{
+    KeptShares, PostProcessedMetrics, Report, RotationsOnlyMetrics, SetMetrics, TransferGroup, TransferMetrics,
+};
 use crate::sampling::sample_labelled;
 use crate::settings::EvalSettings;
 use crate::store::{Classifiers, Outputs};
@@ -85,32 +88,48 @@ fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
     (s / n, j / n)
 }
 
-/// Mean foot-skating ratio and jitter of clips after the default post-processing (kept where it
-/// does not raise skating, as `sample` writes them), and the post-processed clips themselves.
-fn post_processed_means(clips: &[Clip], motions: &[Motion], loaded: &Loaded) -> ((f64, f64), Vec<Motion>) {
+/// Mean foot-skating ratio and jitter of clips after post-processing by `settings` (kept where it
+/// does not raise skating, as `sample` writes them), the post-processed clips themselves, and how
+/// many clips kept the whole post-processing, the foot clean-up alone, and nothing.
+fn post_processed_means(
+    clips: &[Clip],
+    motions: &[Motion],
+    loaded: &Loaded,
+    settings: &PostProcess,
+) -> ((f64, f64), Vec<Motion>, [usize; 3]) {
     let th = loaded.info.prepare.encode.contacts;
     let layout = FrameLayout { rotations: loaded.config.network.n_rot };
     let (mut s, mut j) = (0.0, 0.0);
     let mut posts = Vec::with_capacity(clips.len());
+    let mut kept = [0usize; 3];
     for (clip, raw) in clips.iter().zip(motions) {
         let rig = &loaded.rig;
         let contacts = clip.contacts(&layout);
         // Its skating ratio is measured on the raw clip's floor levels, so the edit does not move
         // the yardstick.
-        let (post, _, _, skating) =
-            postprocess_no_worse(raw, &rig.keys, &contacts, &PostProcess::default(), rig.units_per_metre, th);
+        let (post, outcome, _, skating) =
+            postprocess_no_worse(raw, &rig.keys, &contacts, settings, rig.units_per_metre, th);
+        kept[match outcome {
+            Kept::Full => 0,
+            Kept::FeetOnly => 1,
+            Kept::Raw => 2,
+        }] += 1;
         s += skating;
         j += motion_jitter(&post, rig);
         posts.push(post);
     }
     let n = motions.len().max(1) as f64;
-    ((s / n, j / n), posts)
+    ((s / n, j / n), posts, kept)
+}
+
+/// The dynamics features of `motions`, row-major `motions × 3·joints`.
+fn dynamics_rows(motions: &[Motion], loaded: &Loaded) -> Vec<f32> {
+    motions.iter().flat_map(|m| dynamics_features(m, &loaded.rig)).collect()
 }
 
 /// The Gaussian of the dynamics features of `motions`.
 fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded) -> Gaussian {
-    let features: Vec<f32> = motions.iter().flat_map(|m| dynamics_features(m, &loaded.rig)).collect();
-    Gaussian::of(&features, 3 * loaded.rig.skeleton.len())
+    Gaussian::of(&dynamics_rows(motions, loaded), 3 * loaded.rig.skeleton.len())
 }
 
 /// The per-repeat figures of one set.
@@ -130,6 +149,11 @@ struct RepeatFigures {
     fid_dynamics: Vec<f64>,
     fid_dynamics_matched: Vec<f64>,
     post_fid_dynamics: Vec<f64>,
+    /// Every repeat's dynamics features, pooled for [`DynamicsGap`] (raw and post-processed).
+    dynamics_rows: Vec<f32>,
+    post_dynamics_rows: Vec<f32>,
+    /// Clips that kept the whole post-processing, the foot clean-up alone, nothing.
+    post_kept: [usize; 3],
     feet: FootRepeats,
     post_feet: FootRepeats,
 }
@@ -158,7 +182,13 @@ impl RepeatFigures {
         self.jitter.push(motions.1);
     }
 
-    fn finish(self) -> SetMetrics {
+    /// The figures as means ± CI; `dynamics` (the real test windows' dynamics Gaussian and the
+    /// joint names) takes the pooled dynamics features apart.
+    fn finish(self, dynamics: (&Gaussian, &[String])) -> SetMetrics {
+        let d = dynamics.0.d;
+        let gap = |rows: &[f32]| {
+            (rows.len() >= 2 * d).then(|| DynamicsGap::of(&Gaussian::of(rows, d), dynamics.0, dynamics.1))
+        };
         SetMetrics {
             fid_test: MeanCi::of(self.fid_test),
             fid_train: MeanCi::of(self.fid_train),
@@ -170,6 +200,7 @@ impl RepeatFigures {
             jitter: MeanCi::of(self.jitter),
             fid_floor_label_matched: (!self.fid_floor_matched.is_empty()).then(|| MeanCi::of(self.fid_floor_matched)),
             fid_dynamics: (!self.fid_dynamics.is_empty()).then(|| MeanCi::of(self.fid_dynamics)),
+            dynamics_gap: gap(&self.dynamics_rows),
             feet: (!self.feet.is_empty()).then(|| self.feet.finish()),
             fid_dynamics_label_matched: (!self.fid_dynamics_matched.is_empty())
                 .then(|| MeanCi::of(self.fid_dynamics_matched)),
@@ -177,7 +208,13 @@ impl RepeatFigures {
                 foot_skating: MeanCi::of(self.post_skating),
                 jitter: MeanCi::of(self.post_jitter),
                 fid_dynamics: (!self.post_fid_dynamics.is_empty()).then(|| MeanCi::of(self.post_fid_dynamics)),
+                dynamics_gap: gap(&self.post_dynamics_rows),
                 feet: (!self.post_feet.is_empty()).then(|| self.post_feet.finish()),
+                kept: {
+                    let total = self.post_kept.iter().sum::<usize>().max(1) as f64;
+                    let [full, feet_only, raw] = self.post_kept.map(|k| k as f64 / total);
+                    Some(KeptShares { full, feet_only, raw })
+                },
             }),
         }
     }
@@ -273,6 +310,7 @@ pub fn evaluate(
     let rig = &loaded.rig;
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode_rows(ds.window_frames(w), rig, fps);
+    let joint_names: Vec<String> = rig.skeleton.joints.iter().map(|j| j.name.clone()).collect();
     let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
@@ -367,14 +405,19 @@ pub fn evaluate(
         let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
         gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
-        gen.fid_dynamics.push(frechet_distance(&dynamics_gaussian(&motions, loaded), &test_dynamics));
-        let ((skating, jitter), posts) = post_processed_means(&clips, &motions, loaded);
+        let rows = dynamics_rows(&motions, loaded);
+        gen.fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), &test_dynamics));
+        gen.dynamics_rows.extend(rows);
+        let ((skating, jitter), posts, outcomes) = post_processed_means(&clips, &motions, loaded, &settings.post);
         let predicted: Vec<Vec<[f64; 4]>> = clips.iter().map(|c| c.contacts(&layout)).collect();
         gen.feet.push(FootFigures::of(motions.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         gen.post_feet.push(FootFigures::of(posts.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
-        gen.post_fid_dynamics.push(frechet_distance(&dynamics_gaussian(&posts, loaded), &test_dynamics));
+        let rows = dynamics_rows(&posts, loaded);
+        gen.post_fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), &test_dynamics));
+        gen.post_dynamics_rows.extend(rows);
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
+        gen.post_kept.iter_mut().zip(outcomes).for_each(|(a, b)| *a += b);
         gen_hits.add(&gen_out.style, &scored);
         log(&format!(
             "repeat {}/{}: FID test {:.3} (real floor {:.3}), content acc {:.3}, style acc {:.3}",
@@ -462,8 +505,8 @@ pub fn evaluate(
         classifiers,
         ds,
         settings,
-        gen.finish(),
-        real.finish(),
+        gen.finish((&test_dynamics, &joint_names)),
+        real.finish((&test_dynamics, &joint_names)),
         transfer,
         per_style,
         (sampling_s, transfer_s, clock.elapsed().as_secs_f64()),

@@ -7,7 +7,9 @@ use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, Method};
+use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
 
+use crate::dynamics_gap::DynamicsGap;
 use crate::feet::FootMetrics;
 use crate::figure::PerStyle;
 use crate::kept::KeptMetrics;
@@ -42,6 +44,9 @@ pub struct SetMetrics {
     /// Real set only: the dynamics FID floor with the test label mix.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_dynamics_label_matched: Option<MeanCi>,
+    /// Generated set only: the dynamics FID of all repeats' clips taken apart, per joint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics_gap: Option<DynamicsGap>,
     /// Foot sliding, penetration and float ([`crate::feet`]): contacts from the data's rule for
     /// real windows, from the contact head for generated clips.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -61,7 +66,21 @@ pub struct PostProcessedMetrics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_dynamics: Option<MeanCi>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics_gap: Option<DynamicsGap>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feet: Option<FootMetrics>,
+    /// Share of the clips (all repeats) on which the whole post-processing, the foot clean-up
+    /// alone, or nothing was kept (`postprocess_no_worse`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept: Option<KeptShares>,
+}
+
+/// How often each outcome of `postprocess_no_worse` was kept.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KeptShares {
+    pub full: f64,
+    pub feet_only: f64,
+    pub raw: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -162,6 +181,29 @@ pub struct ReportedSettings {
     pub diversity_pairs: usize,
     pub multimodality_pairs_per_class: usize,
     pub feature_dim: usize,
+    /// The post-processing scored beside the network's output (reports before it was a
+    /// choice: the paper's filter on every joint, σ 1.5).
+    #[serde(default = "paper_post_processing")]
+    pub post_processing: String,
+}
+
+fn paper_post_processing() -> String {
+    describe_post(&PostProcess::default())
+}
+
+/// How a post-processing is named in reports: its filter and what it smooths.
+pub fn describe_post(p: &PostProcess) -> String {
+    let scope = match p.scope {
+        SmoothScope::All => "every joint and the pelvis path",
+        SmoothScope::KeepFeet => "every joint, the feet put back on their paths",
+    };
+    let filter =
+        if p.sigma > 0.0 { format!("Gaussian σ {} frames on {scope}", p.sigma) } else { "no smoothing".into() };
+    if p.foot_cleanup {
+        format!("{filter}, then foot clean-up")
+    } else {
+        filter
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -303,6 +345,7 @@ impl Report {
                 diversity_pairs: crate::metrics::DIVERSITY_PAIRS,
                 multimodality_pairs_per_class: crate::metrics::MULTIMODALITY_PAIRS,
                 feature_dim: m.content.config.features,
+                post_processing: describe_post(&settings.post),
             },
             generated,
             real,
@@ -323,7 +366,7 @@ impl Report {
              N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, \
              guidance {}{}, seed {}. \
              Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
-             multimodality over {} pairs per (content, style) class.\n\n",
+             multimodality over {} pairs per (content, style) class. Post-processing: {}.\n\n",
             self.model,
             self.model_variant,
             self.model_steps,
@@ -340,6 +383,7 @@ impl Report {
             s.feature_dim,
             s.diversity_pairs,
             s.multimodality_pairs_per_class,
+            s.post_processing,
         );
         if !self.labels_left_out.is_empty() {
             md.push_str(&format!(
@@ -391,6 +435,14 @@ impl Report {
                 p.jitter.show(2),
                 r.jitter.show(2)
             ));
+            if let Some(k) = &p.kept {
+                md.push_str(&format!(
+                    "| post-processing kept: whole / foot clean-up only / none | {:.1} / {:.1} / {:.1} % | — |\n",
+                    100.0 * k.full,
+                    100.0 * k.feet_only,
+                    100.0 * k.raw
+                ));
+            }
             if let (Some(a), Some(b)) = (&p.fid_dynamics, &r.fid_dynamics_label_matched) {
                 md.push_str(&format!(
                     "| FID on dynamics features after post-processing ↓ (real: matched floor) | {} | {} |\n",
@@ -462,6 +514,12 @@ impl Report {
                 );
                 md.push_str(&per_label_rows(&t.per_input_subset));
             }
+        }
+        if let Some(gap) = &g.dynamics_gap {
+            md.push_str(&gap.markdown("network output"));
+        }
+        if let Some(gap) = g.post_processed.as_ref().and_then(|p| p.dynamics_gap.as_ref()) {
+            md.push_str(&gap.markdown("after post-processing"));
         }
         md.push_str("\n## Style accuracy per style (all repeats)\n\n");
         md.push_str("| style | samples | generated | real |\n|---|---|---|---|\n");

@@ -1,6 +1,7 @@
 //! What an evaluation measures and how much: the settings `stylemotion eval` fills from its flags.
 
 use stylemotion_generate::{Method, RootPath, SamplerSettings, TransferMethod};
+use stylemotion_motion::postprocess::PostProcess;
 
 /// The style weight of `transfer`'s separated guidance by default (content weight 1), chosen
 /// by the transfer curve (docs/sampling.md): the target style at 100 % of 100 pairs against 92 %
@@ -36,6 +37,8 @@ pub struct EvalSettings {
     pub transfer_content: bool,
     /// Samples per sampler batch.
     pub batch: usize,
+    /// The post-processing whose clips are scored beside the network's output.
+    pub post: PostProcess,
 }
 
 impl Default for EvalSettings {
@@ -59,6 +62,7 @@ impl Default for EvalSettings {
             transfer_style_guidance: Some(TRANSFER_STYLE_GUIDANCE),
             transfer_content: true,
             batch: 250,
+            post: PostProcess::default(),
         }
     }
 }

@@ -9,11 +9,25 @@ use crate::kinematics::world_transforms;
 use crate::motion::Motion;
 use crate::skeleton::KeyJoints;
 
+/// Which joints the Gaussian filter smooths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SmoothScope {
+    /// Every joint's rotation and the pelvis path (the paper's §4.1 filter).
+    All,
+    /// Every joint as [`SmoothScope::All`], then each ankle and toe put back on the network's own
+    /// path by the clean-up's IK: the body is smoothed, the feet go where they went.
+    KeepFeet,
+}
+
 /// Settings of [`postprocess`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PostProcess {
-    /// Gaussian σ in frames for the rotations and the pelvis path; 0 turns smoothing off.
+    /// Gaussian σ in frames; 0 turns smoothing off. Default 1 with [`SmoothScope::KeepFeet`],
+    /// chosen by `stylemotion eval` (docs/generation.md); the paper's filter is σ 1.5 on
+    /// [`SmoothScope::All`].
     pub sigma: f64,
+    /// The joints it smooths.
+    pub scope: SmoothScope,
     /// Pin feet during predicted contacts.
     pub foot_cleanup: bool,
     /// Frames over which a pinned foot blends back to its own path after (and before) a contact.
@@ -22,7 +36,7 @@ pub struct PostProcess {
 
 impl Default for PostProcess {
     fn default() -> Self {
-        PostProcess { sigma: 1.5, foot_cleanup: true, blend_frames: 5 }
+        PostProcess { sigma: 1.0, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
     }
 }
 
@@ -30,7 +44,20 @@ impl Default for PostProcess {
 /// joint `keys.feet[k]` (left ankle, left toe, right ankle, right toe) touches the ground in frame
 /// `f`; it is thresholded at 0.5.
 pub fn postprocess(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], settings: &PostProcess) -> Motion {
-    let mut out = if settings.sigma > 0.0 { smooth(motion, settings.sigma) } else { motion.clone() };
+    let mut out = if settings.sigma > 0.0 {
+        match settings.scope {
+            SmoothScope::All => smooth(motion, settings.sigma),
+            SmoothScope::KeepFeet => {
+                let (_, raw) = world_transforms(motion);
+                let n = motion.skeleton.len();
+                let paths: Vec<Vec<Option<Vec3>>> =
+                    keys.feet.iter().map(|&j| (0..motion.frames()).map(|f| Some(raw[f * n + j])).collect()).collect();
+                pin_feet(&smooth(motion, settings.sigma), keys, &paths)
+            }
+        }
+    } else {
+        motion.clone()
+    };
     if settings.foot_cleanup {
         out = clean_feet(&out, keys, contacts, settings.blend_frames);
     }
@@ -132,31 +159,51 @@ fn contact_runs(contacts: &[[f64; 4]], k: usize) -> Vec<(usize, usize)> {
     runs
 }
 
+/// Contact gaps this short (frames) are taken as flicker of the contact head around its
+/// threshold, not as a step: the runs on both sides are pinned as one.
+const FLICKER_GAP: usize = 2;
+
+/// `runs` with the gaps of at most [`FLICKER_GAP`] frames closed.
+fn merge_flicker(runs: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::with_capacity(runs.len());
+    for &(s, e) in runs {
+        match out.last_mut() {
+            Some(last) if s - last.1 <= FLICKER_GAP => last.1 = e,
+            _ => out.push((s, e)),
+        }
+    }
+    out
+}
+
 /// Where each foot joint should be in each frame: during a contact run, the run's mean position;
 /// within `blend` frames of a run, a cubic blend (2t³ − 3t² + 1) from the pinned position back to
-/// the joint's own path; elsewhere `None` (leave it alone).
+/// the joint's own path; elsewhere `None` (leave it alone). Where the blends of two runs overlap
+/// in a gap, the target is the weighted mean of both pulls, so it does not jump from one pin to
+/// the other in mid-gap; a contact's own frames keep its pin exactly.
 fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Option<Vec3>> {
     let frames = path.len();
-    let mut target: Vec<Option<Vec3>> = vec![None; frames];
+    let mut pinned: Vec<Option<Vec3>> = vec![None; frames];
+    // Per gap frame: the summed weight and the summed weighted pull towards the pins.
     let mut weight = vec![0.0f64; frames];
-    for &(s, e) in runs {
+    let mut pull = vec![Vec3::ZERO; frames];
+    for (s, e) in merge_flicker(runs) {
         let pin = path[s..e].iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / (e - s) as f64);
-        for f in s..e {
-            target[f] = Some(pin);
-            weight[f] = 1.0;
-        }
+        pinned[s..e].iter_mut().for_each(|p| *p = Some(pin));
+        let mut add = |f: usize, w: f64| {
+            weight[f] += w;
+            pull[f] = pull[f] + (pin - path[f]) * w;
+        };
         for d in 1..=blend {
             let t = d as f64 / (blend + 1) as f64;
             let w = 2.0 * t.powi(3) - 3.0 * t.powi(2) + 1.0;
             for f in [s.checked_sub(d), Some(e - 1 + d).filter(|f| *f < frames)].into_iter().flatten() {
-                if w > weight[f] {
-                    weight[f] = w;
-                    target[f] = Some(path[f].lerp(pin, w));
-                }
+                add(f, w);
             }
         }
     }
-    target
+    (0..frames)
+        .map(|f| pinned[f].or_else(|| (weight[f] > 0.0).then(|| path[f] + pull[f] * (1.0 / weight[f].max(1.0)))))
+        .collect()
 }
 
 /// Pins the feet: the ankles by two-bone IK on hip, knee and ankle; the toes by turning the ankle
@@ -169,6 +216,12 @@ pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blen
     let path = |j: usize| -> Vec<Vec3> { (0..frames).map(|f| world_pos[f * n + j]).collect() };
     let targets: Vec<Vec<Option<Vec3>>> =
         (0..4).map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend)).collect();
+    pin_feet(motion, keys, &targets)
+}
+
+/// Moves each foot joint onto its target in every frame that has one (`targets[k][f]` for
+/// `keys.feet[k]`): the ankles by two-bone IK, the toes by turning the ankle.
+fn pin_feet(motion: &Motion, keys: &KeyJoints, targets: &[Vec<Option<Vec3>>]) -> Motion {
     let mut out = motion.clone();
     for (ankle_k, toe_k) in [(0usize, 1usize), (2, 3)] {
         let (ankle, toe) = (keys.feet[ankle_k], keys.feet[toe_k]);
@@ -213,7 +266,8 @@ fn set_world_rotation(m: &mut Motion, f: usize, j: usize, world: Quat, rot: &[Qu
 }
 
 /// Two-bone IK: bends the knee so that hip–ankle has the goal's distance, then swings the hip so
-/// that the ankle reaches the goal. The ankle's world rotation is kept.
+/// that the ankle reaches the goal. The ankle's world rotation is kept. Near full extension the
+/// reach is softened ([`soft_reach`]), so the knee does not snap straight.
 fn solve_leg(m: &mut Motion, f: usize, ankle: usize, goal: Vec3) {
     let Some(knee) = m.skeleton.joints[ankle].parent else { return };
     let Some(hip) = m.skeleton.joints[knee].parent else { return };
@@ -224,7 +278,7 @@ fn solve_leg(m: &mut Motion, f: usize, ankle: usize, goal: Vec3) {
     if l1 < 1e-9 || l2 < 1e-9 {
         return;
     }
-    let d = (goal - h).norm().clamp((l1 - l2).abs() + 1e-6, l1 + l2 - 1e-6);
+    let d = soft_reach((goal - h).norm(), l1 + l2).max((l1 - l2).abs() + 1e-6);
     let current = angle_between(h - k, a - k);
     let wanted = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0).acos();
     // The knee bends in the leg's plane; a straight leg bends about the hip's local X axis.
@@ -236,6 +290,24 @@ fn solve_leg(m: &mut Motion, f: usize, ankle: usize, goal: Vec3) {
     set_world_rotation(m, f, hip, swing * rot[hip], &rot);
     let (rot, _) = frame_world(m, f);
     set_world_rotation(m, f, ankle, ankle_world, &rot);
+}
+
+/// Share of the leg's length over which [`soft_reach`] eases into full extension.
+const SOFT_REACH: f64 = 0.05;
+
+/// The hip–ankle distance the IK aims for when the goal is `d` from the hip and the leg `length`
+/// long: `d` itself up to the last [`SOFT_REACH`] of the length, then an exponential ease that
+/// never quite straightens the leg. Near full extension the knee angle changes fastest with the
+/// distance (the law of cosines' arc cosine), and a hard clamp there jerks the knee every
+/// time a pinned foot's hip passes over it; the ease leaves the ankle a few millimetres short.
+fn soft_reach(d: f64, length: f64) -> f64 {
+    let soft = SOFT_REACH * length;
+    let start = length - soft;
+    if d <= start {
+        d
+    } else {
+        start + soft * (1.0 - (-(d - start) / soft).exp())
+    }
 }
 
 /// Turns joint `j` so that its child `c` points at `goal`.
@@ -271,6 +343,32 @@ mod tests {
         // Smoothing moves a wavy clip, but only a little.
         let d = m.max_rotation_difference(&s);
         assert!(d > 1e-4 && d < 0.2, "{d}");
+    }
+
+    #[test]
+    fn smoothing_that_keeps_the_feet_smooths_the_body_and_leaves_the_feet_on_their_paths() {
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let keys = sk.key_joints().unwrap();
+        let n = sk.len();
+        let m = wavy_motion(&sk, 40, 30.0, 5);
+        let settings = PostProcess { scope: SmoothScope::KeepFeet, foot_cleanup: false, ..PostProcess::default() };
+        let out = postprocess(&m, &keys, &vec![[0.0; 4]; 40], &settings);
+        let (raw, kept, smoothed) =
+            (world_positions(&m), world_positions(&out), world_positions(&smooth(&m, settings.sigma)));
+        let mut moved = 0.0f64;
+        let slack = reach_slack(&sk, &keys);
+        for f in 0..40 {
+            for &foot in &keys.feet {
+                let d = (raw[f * n + foot] - kept[f * n + foot]).norm();
+                assert!(d <= slack, "frame {f}, joint {foot}: {d} > {slack}");
+                moved = moved.max((raw[f * n + foot] - smoothed[f * n + foot]).norm());
+            }
+            // Above the legs, the clip is the smoothed one.
+            let head = sk.joints.iter().position(|j| j.name == "Head").unwrap();
+            assert!((kept[f * n + head] - smoothed[f * n + head]).norm() < 1e-9);
+        }
+        // The plain filter does move the feet (else this test shows nothing).
+        assert!(moved > 0.1, "{moved}");
     }
 
     /// Whatever the clip and contacts, the kept clean-up skates no more than the raw clip, and
@@ -339,15 +437,63 @@ mod tests {
         let skate_after = foot_skating_ratio(&after, n, &[ankle], 30.0, 100.0, th);
         assert!(skate_before > 0.3, "{skate_before}");
         assert_eq!(skate_after, 0.0);
-        // Pinned: the ankle stays at one spot (the mean of its path) in every frame.
+        // Pinned: the ankle stays at one spot (the mean of its path) in every frame, up to the
+        // soft reach's slack where the straight leg would have to be at full extension.
         let pin = (0..20).fold(Vec3::ZERO, |a, f| a + before[f * n + ankle]) * (1.0 / 20.0);
+        let slack = reach_slack(&sk, &keys);
         for f in 0..20 {
             let d = (after[f * n + ankle] - pin).norm();
-            assert!(d < 1e-6, "frame {f}: {d}");
+            assert!(d <= slack, "frame {f}: {d} > {slack}");
         }
         // The other leg is untouched.
         let right = keys.feet[2];
         assert!((after[7 * n + right] - before[7 * n + right]).norm() < 1e-9);
+    }
+
+    /// How far short of a goal at the leg's full length the soft reach leaves the ankle (the
+    /// synthetic humanoid's legs stand straight, so its pinned feet are near full extension).
+    fn reach_slack(sk: &crate::skeleton::Skeleton, keys: &KeyJoints) -> f64 {
+        let ankle = keys.feet[0];
+        let knee = sk.joints[ankle].parent.unwrap();
+        let length = sk.joints[ankle].offset.norm() + sk.joints[knee].offset.norm();
+        length - soft_reach(length, length) + 1e-6
+    }
+
+    #[test]
+    fn soft_reach_eases_into_full_extension() {
+        let length = 80.0;
+        let start = length * (1.0 - SOFT_REACH);
+        assert_eq!(soft_reach(50.0, length), 50.0);
+        assert_eq!(soft_reach(start, length), start);
+        // Continuous with slope 1 where the ease begins, increasing, and never straight.
+        let h = 1e-6;
+        assert!(((soft_reach(start + h, length) - start) / h - 1.0).abs() < 1e-4);
+        let mut last = start;
+        for k in 1..200 {
+            let r = soft_reach(start + k as f64 * 0.1, length);
+            assert!(r > last && r < length, "{r}");
+            last = r;
+        }
+    }
+
+    #[test]
+    fn flicker_gaps_are_closed_and_overlapping_blends_do_not_jump() {
+        assert_eq!(merge_flicker(&[(0, 3), (5, 8), (12, 14)]), vec![(0, 8), (12, 14)]);
+        // Two contacts 6 frames apart with pins 10 apart, blends of 5 frames that overlap in the
+        // gap: the target moves from one pin to the other without a step larger than the pins'
+        // distance over the gap's frames.
+        let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(if f < 10 { 0.0 } else { 10.0 }, 0.0, 0.0)).collect();
+        let t = foot_targets(&path, &[(0, 7), (13, 20)], 5);
+        assert!(t.iter().all(Option::is_some));
+        for f in 0..7 {
+            assert_eq!(t[f], Some(Vec3::new(0.0, 0.0, 0.0)));
+        }
+        for f in 13..20 {
+            assert_eq!(t[f], Some(Vec3::new(10.0, 0.0, 0.0)));
+        }
+        let steps: Vec<f64> = (1..20).map(|f| (t[f].unwrap() - t[f - 1].unwrap()).norm()).collect();
+        let largest = steps.iter().cloned().fold(0.0, f64::max);
+        assert!(largest < 5.0, "{steps:?}");
     }
 
     #[test]

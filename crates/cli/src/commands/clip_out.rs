@@ -30,9 +30,18 @@ pub struct ClipFlags {
     /// Write the network's output as decoded, without smoothing and foot clean-up.
     #[arg(long)]
     pub no_postprocess: bool,
+    #[command(flatten)]
+    pub smoothing: crate::choices::SmoothingArgs,
     /// Skip the GIF previews.
     #[arg(long)]
     pub no_preview: bool,
+}
+
+impl ClipFlags {
+    /// The post-processing to apply, `None` with `--no-postprocess`.
+    pub fn post_process(&self) -> Option<PostProcess> {
+        (!self.no_postprocess).then(|| self.smoothing.post_process())
+    }
 }
 
 /// How the guidance of `settings` is described in printouts.
@@ -91,22 +100,22 @@ pub struct Written {
     pub in_file: Motion,
 }
 
-/// Writes `stem.bvh` (and `stem.gif` unless `preview` is false), on the user's rig when `onto`
-/// is given.
+/// Writes `stem.bvh` (and `stem.gif` unless `preview` is false), post-processed by `post` when
+/// given, on the user's rig when `onto` is given.
 pub fn write_clip(
     loaded: &Loaded,
     clip: &Clip,
     stem: &Path,
-    post: bool,
+    post: Option<PostProcess>,
     preview: bool,
     onto: Option<OntoRig>,
 ) -> Result<Written> {
     let raw = clip.decode(loaded);
     let contacts = clip.contacts(&FrameLayout { rotations: loaded.config.network.n_rot });
-    let (motion, skate) = if post {
+    let (motion, skate) = if let Some(settings) = &post {
         let (rig, th) = (&loaded.rig, loaded.info.prepare.encode.contacts);
         let (motion, kept, before, after) =
-            postprocess_no_worse(&raw, &rig.keys, &contacts, &PostProcess::default(), rig.units_per_metre, th);
+            postprocess_no_worse(&raw, &rig.keys, &contacts, settings, rig.units_per_metre, th);
         let note = match kept {
             Kept::Full => "",
             Kept::FeetOnly => "; smoothing left out: it made the feet slide",
@@ -127,7 +136,7 @@ pub fn write_clip(
         if onto.is_some() { format!(", on the user's rig: {} joints", written.skeleton.len()) } else { String::new() };
     println!("wrote {} ({} frames at {:.0} fps{rig}; {skate})", bvh.display(), written.frames(), written.fps());
     let raw_sliding = show_sliding(&sliding(loaded, &raw, &contacts));
-    if post {
+    if post.is_some() {
         let written = show_sliding(&sliding(loaded, &motion, &contacts));
         println!("  planted feet: {raw_sliding}; after post-processing {written}");
     } else {

@@ -17,6 +17,9 @@ pub struct EvalArgs {
     model: ModelArgs,
     #[command(flatten)]
     scoring: ScoringArgs,
+    /// The post-processing scored beside the network's output.
+    #[command(flatten)]
+    smoothing: crate::choices::SmoothingArgs,
     /// Classifiers trained with `train-classifiers --rotations-only`: the style transfer is
     /// scored a second time with them, to separate what the (copied) root path carries.
     #[arg(long)]
@@ -113,6 +116,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                     anyhow::anyhow!("--transfer-style-guidance: `{w}` is neither a number nor `none`")
                 })?),
             },
+            post: args.smoothing.post_process(),
             ..EvalSettings::default()
         };
     let out = args.out.clone().unwrap_or_else(|| match &args.model.model {

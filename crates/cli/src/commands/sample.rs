@@ -100,7 +100,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let tag = format!("{}_{}_seed{}", file_safe(&args.content), file_safe(&args.style), args.flags.seed);
     for (i, clip) in samples.clips.iter().enumerate() {
         let stem = args.out.join(format!("{tag}_{i:03}"));
-        write_clip(&loaded, clip, &stem, !args.flags.no_postprocess, !args.flags.no_preview, onto_rig)?;
+        write_clip(&loaded, clip, &stem, args.flags.post_process(), !args.flags.no_preview, onto_rig)?;
         report_borders(&loaded, clip, &samples.borders);
     }
     Ok(())

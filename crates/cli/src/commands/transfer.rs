@@ -148,7 +148,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let given_ref = &given;
     let onto = bridge.as_ref().map(|b| move |m: &Motion| Ok(b.from_model(m, given_ref)?));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
-    let written = write_clip(&loaded, &clip, &stem, !args.flags.no_postprocess, false, onto_rig)?;
+    let written = write_clip(&loaded, &clip, &stem, args.flags.post_process(), false, onto_rig)?;
     if !args.flags.no_preview {
         write_transfer_preview(&given, &written.in_file, &stem, &args.style)?;
     }
