@@ -87,6 +87,25 @@ fn classifiers_and_eval_end_to_end() {
         assert_eq!(gen["post_processed"][m]["values"].as_array().unwrap().len(), 2, "{m}");
     }
     assert!(report["real"].get("post_processed").is_none());
+    // The post-processing scored is named; its outcomes' shares add up to one.
+    assert!(report["settings"]["post_processing"].as_str().unwrap().contains("feet put back"), "{report}");
+    let kept = &gen["post_processed"]["kept"];
+    let shares: f64 = ["full", "feet_only", "raw"].iter().map(|k| kept[k].as_f64().unwrap()).sum();
+    assert!((shares - 1.0).abs() < 1e-9, "{kept}");
+    // The dynamics FID taken apart for the generated set: a row per joint of the synthetic
+    // skeleton (17), terms adding up.
+    for gap in [&gen["dynamics_gap"], &gen["post_processed"]["dynamics_gap"]] {
+        let joints = gap["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 17, "{gap}");
+        let (fid, mean, cov) = (
+            gap["fid"].as_f64().unwrap(),
+            gap["mean_term"].as_f64().unwrap(),
+            gap["covariance_term"].as_f64().unwrap(),
+        );
+        assert!(mean >= 0.0 && (fid - mean - cov).abs() < 1e-6 * fid.max(1.0), "{gap}");
+        assert!(joints.iter().all(|j| j["jerk_ratio"].as_f64().unwrap() > 0.0), "{gap}");
+    }
+    assert!(report["real"].get("dynamics_gap").is_none());
     // The label-matched FID floor is a real-set figure, one value per repeat.
     assert_eq!(report["real"]["fid_floor_label_matched"]["values"].as_array().unwrap().len(), 2);
     assert!(gen.get("fid_floor_label_matched").is_none());
