@@ -299,7 +299,8 @@ const SOFT_REACH: f64 = 0.05;
 /// long: `d` itself up to the last [`SOFT_REACH`] of the length, then an exponential ease that
 /// never quite straightens the leg. Near full extension the knee angle changes fastest with the
 /// distance (the law of cosines' arc cosine), and a hard clamp there jerks the knee every
-/// time a pinned foot's hip passes over it; the ease leaves the ankle a few millimetres short.
+/// time a pinned foot's hip passes over it. The ease leaves the ankle short of a goal at full
+/// extension by 0.37 of the eased span (1.5 cm on an 80 cm leg).
 fn soft_reach(d: f64, length: f64) -> f64 {
     let soft = SOFT_REACH * length;
     let start = length - soft;
