@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fid::{frechet_distance, Gaussian};
+use crate::fid::{frechet_terms, Gaussian};
 
 /// One joint's generated/real ratios of the per-window mean speed, acceleration and jerk (the
 /// exponent of the difference of the features' means, which are logs: geometric-mean ratios).
@@ -45,8 +45,8 @@ impl DynamicsGap {
     pub fn of(generated: &Gaussian, real: &Gaussian, joints: &[String]) -> DynamicsGap {
         assert_eq!(generated.d, 3 * joints.len(), "dynamics features are 3 per joint");
         assert_eq!(generated.d, real.d, "feature dimensions differ");
-        let fid = frechet_distance(generated, real);
-        let mean_term: f64 = generated.mean.iter().zip(&real.mean).map(|(a, b)| (a - b).powi(2)).sum();
+        let (mean_term, spread_term) = frechet_terms(generated, real);
+        let fid = (mean_term + spread_term).max(0.0);
         let ratio = |i: usize| (generated.mean[i] - real.mean[i]).exp();
         let mut rows: Vec<JointDynamics> = joints
             .iter()

@@ -90,18 +90,18 @@ fn motion_means(motions: &[Motion], loaded: &Loaded) -> (f64, f64) {
 
 /// Mean foot-skating ratio and jitter of clips after post-processing by `settings` (kept where it
 /// does not raise skating, as `sample` writes them), the post-processed clips themselves, and how
-/// many clips kept the whole post-processing, the foot clean-up alone, and nothing.
+/// which clean-up each clip kept.
 fn post_processed_means(
     clips: &[Clip],
     motions: &[Motion],
     loaded: &Loaded,
     settings: &PostProcess,
-) -> ((f64, f64), Vec<Motion>, [usize; 3]) {
+) -> ((f64, f64), Vec<Motion>, Vec<Kept>) {
     let th = loaded.info.prepare.encode.contacts;
     let layout = FrameLayout { rotations: loaded.config.network.n_rot };
     let (mut s, mut j) = (0.0, 0.0);
     let mut posts = Vec::with_capacity(clips.len());
-    let mut kept = [0usize; 3];
+    let mut kept = Vec::with_capacity(clips.len());
     for (clip, raw) in clips.iter().zip(motions) {
         let rig = &loaded.rig;
         let contacts = clip.contacts(&layout);
@@ -109,11 +109,7 @@ fn post_processed_means(
         // the yardstick.
         let (post, outcome, _, skating) =
             postprocess_no_worse(raw, &rig.keys, &contacts, settings, rig.units_per_metre, th);
-        kept[match outcome {
-            Kept::Full => 0,
-            Kept::FeetOnly => 1,
-            Kept::Raw => 2,
-        }] += 1;
+        kept.push(outcome);
         s += skating;
         j += motion_jitter(&post, rig);
         posts.push(post);
@@ -152,8 +148,8 @@ struct RepeatFigures {
     /// Every repeat's dynamics features, pooled for [`DynamicsGap`] (raw and post-processed).
     dynamics_rows: Vec<f32>,
     post_dynamics_rows: Vec<f32>,
-    /// Clips that kept the whole post-processing, the foot clean-up alone, nothing.
-    post_kept: [usize; 3],
+    /// Which clean-up each post-processed clip kept, all repeats.
+    post_kept: Vec<Kept>,
     feet: FootRepeats,
     post_feet: FootRepeats,
 }
@@ -210,11 +206,7 @@ impl RepeatFigures {
                 fid_dynamics: (!self.post_fid_dynamics.is_empty()).then(|| MeanCi::of(self.post_fid_dynamics)),
                 dynamics_gap: gap(&self.post_dynamics_rows),
                 feet: (!self.post_feet.is_empty()).then(|| self.post_feet.finish()),
-                kept: {
-                    let total = self.post_kept.iter().sum::<usize>().max(1) as f64;
-                    let [full, feet_only, raw] = self.post_kept.map(|k| k as f64 / total);
-                    Some(KeptShares { full, feet_only, raw })
-                },
+                kept: Some(KeptShares::of(&self.post_kept)),
             }),
         }
     }
@@ -417,7 +409,7 @@ pub fn evaluate(
         gen.post_dynamics_rows.extend(rows);
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
-        gen.post_kept.iter_mut().zip(outcomes).for_each(|(a, b)| *a += b);
+        gen.post_kept.extend(outcomes);
         gen_hits.add(&gen_out.style, &scored);
         log(&format!(
             "repeat {}/{}: FID test {:.3} (real floor {:.3}), content acc {:.3}, style acc {:.3}",

@@ -76,6 +76,14 @@ pub fn sqrt_psd(a: &[f64], d: usize) -> Vec<f64> {
 
 /// The Fréchet distance between two Gaussians of the same dimension.
 pub fn frechet_distance(a: &Gaussian, b: &Gaussian) -> f64 {
+    let (mean_term, spread_term) = frechet_terms(a, b);
+    // Rounding can leave a tiny negative value for identical sets.
+    (mean_term + spread_term).max(0.0)
+}
+
+/// The Fréchet distance's two terms: ‖μ_a − μ_b‖² (shifted means) and
+/// Tr(Σ_a + Σ_b − 2 (Σ_a Σ_b)^{1/2}) (spread and correlation), unclamped.
+pub fn frechet_terms(a: &Gaussian, b: &Gaussian) -> (f64, f64) {
     assert_eq!(a.d, b.d, "feature dimensions differ");
     let d = a.d;
     let mean_term: f64 = a.mean.iter().zip(&b.mean).map(|(x, y)| (x - y).powi(2)).sum();
@@ -85,8 +93,7 @@ pub fn frechet_distance(a: &Gaussian, b: &Gaussian) -> f64 {
     let m = (&m + m.transpose()) * 0.5;
     let tr_sqrt: f64 = m.symmetric_eigenvalues().iter().map(|&l| l.max(0.0).sqrt()).sum();
     let trace = |c: &[f64]| (0..d).map(|i| c[i * d + i]).sum::<f64>();
-    // Rounding can leave a tiny negative value for identical sets.
-    (mean_term + trace(&a.cov) + trace(&b.cov) - 2.0 * tr_sqrt).max(0.0)
+    (mean_term, trace(&a.cov) + trace(&b.cov) - 2.0 * tr_sqrt)
 }
 
 /// FID between two feature sets (row-major `n × d` each).

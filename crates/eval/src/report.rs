@@ -7,7 +7,7 @@ use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
 use stylemotion_generate::{Loaded, Method};
-use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
+use stylemotion_motion::postprocess::{Kept, PostProcess, SmoothScope};
 
 use crate::dynamics_gap::DynamicsGap;
 use crate::feet::FootMetrics;
@@ -81,6 +81,14 @@ pub struct KeptShares {
     pub full: f64,
     pub feet_only: f64,
     pub raw: f64,
+}
+
+impl KeptShares {
+    /// The shares among `outcomes` (all zero when there are none).
+    pub fn of(outcomes: &[Kept]) -> KeptShares {
+        let share = |k: Kept| outcomes.iter().filter(|&&o| o == k).count() as f64 / outcomes.len().max(1) as f64;
+        KeptShares { full: share(Kept::Full), feet_only: share(Kept::FeetOnly), raw: share(Kept::Raw) }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -188,7 +196,7 @@ pub struct ReportedSettings {
 }
 
 fn paper_post_processing() -> String {
-    describe_post(&PostProcess::default())
+    describe_post(&PostProcess { sigma: 1.5, scope: SmoothScope::All, ..PostProcess::default() })
 }
 
 /// How a post-processing is named in reports: its filter and what it smooths.
