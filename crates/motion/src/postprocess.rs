@@ -486,12 +486,8 @@ mod tests {
         let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(if f < 10 { 0.0 } else { 10.0 }, 0.0, 0.0)).collect();
         let t = foot_targets(&path, &[(0, 7), (13, 20)], 5);
         assert!(t.iter().all(Option::is_some));
-        for f in 0..7 {
-            assert_eq!(t[f], Some(Vec3::new(0.0, 0.0, 0.0)));
-        }
-        for f in 13..20 {
-            assert_eq!(t[f], Some(Vec3::new(10.0, 0.0, 0.0)));
-        }
+        assert!(t[..7].iter().all(|p| *p == Some(Vec3::new(0.0, 0.0, 0.0))));
+        assert!(t[13..].iter().all(|p| *p == Some(Vec3::new(10.0, 0.0, 0.0))));
         let steps: Vec<f64> = (1..20).map(|f| (t[f].unwrap() - t[f - 1].unwrap()).norm()).collect();
         let largest = steps.iter().cloned().fold(0.0, f64::max);
         assert!(largest < 5.0, "{steps:?}");
