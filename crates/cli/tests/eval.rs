@@ -117,7 +117,14 @@ fn classifiers_and_eval_end_to_end() {
     assert!(md.contains("jitter after post-processing"), "{md}");
     // Foot sliding for real, generated and post-processed clips, and what transfer keeps beside
     // its "another clip of the same content" reference, one value per repeat.
-    for feet in [&gen["feet"], &report["real"]["feet"], &gen["post_processed"]["feet"], &report["transfer"]["feet"]] {
+    let transfer = &report["transfer"];
+    for feet in [
+        &gen["feet"],
+        &report["real"]["feet"],
+        &gen["post_processed"]["feet"],
+        &transfer["feet"],
+        &transfer["post_processed_feet"],
+    ] {
         for m in ["sliding_cm_per_contact", "sliding_contacts", "penetration_cm", "float_cm"] {
             let values = feet[m]["values"].as_array().unwrap_or_else(|| panic!("{m} missing from {feet}"));
             assert_eq!(values.len(), 2, "{m}");
@@ -129,6 +136,11 @@ fn classifiers_and_eval_end_to_end() {
         assert!((0.0..=1.0).contains(&a), "{kept}: {a}");
     }
     assert!(md.contains("| motion kept |") && md.contains("foot sliding per contact"), "{md}");
+    // The restyled clips' feet after the clean-up `transfer` writes them with: the IK pins
+    // every predicted contact, so they slide no more than the raw output.
+    let sliding = |f: &serde_json::Value| f["sliding_cm_per_contact"]["mean"].as_f64().unwrap();
+    assert!(sliding(&transfer["post_processed_feet"]) <= sliding(&transfer["feet"]) + 1e-9, "{transfer}");
+    assert!(md.contains("foot sliding per contact after post-processing (cm) ↓ |"), "{md}");
 
     // Same seed, same report figures; strength 0 returns the inputs, so the restyled clips are
     // classified exactly as the inputs are.

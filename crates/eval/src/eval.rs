@@ -318,8 +318,8 @@ pub fn evaluate(
     let (mut gen, mut real) = (RepeatFigures::default(), RepeatFigures::default());
     let (mut gen_hits, mut real_hits) = (StyleHits::new(n_styles), StyleHits::new(n_styles));
     let mut transfer_sets = (Vec::new(), Vec::new(), Vec::new());
-    let (mut kept, mut kept_reference, mut transfer_feet) =
-        (KeptRepeats::default(), KeptRepeats::default(), FootRepeats::default());
+    let (mut kept, mut kept_reference) = (KeptRepeats::default(), KeptRepeats::default());
+    let (mut transfer_feet, mut transfer_post_feet) = (FootRepeats::default(), FootRepeats::default());
     let mut target_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
     let mut rotations_sets = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut subset_hits: std::collections::BTreeMap<String, (usize, usize, usize)> = Default::default();
@@ -332,6 +332,7 @@ pub fn evaluate(
         path_guidance: settings.path_guidance,
         sampler: SamplerSettings { style_guidance: settings.transfer_style_guidance, ..settings.sampler },
         min_target_clips: settings.min_target_clips,
+        post: settings.post,
     };
     let transfer_data = (settings.transfer_pairs > 0 && shared_styles.len() > 1)
         .then(|| TransferData::new(loaded, classifiers, ds, &shared, &test, planted, settings.min_target_clips))
@@ -439,6 +440,7 @@ pub fn evaluate(
             kept_reference.start_repeat();
             scores.reference.iter().for_each(|k| kept_reference.push(*k));
             transfer_feet.push(scores.feet);
+            transfer_post_feet.push(scores.post_feet);
             if let Some(r) = scores.rotations_only {
                 rotations_sets.0.push(r.style_accuracy);
                 rotations_sets.1.push(r.content_accuracy);
@@ -481,6 +483,7 @@ pub fn evaluate(
         kept: Some(kept.finish()),
         same_content_reference: Some(kept_reference.finish()),
         feet: Some(transfer_feet.finish()),
+        post_processed_feet: Some(transfer_post_feet.finish()),
         min_target_clips: settings.min_target_clips,
         per_target: per_label(&target_hits),
         per_input_subset: per_label(&subset_hits),

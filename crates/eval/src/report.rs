@@ -129,6 +129,9 @@ pub struct TransferMetrics {
     /// Foot figures of the restyled clips (contacts from the contact head).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feet: Option<FootMetrics>,
+    /// The same after the report's post-processing, as `transfer` writes the clips.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub post_processed_feet: Option<FootMetrics>,
     /// Training clips a target needs of the input's content (0: any other style).
     #[serde(default)]
     pub min_target_clips: usize,
@@ -506,6 +509,9 @@ impl Report {
             if let (Some(f), Some(real)) = (&t.feet, &r.feet) {
                 md.push_str("\n| foot figure of the restyled clips | restyled | real test windows |\n|---|---|---|\n");
                 md.push_str(&foot_rows("", f, real));
+                if let Some(post) = &t.post_processed_feet {
+                    md.push_str(&foot_rows(" after post-processing", post, real));
+                }
             }
             if !t.per_target.is_empty() {
                 md.push_str(&format!(

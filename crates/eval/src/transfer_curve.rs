@@ -40,6 +40,10 @@ pub struct CurvePoint {
     /// Mean planar pelvis distance to the input (0 when the path is kept).
     pub root_distance_cm: f64,
     pub sliding_cm_per_contact: f64,
+    /// The same after post-processing, as `transfer` writes the clips (absent in curves written
+    /// before it was measured).
+    #[serde(default)]
+    pub post_sliding_cm_per_contact: Option<f64>,
     pub seconds: f64,
 }
 
@@ -123,6 +127,7 @@ pub fn transfer_curve(
             joint_distance_cm: kept.joint_distance_cm.mean,
             root_distance_cm: 100.0 * scores.root_distance,
             sliding_cm_per_contact: scores.feet.sliding.cm_per_contact(),
+            post_sliding_cm_per_contact: Some(scores.post_feet.sliding.cm_per_contact()),
             seconds: clock.elapsed().as_secs_f64(),
         };
         log(&row(&point));
@@ -141,7 +146,7 @@ pub fn transfer_curve(
 
 fn row(p: &CurvePoint) -> String {
     format!(
-        "| {} | {} | {}{} | {} | {} | {:.1} % | {:.1} % | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+        "| {} | {} | {}{} | {} | {} | {:.1} % | {:.1} % | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
         p.method,
         p.strength,
         p.guidance,
@@ -160,6 +165,7 @@ fn row(p: &CurvePoint) -> String {
         p.joint_distance_cm,
         p.root_distance_cm,
         p.sliding_cm_per_contact,
+        p.post_sliding_cm_per_contact.map_or("—".into(), |s| format!("{s:.2}")),
     )
 }
 
@@ -170,8 +176,8 @@ impl Curve {
              row (targets with at least {} training clips of the input's content). Unchanged inputs: content \
              {:.1} %; another real clip of the same content: contact agreement {:.3}, joint distance {:.2} cm.\n\n\
              | method | strength | guidance | content | root | style reached ↑ | content kept ↑ | contact agreement ↑ | \
-             gait correlation ↑ | joint distance (cm) ↓ | root path distance (cm) | foot sliding (cm/contact) ↓ |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+             gait correlation ↑ | joint distance (cm) ↓ | root path distance (cm) | foot sliding (cm/contact) ↓ | after post-processing ↓ |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             self.model,
             self.pairs,
             self.min_target_clips,

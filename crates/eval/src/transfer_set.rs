@@ -16,6 +16,7 @@ use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::{transfer, Input, Loaded, RootPath, SamplerSettings, TransferMethod, TransferRequest};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::motion_kept::MotionKept;
+use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
 use stylemotion_motion::Motion;
 
 use crate::feet::{decode_rows, FootFigures};
@@ -39,6 +40,8 @@ pub struct TransferSettings {
     pub path_guidance: f32,
     pub sampler: SamplerSettings,
     pub min_target_clips: usize,
+    /// The clean-up `transfer` writes its clips with, scored beside the raw output.
+    pub post: PostProcess,
 }
 
 /// What one set of transfers scored.
@@ -54,6 +57,9 @@ pub struct TransferScores {
     /// Input against another real test clip of its content.
     pub reference: Vec<MotionKept>,
     pub feet: FootFigures,
+    /// The same after `settings.post` (kept where it does not raise skating, as `transfer` writes
+    /// the clips).
+    pub post_feet: FootFigures,
     /// Per pair: the target (dataset style index), whether the style classifier agreed with it
     /// and whether the content classifier kept the input's content.
     pub hits: Vec<(usize, bool, bool)>,
@@ -204,7 +210,10 @@ impl<'a> TransferData<'a> {
                 let other = self.motion_of(others[reference_rng.below(others.len())]);
                 scores.reference.push(kept_between(&motion, &other, rig, th));
             }
-            restyled_feet.push((restyled, clip.contacts(&ds.frame_layout)));
+            let contacts = clip.contacts(&ds.frame_layout);
+            let (post, ..) =
+                postprocess_no_worse(&restyled, &rig.keys, &contacts, &settings.post, rig.units_per_metre, th);
+            restyled_feet.push((restyled, post, contacts));
             outs.push(clip);
             pairs.push((w, content, style, target));
         }
@@ -228,7 +237,8 @@ impl<'a> TransferData<'a> {
                 input_content_accuracy: accuracy(&inputs.content, &contents),
             });
         }
-        scores.feet = FootFigures::of(restyled_feet.iter().map(|(m, c)| (m, c.as_slice())), rig, &self.planted);
+        scores.feet = FootFigures::of(restyled_feet.iter().map(|(m, _, c)| (m, c.as_slice())), rig, &self.planted);
+        scores.post_feet = FootFigures::of(restyled_feet.iter().map(|(_, m, c)| (m, c.as_slice())), rig, &self.planted);
         scores.hits = pairs
             .iter()
             .enumerate()

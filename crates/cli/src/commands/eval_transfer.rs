@@ -51,6 +51,9 @@ pub struct EvalTransferArgs {
     /// Training clips a target needs of the input's content.
     #[arg(long, default_value_t = 3)]
     min_target_clips: usize,
+    /// The post-processing whose foot sliding is reported beside the raw output's.
+    #[command(flatten)]
+    smoothing: crate::choices::SmoothingArgs,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Output folder.
@@ -115,6 +118,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                             root,
                             sampler: SamplerSettings { method, guidance: w, style_guidance: ws, clamp_x0: None },
                             min_target_clips: args.min_target_clips,
+                            post: args.smoothing.post_process(),
                         });
                     }
                 }
