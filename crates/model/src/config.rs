@@ -212,6 +212,31 @@ pub struct OptimConfig {
     /// γ of [`DenoiseWeighting::MinSnr`].
     #[serde(default = "default_min_snr_gamma")]
     pub min_snr_gamma: f64,
+    /// Both learning rates fall linearly to zero over these steps (`None`: constant, as in the
+    /// paper and in files written before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lr_decay: Option<LrDecay>,
+}
+
+/// The decay phase of a warmup-stable-decay schedule: the learning rates hold until step `from`
+/// and fall linearly to zero at step `to` (the run's last). Constant-rate iterates keep a noise
+/// floor that the EMA only partly averages away; annealing the rate removes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LrDecay {
+    pub from: u64,
+    pub to: u64,
+}
+
+impl LrDecay {
+    /// The factor on the learning rates for the update after `steps_done` steps: 1 before
+    /// `from`, then `(to − steps_done) / (to − from)`, so the run's last update still moves
+    /// (by 1 / (to − from)) and updates past `to` do not.
+    pub fn scale(&self, steps_done: u64) -> f64 {
+        if steps_done < self.from || self.to <= self.from {
+            return 1.0;
+        }
+        self.to.saturating_sub(steps_done) as f64 / (self.to - self.from) as f64
+    }
 }
 
 fn default_min_snr_gamma() -> f64 {
@@ -409,6 +434,7 @@ impl ModelConfig {
                 alpha_bar_weighting: true,
                 denoise_weighting: DenoiseWeighting::MinSnr,
                 min_snr_gamma: default_min_snr_gamma(),
+                lr_decay: None,
             },
         };
         Self { network, training }

@@ -100,7 +100,8 @@ mod model_tests;
 mod testutil;
 
 pub use config::{
-    BetaSchedule, DenoiseWeighting, ModelConfig, NetworkConfig, PhysicalForm, PredictionTarget, TrainingConfig, Variant,
+    BetaSchedule, DenoiseWeighting, LrDecay, ModelConfig, NetworkConfig, PhysicalForm, PredictionTarget,
+    TrainingConfig, Variant,
 };
 pub use diffusion::Diffusion;
 pub use discriminator::Discriminator;

@@ -192,6 +192,7 @@ impl Trainer {
     /// The discriminator's LSGAN step on real data vs the detached fake; returns its loss
     /// (0 when the discriminator is off). Touches only the discriminator and its optimiser.
     pub fn disc_step(&mut self, prediction: &Prediction, batch: &Batch) -> f32 {
+        let lr = self.config.training.train.disc_lr * self.lr_scale();
         let (Some(disc), Some(opt)) = (self.disc.take(), self.opt_disc.as_mut()) else {
             return 0.0;
         };
@@ -199,7 +200,7 @@ impl Trainer {
         let loss = discriminator_loss(disc.forward(real), disc.forward(prediction.fake.clone().detach()));
         let value = scalar(&loss);
         let grads = GradientsParams::from_grads(loss.backward(), &disc);
-        self.disc = Some(opt.step(self.config.training.train.disc_lr, disc, grads));
+        self.disc = Some(opt.step(lr, disc, grads));
         value
     }
 
@@ -216,9 +217,15 @@ impl Trainer {
         StepLosses::from_terms(logged.iter().map(|(term, _)| *term).zip(values))
     }
 
+    /// The factor on both learning rates for the next update (the config's `lr_decay`).
+    pub fn lr_scale(&self) -> f64 {
+        self.config.training.train.lr_decay.map_or(1.0, |d| d.scale(self.steps))
+    }
+
     /// The generator's Adam step on `grads`, then the EMA update.
     pub(crate) fn apply(&mut self, grads: GradientsParams) {
-        self.model = self.opt_model.step(self.config.training.train.lr, self.model.clone(), grads);
+        let lr = self.config.training.train.lr * self.lr_scale();
+        self.model = self.opt_model.step(lr, self.model.clone(), grads);
         self.ema.update(&self.model);
         self.steps += 1;
     }

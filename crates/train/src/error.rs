@@ -24,6 +24,8 @@ pub enum RunError {
     ConfigAndPreset,
     #[error("the batch size must be at least 1")]
     EmptyBatch,
+    #[error("--lr-decay {decay} must be between 1 and the run's --steps ({steps})")]
+    LrDecay { decay: u64, steps: u64 },
     #[error("the checkpoint interval must be at least 1 step")]
     NoCheckpointInterval,
     /// A file of the run that cannot be read or written; `what` says which and how.

@@ -1,5 +1,5 @@
 //! The metrics log of a run: `metrics.jsonl`, one JSON object per step with the step number,
-//! every loss term and the seconds since the run (or its resumption) started.
+//! every loss term, the learning rate and the seconds since the run (or its resumption) started.
 //!
 //! On resume the lines after the checkpoint's step are dropped (they were logged after the last
 //! checkpoint by the interrupted process), so the log reads as one uninterrupted run.
@@ -21,6 +21,9 @@ pub struct Record {
     pub losses: StepLosses,
     /// Wall-clock seconds since this process started training.
     pub seconds: f64,
+    /// The generator's learning rate of this step (absent in logs written before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lr: Option<f64>,
 }
 
 /// The names and values of every loss term, in log order.
@@ -42,7 +45,7 @@ pub fn terms(l: &StepLosses) -> [(&'static str, f32); 11] {
 
 impl Record {
     pub fn new(step: u64, l: &StepLosses, seconds: f64) -> Self {
-        Self { step, losses: *l, seconds }
+        Self { step, losses: *l, seconds, lr: None }
     }
 
     pub fn losses(&self) -> StepLosses {

@@ -47,6 +47,9 @@ pub struct RunOptions {
     pub init_from: Option<PathBuf>,
     /// Total steps of the run (a resumed run continues up to it).
     pub steps: u64,
+    /// The learning rates fall linearly to zero over the run's last this many steps (`LrDecay`);
+    /// `None` keeps the config's schedule.
+    pub lr_decay: Option<u64>,
     /// The run folder.
     pub out: PathBuf,
     pub resume: bool,
@@ -81,5 +84,6 @@ impl RunOptions {
             || self.schedule.is_some()
             || self.denoise_weighting.is_some()
             || self.batch.is_some()
+            || self.lr_decay.is_some()
     }
 }

@@ -49,6 +49,14 @@ pub fn train(opts: &RunOptions) -> Result<Summary> {
     trainer.shards = opts.shards.max(1);
     write_atomic(&paths.config, trainer.config.to_toml().as_bytes())?;
     let started_at = trainer.steps;
+    if let Some(d) = trainer.config.training.train.lr_decay.filter(|d| opts.steps > d.to) {
+        eprintln!(
+            "{}: the learning rates reach zero at step {} and stay there up to --steps {}",
+            paths.dir.display(),
+            d.to,
+            opts.steps
+        );
+    }
     let mut summary = Summary { started_at, finished_at: started_at, first: None, last: None, seconds: 0.0 };
     if started_at >= opts.steps {
         eprintln!("{}: already at step {started_at} of {}; nothing to do", paths.dir.display(), opts.steps);
@@ -63,13 +71,14 @@ pub fn train(opts: &RunOptions) -> Result<Summary> {
     let clock = Instant::now();
     for k in started_at..opts.steps {
         let batch = make_batch(&trainer, &ds, &windows, &mut picker, seed, k, &device);
+        let lr = trainer.config.training.train.lr * trainer.lr_scale();
         let losses = trainer.step(&batch, &mut dropout_rng(seed, k));
         let step = k + 1;
         if let Err(e) = check_finite(step, &losses, last_saved, &paths.checkpoint) {
             progress.finish();
             return Err(e);
         }
-        log.append(&Record::new(step, &losses, clock.elapsed().as_secs_f64()))?;
+        log.append(&Record { lr: Some(lr), ..Record::new(step, &losses, clock.elapsed().as_secs_f64()) })?;
         progress.step(step, &losses);
         summary.first.get_or_insert(losses);
         summary.last = Some(losses);

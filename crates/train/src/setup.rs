@@ -1,9 +1,9 @@
 //! The model config of a run, from a preset or a TOML file, the dataset's sizes, the baseline,
-//! the ablations and the batch size, checked against the dataset.
+//! the ablations, the batch size and the learning rates' decay, checked against the dataset.
 
 use crate::error::{Result, RunError};
 use stylemotion_data::PreparedDataset;
-use stylemotion_model::ModelConfig;
+use stylemotion_model::{LrDecay, ModelConfig};
 
 use crate::options::{Ablation, RunOptions};
 
@@ -63,6 +63,12 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
             return Err(RunError::EmptyBatch);
         }
         config.training.train.batch_size = b;
+    }
+    if let Some(n) = opts.lr_decay {
+        if n == 0 || n > opts.steps {
+            return Err(RunError::LrDecay { decay: n, steps: opts.steps });
+        }
+        config.training.train.lr_decay = Some(LrDecay { from: opts.steps - n, to: opts.steps });
     }
     config.validate()?;
     check_fits(&config, ds)?;

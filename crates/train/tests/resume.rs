@@ -201,3 +201,38 @@ fn a_warm_start_grows_the_label_tables_by_name() {
     assert!(a.iter().zip(&b).skip(6).all(|(x, y)| close(x, y)), "the rest of the network is carried over");
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn a_decaying_learning_rate_is_logged_recorded_and_kept_on_resume() {
+    use stylemotion_train::RunOptions;
+    let root = temp_dir("lr-decay");
+    dataset(&root);
+    train(&RunOptions { lr_decay: Some(4), ..options(&root, "full", 6, 3) }).unwrap();
+    // The same schedule from the first run's config.toml, stopped after step 3 and resumed
+    // without a flag that shapes the config: the checkpoint's config carries the decay.
+    let config = root.join("full").join("config.toml");
+    train(&RunOptions { config_file: Some(config), preset: None, ..options(&root, "split", 3, 3) }).unwrap();
+    train(&RunOptions { preset: None, batch: None, ..options(&root, "split", 6, 3) }.with_resume()).unwrap();
+    let lrs = |run: &str| -> Vec<f64> {
+        let log = stylemotion_train::metrics::read(&root.join(run).join("metrics.jsonl")).unwrap();
+        log.iter().map(|r| r.lr.unwrap()).collect()
+    };
+    let lr = ModelConfig::preset("tiny", 1, 1, 1).unwrap().training.train.lr;
+    // Constant up to step 2, then falling by a quarter per step, never to zero.
+    let expected: Vec<f64> = [1.0, 1.0, 1.0, 0.75, 0.5, 0.25].iter().map(|s| s * lr).collect();
+    for run in ["full", "split"] {
+        let logged = lrs(run);
+        assert!(
+            logged.len() == 6 && logged.iter().zip(&expected).all(|(a, b)| (a - b).abs() < 1e-12 * lr),
+            "{logged:?}"
+        );
+    }
+    assert_eq!(losses(&root.join("full")), losses(&root.join("split")));
+    let config = checkpoint::read(&RunPaths::new(&root.join("split")).checkpoint).unwrap().header.config;
+    assert_eq!(config.training.train.lr_decay, Some(stylemotion_model::LrDecay { from: 2, to: 6 }));
+    // A decay longer than the run is refused before anything is trained.
+    let e = train(&RunOptions { lr_decay: Some(7), ..options(&root, "long", 6, 3) }).unwrap_err();
+    assert!(e.to_string().contains("--lr-decay 7 must be between 1 and the run's --steps (6)"), "{e}");
+    assert!(!root.join("long").join("checkpoint.smck").exists());
+    std::fs::remove_dir_all(&root).unwrap();
+}

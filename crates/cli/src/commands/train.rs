@@ -70,6 +70,11 @@ pub struct TrainArgs {
     /// discriminator). Adam starts fresh.
     #[arg(long)]
     init_from: Option<PathBuf>,
+    /// The learning rates fall linearly to zero over the run's last N steps (the decay phase of a
+    /// warmup-stable-decay schedule; default: constant). Recorded in the run's config, so a
+    /// resume keeps it.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    lr_decay: Option<u64>,
     /// Write a checkpoint every N steps (and always at the end).
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: u64,
@@ -99,6 +104,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,
+        lr_decay: args.lr_decay,
         out: args.out.clone(),
         resume: args.resume,
         seed: args.seed,

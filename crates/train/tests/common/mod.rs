@@ -40,6 +40,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> RunOptions {
         batch: Some(4),
         init_from: None,
         steps,
+        lr_decay: None,
         out: root.join(run),
         resume: false,
         seed: Some(11),
