@@ -70,12 +70,21 @@ pub struct SmoothingArgs {
     /// The filter's σ in frames (0: no smoothing, foot clean-up only).
     #[arg(long, default_value_t = PostProcess::default().sigma, value_parser = non_negative)]
     pub smooth_sigma: f64,
+    /// Frames over which a pinned foot eases back onto its own path after a contact (and off it
+    /// before one).
+    #[arg(long, default_value_t = PostProcess::default().blend_frames)]
+    pub foot_blend: usize,
 }
 
 impl SmoothingArgs {
     /// The post-processing these flags ask for.
     pub fn post_process(&self) -> PostProcess {
-        PostProcess { sigma: self.smooth_sigma, scope: self.smooth.into(), ..PostProcess::default() }
+        PostProcess {
+            sigma: self.smooth_sigma,
+            scope: self.smooth.into(),
+            blend_frames: self.foot_blend,
+            ..PostProcess::default()
+        }
     }
 }
 

@@ -90,7 +90,7 @@ fn classifiers_and_eval_end_to_end() {
     // The post-processing scored is named; its outcomes' shares add up to one.
     assert!(report["settings"]["post_processing"].as_str().unwrap().contains("feet put back"), "{report}");
     let kept = &gen["post_processed"]["kept"];
-    let shares: f64 = ["full", "feet_only", "raw"].iter().map(|k| kept[k].as_f64().unwrap()).sum();
+    let shares: f64 = ["full", "feet_only", "partial", "raw"].iter().map(|k| kept[k].as_f64().unwrap()).sum();
     assert!((shares - 1.0).abs() < 1e-9, "{kept}");
     // The dynamics FID taken apart for the generated set: a row per joint of the synthetic
     // skeleton (17), terms adding up.

@@ -70,7 +70,7 @@ pub struct PostProcessedMetrics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feet: Option<FootMetrics>,
     /// Share of the clips (all repeats) on which the whole post-processing, the foot clean-up
-    /// alone, or nothing was kept (`postprocess_no_worse`).
+    /// alone, the whole with some contacts unpinned, or nothing was kept (`postprocess_no_worse`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kept: Option<KeptShares>,
 }
@@ -80,14 +80,24 @@ pub struct PostProcessedMetrics {
 pub struct KeptShares {
     pub full: f64,
     pub feet_only: f64,
+    /// The whole post-processing with some predicted contacts left unpinned (absent in reports
+    /// written before it was an outcome).
+    #[serde(default)]
+    pub partial: f64,
     pub raw: f64,
 }
 
 impl KeptShares {
     /// The shares among `outcomes` (all zero when there are none).
     pub fn of(outcomes: &[Kept]) -> KeptShares {
-        let share = |k: Kept| outcomes.iter().filter(|&&o| o == k).count() as f64 / outcomes.len().max(1) as f64;
-        KeptShares { full: share(Kept::Full), feet_only: share(Kept::FeetOnly), raw: share(Kept::Raw) }
+        let share =
+            |is: fn(&Kept) -> bool| outcomes.iter().filter(|o| is(o)).count() as f64 / outcomes.len().max(1) as f64;
+        KeptShares {
+            full: share(|k| *k == Kept::Full),
+            feet_only: share(|k| *k == Kept::FeetOnly),
+            partial: share(|k| matches!(k, Kept::Partial { .. })),
+            raw: share(|k| *k == Kept::Raw),
+        }
     }
 }
 
@@ -448,9 +458,11 @@ impl Report {
             ));
             if let Some(k) = &p.kept {
                 md.push_str(&format!(
-                    "| post-processing kept: whole / foot clean-up only / none | {:.1} / {:.1} / {:.1} % | — |\n",
+                    "| post-processing kept: whole / foot clean-up only / some contacts left unpinned / none | \
+                     {:.1} / {:.1} / {:.1} / {:.1} % | — |\n",
                     100.0 * k.full,
                     100.0 * k.feet_only,
+                    100.0 * k.partial,
                     100.0 * k.raw
                 ));
             }

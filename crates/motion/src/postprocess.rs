@@ -71,16 +71,23 @@ pub enum Kept {
     Full,
     /// Foot clean-up on the unsmoothed clip: smoothing had made the feet slide.
     FeetOnly,
-    /// Nothing: both made the feet slide more than the raw clip.
+    /// Smoothing and foot clean-up with `left` of the clip's `runs` predicted contacts not
+    /// pinned: easing the foot onto or off those pins made it skate.
+    Partial { left: usize, runs: usize },
+    /// Nothing: every variant made the feet slide more than the raw clip.
     Raw,
 }
 
 /// [`postprocess`], kept only where it does not raise the foot-skating ratio (on the raw clip's
-/// floor levels, with the data's contact thresholds): else the foot clean-up alone, else the
-/// raw clip. Smoothing turns a jittering foot into a sliding one outside the predicted
-/// contacts, and on long clips that can outweigh what the clean-up pins; this guarantees that
-/// the written clip skates no more than the network's output. Returns the clip, what was kept
-/// and the skating ratios (raw, written).
+/// floor levels, with the data's contact thresholds): else the foot clean-up alone, else
+/// [`postprocess`] with the fewest predicted contacts left unpinned that brings the ratio back
+/// (each contact tried in turn, left unpinned where that lowers the ratio), else the raw clip.
+/// Smoothing turns a jittering foot into a sliding one outside the predicted contacts, and on
+/// long clips that can outweigh what the clean-up pins; a pin whose ease-in or ease-out crosses
+/// the floor's low band fast can add a frame of skating. This guarantees that the written clip
+/// skates no more than the network's output, while keeping every pin it can (a single added
+/// frame would otherwise cost the clip all of its clean-up). Returns the clip, what was kept and
+/// the skating ratios (raw, written).
 pub fn postprocess_no_worse(
     motion: &Motion,
     keys: &KeyJoints,
@@ -108,8 +115,45 @@ pub fn postprocess_no_worse(
         if after <= before {
             return (feet, Kept::FeetOnly, before, after);
         }
+        if let Some((out, left, runs, after)) = unpin_until_no_worse(motion, keys, contacts, settings, before, &skating)
+        {
+            return (out, Kept::Partial { left, runs }, before, after);
+        }
     }
     (motion.clone(), Kept::Raw, before, before)
+}
+
+/// Greedy search for [`postprocess_no_worse`]: every predicted contact run in time order is
+/// left unpinned (its frames' probabilities set to 0) where that lowers the skating ratio,
+/// until the ratio is at most `before`. Returns the clip, the runs left, the runs in all and
+/// the ratio; `None` when even every helpful run unpinned leaves it above `before`.
+fn unpin_until_no_worse(
+    motion: &Motion,
+    keys: &KeyJoints,
+    contacts: &[[f64; 4]],
+    settings: &PostProcess,
+    before: f64,
+    skating: &dyn Fn(&Motion) -> f64,
+) -> Option<(Motion, usize, usize, f64)> {
+    let mut runs: Vec<(usize, usize, usize)> =
+        (0..4).flat_map(|k| contact_runs(contacts, k).into_iter().map(move |(s, e)| (s, k, e))).collect();
+    runs.sort_unstable();
+    let mut kept = contacts.to_vec();
+    let mut current = skating(&postprocess(motion, keys, &kept, settings));
+    let mut left = 0;
+    for &(s, k, e) in &runs {
+        let mut trial = kept.clone();
+        trial[s..e].iter_mut().for_each(|c| c[k] = 0.0);
+        let out = postprocess(motion, keys, &trial, settings);
+        let after = skating(&out);
+        if after < current {
+            (kept, current, left) = (trial, after, left + 1);
+            if current <= before {
+                return Some((out, left, runs.len(), current));
+            }
+        }
+    }
+    None
 }
 
 /// Each joint's local rotation filtered in the 6-D form and re-orthonormalised; the translations
@@ -400,6 +444,49 @@ mod tests {
             kinds.push(kept);
         }
         assert!(kinds.contains(&Kept::Full), "{kinds:?}");
+    }
+
+    /// A crouched figure gliding along the floor at 0.4 m/s (below the skating speed) for 20
+    /// frames, then standing still. A predicted contact while it glides is pinned at the run's
+    /// mean position, so easing onto and off the pin drags the foot along the floor faster than
+    /// the glide: skating the raw clip does not have. A contact of the other foot while it
+    /// stands is harmless. Only the first is left unpinned.
+    #[test]
+    fn a_pin_that_adds_skating_is_left_out_and_the_others_kept() {
+        let sk = humanoid([Axis::Z, Axis::X, Axis::Y]);
+        let keys = sk.key_joints().unwrap();
+        let (frames, n) = (40, sk.len());
+        let mut m = Motion::rest(&sk, frames, 1.0 / 30.0);
+        let joint = |name: &str| sk.joints.iter().position(|j| j.name == name).unwrap();
+        for f in 0..frames {
+            for side in ["Left", "Right"] {
+                for (name, angle) in [("UpLeg", -0.5), ("Leg", 1.0), ("Foot", -0.5)] {
+                    m.rotations[f * n + joint(&format!("{side}{name}"))] = Quat::from_axis_angle(Vec3::X, angle);
+                }
+            }
+            m.translations[f * n] = Vec3::new(0.0, 80.0, 40.0 / 30.0 * f.min(20) as f64);
+        }
+        let contacts: Vec<[f64; 4]> = (0..frames)
+            .map(|f| [if (8..14).contains(&f) { 0.9 } else { 0.1 }, 0.1, if f >= 25 { 0.9 } else { 0.1 }, 0.1])
+            .collect();
+        let th = ContactThresholds::default();
+        let (out, kept, before, after) = postprocess_no_worse(&m, &keys, &contacts, &PostProcess::default(), 100.0, th);
+        let floors = floor_levels(&world_positions(&m), n, &keys.feet);
+        let skating = |c: &[[f64; 4]]| {
+            let p = world_positions(&postprocess(&m, &keys, c, &PostProcess::default()));
+            foot_skating_ratio_on_floors(&p, n, &keys.feet, &floors, 30.0, 100.0, th)
+        };
+        assert!(
+            skating(&contacts) > before,
+            "pinning the gliding foot adds skating: {} vs {before}",
+            skating(&contacts)
+        );
+        assert_eq!(kept, Kept::Partial { left: 1, runs: 2 });
+        assert!(after <= before, "{before} → {after}");
+        // What is written is the whole post-processing with the standing foot's contact alone.
+        let mut standing_only = contacts.clone();
+        standing_only.iter_mut().for_each(|c| c[0] = 0.1);
+        assert_eq!(out.rotations, postprocess(&m, &keys, &standing_only, &PostProcess::default()).rotations);
     }
 
     #[test]

@@ -117,9 +117,12 @@ pub fn write_clip(
         let (motion, kept, before, after) =
             postprocess_no_worse(&raw, &rig.keys, &contacts, settings, rig.units_per_metre, th);
         let note = match kept {
-            Kept::Full => "",
-            Kept::FeetOnly => "; smoothing left out: it made the feet slide",
-            Kept::Raw => "; clean-up left out: it made the feet slide",
+            Kept::Full => String::new(),
+            Kept::FeetOnly => "; smoothing left out: it made the feet slide".into(),
+            Kept::Partial { left, runs } => {
+                format!("; {left} of {runs} ankle and toe contacts left unpinned: pinning them made the feet slide")
+            }
+            Kept::Raw => "; clean-up left out: it made the feet slide".into(),
         };
         (motion, format!("foot skating {:.1} % → {:.1} % after post-processing{note}", 100.0 * before, 100.0 * after))
     } else {
