@@ -246,8 +246,22 @@ pub fn denoise_steered<D: Denoiser>(
     Denoised { x0: x, root: heads.0, contacts: heads.1 }
 }
 
+/// Refinements of each DDIM inversion step (see [`invert`]). On the shipped model's transfer
+/// (100 pairs, docs/sampling.md) 0 / 3 / 10 reach the target style 69 / 84 / 89 % of the time
+/// and keep the content 60 / 76 / 81 %; each costs one forward pass per step.
+pub const INVERSION_REFINEMENTS: usize = 10;
+
 /// DDIM inversion: runs the deterministic DDIM update forwards, from clean `x0` up to timestep
 /// `end`, under `cond` (no guidance), giving the x_end that DDIM maps back to about `x0`.
+///
+/// The plain step (`refinements` = 0) takes x_n from the prediction at (x_t, t). For an
+/// x0-predicting network that reads ε̂ = (x_t − √ᾱ_t x̂0) / √(1 − ᾱ_t) at t ≈ 0, which multiplies
+/// x̂0's error by up to 100, and the decoder, which predicts at x_n, does not come back to x_t.
+/// Each refinement reads ε̂ at the current guess of x_n instead and takes the x̂0 that this ε̂ and
+/// x_t imply, so the fixed point is the x_n whose DDIM step back lands exactly on x_t. Each
+/// refinement moves the guess by √(ᾱ_n/ᾱ_t) times the decoder's miss of x_t, which contracts
+/// where the network's x̂0 follows its input near t (a good denoiser); on a random network it
+/// converges slowly (about 10 % per refinement, tested).
 pub fn invert<D: Denoiser>(
     model: &D,
     diffusion: &Diffusion,
@@ -255,6 +269,7 @@ pub fn invert<D: Denoiser>(
     end: usize,
     steps: usize,
     cond: &Conditions,
+    refinements: usize,
 ) -> Tensor<3> {
     let mut ts = ddim_timesteps(end, steps);
     ts.reverse();
@@ -262,8 +277,15 @@ pub fn invert<D: Denoiser>(
     for w in ts.windows(2) {
         let (t, next) = (w[0], w[1]);
         let pred = model.predict(x.clone(), t, cond).pred;
-        let (x0_hat, eps) = estimate(diffusion, x, pred, t, None);
-        x = diffusion.ddim_step(x0_hat, eps, Some(next));
+        let (x0_hat, eps) = estimate(diffusion, x.clone(), pred, t, None);
+        let mut guess = diffusion.ddim_step(x0_hat, eps, Some(next));
+        for _ in 0..refinements {
+            let pred = model.predict(guess.clone(), next, cond).pred;
+            let (_, eps) = estimate(diffusion, guess, pred, next, None);
+            let x0_implied = diffusion.x0_from_eps(x.clone(), eps.clone(), &vec![t; x.dims()[0]]);
+            guess = diffusion.ddim_step(x0_implied, eps, Some(next));
+        }
+        x = guess;
     }
     x
 }

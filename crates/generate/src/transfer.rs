@@ -16,7 +16,7 @@ use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
 use crate::retime::{retime_root, RootRow};
-use crate::sampler::{invert, Method, SamplerSettings};
+use crate::sampler::{invert, Method, SamplerSettings, INVERSION_REFINEMENTS};
 use crate::windows::{denoise_windows_steered, Plan, WindowSteer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,7 +121,9 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
             let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
             let x = match req.method {
                 TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
-                TransferMethod::Inversion => invert(model, diffusion, part, t0, ddim_steps, &source),
+                TransferMethod::Inversion => {
+                    invert(model, diffusion, part, t0, ddim_steps, &source, INVERSION_REFINEMENTS)
+                }
             };
             (x, t0)
         },

@@ -4,7 +4,7 @@ mod common;
 
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
-use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert};
+use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert, INVERSION_REFINEMENTS};
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, SamplerSettings};
 use stylemotion_model::config::DiffusionConfig;
 use stylemotion_model::Diffusion;
@@ -92,7 +92,7 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let none = own.unconditional(Toy.none_content());
     let settings = SamplerSettings { method: Method::Ddim { steps: 200 }, ..SamplerSettings::default() };
     let back = |inverted_under: &Conditions| {
-        let x_t = invert(&Toy, &s, x0.clone(), 600, 200, inverted_under);
+        let x_t = invert(&Toy, &s, x0.clone(), 600, 200, inverted_under, INVERSION_REFINEMENTS);
         floats(denoise(&Toy, &s, x_t, 600, &own, &settings, &mut Noise::new(1, 1), None).x0)
     };
     let input = floats(x0.clone());
@@ -100,6 +100,36 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let (same, other) = (err(&back(&own)), err(&back(&none)));
     assert!(same < 0.01, "same labels: {same}");
     assert!(other > 10.0 * same, "other labels {other} vs same {same}");
+}
+
+/// The same round trip on the tiny x0 model (untrained: its output layer is random). DDIM's
+/// decoder ends with the network's x̂0 at t = 0, so the best a round trip can return is the
+/// network's own reconstruction of the input at t = 0. Solved to convergence, the fixed-point
+/// inversion comes back to it; the plain step (ε̂ read from x̂0 at t ≈ 0, its error multiplied by
+/// up to 100) does not, and every refinement brings the round trip closer. On a random network
+/// the iteration converges slowly (about 10 % per refinement), so this test runs up to 40; the
+/// shipped count was chosen by transfer scores on the trained model (docs/sampling.md).
+#[test]
+fn inverting_an_x0_model_returns_its_own_reconstruction_of_the_input() {
+    let dir = temp_dir("invert-x0");
+    let loaded = tiny_loaded(&dir);
+    let (m, s) = (&loaded.model, &loaded.diffusion);
+    let x0 = Noise::new(4, 1).next(loaded.config.network.n_rot, 32, &loaded.device) * 0.5;
+    let own = Conditions::repeat(0, vec![1.0, 0.0, 0.0], 1);
+    let settings = SamplerSettings { method: Method::Ddim { steps: 20 }, ..SamplerSettings::default() };
+    let reconstruction = floats(m.predict(x0.clone(), 0, &own).pred);
+    let miss = |refinements: usize| {
+        let x_t = invert(m, s, x0.clone(), 200, 20, &own, refinements);
+        let back = floats(denoise(m, s, x_t, 200, &own, &settings, &mut Noise::new(1, 1), None).x0);
+        back.iter().zip(&reconstruction).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max)
+    };
+    let misses: Vec<f32> = [0, 1, 3, 10, 40].into_iter().map(miss).collect();
+    eprintln!("round trip vs the t = 0 reconstruction, refinements 0, 1, 3, 10, 40: {misses:?}");
+    assert!(misses.windows(2).all(|w| w[1] < w[0]), "each refinement closer: {misses:?}");
+    let (plain, solved) = (misses[0], misses[4]);
+    assert!(solved < 0.01, "solved fixed point: {solved}");
+    assert!(plain > 20.0 * solved, "plain step {plain} vs solved fixed point {solved}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
