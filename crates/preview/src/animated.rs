@@ -12,6 +12,7 @@ use crate::look;
 use crate::palette::Palette;
 use crate::raster::{Canvas, CLEAR};
 use crate::render::Panel;
+use crate::scene::Scene;
 use crate::View;
 
 /// Canvas pixels per output pixel in each direction.
@@ -118,6 +119,19 @@ struct Scratch {
     image: Canvas,
 }
 
+/// The frame of `scene` on show at tick `k` of a clock at `clock_fps`. Frame rates that agree to
+/// 0.1 % step together frame for frame: a BVH frame time of 0.0333333 s reads as 30.00003 fps,
+/// and flooring k · 30 / 30.00003 showed an exactly-30-fps clip beside it one frame behind from
+/// the second tick on (a restyled clip's counter one below its input's).
+fn frame_at(k: usize, clock_fps: f64, scene: &Scene) -> usize {
+    let f = if (scene.fps / clock_fps - 1.0).abs() < 1e-3 {
+        k
+    } else {
+        (k as f64 / clock_fps * scene.fps + 1e-6).floor() as usize
+    };
+    f.min(scene.frames - 1)
+}
+
 impl Sheet<'_> {
     fn scratch(&self) -> Scratch {
         Scratch {
@@ -129,11 +143,9 @@ impl Sheet<'_> {
 
     /// The palette indices of the frame at clock tick `k`.
     fn draw(&self, k: usize, scratch: &mut Scratch, palette: &mut Palette) -> Vec<u8> {
-        let t = k as f64 / self.fps;
         let (w, total_w) = (self.width, self.width * self.panels.len());
         for (i, panel) in self.panels.iter().enumerate() {
-            let scene = panel.scene;
-            let f = ((t * scene.fps + 1e-6).floor() as usize).min(scene.frames - 1);
+            let f = frame_at(k, self.fps, panel.scene);
             panel.draw(&mut scratch.floor, &mut scratch.layer, f, SUPERSAMPLE as f64);
             scratch.layer.composite(&scratch.floor, SUPERSAMPLE, &mut scratch.image, i * w);
             if i > 0 {

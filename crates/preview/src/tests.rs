@@ -126,6 +126,26 @@ fn a_pair_is_twice_as_wide_and_its_left_half_is_the_single_preview() {
 }
 
 #[test]
+fn clips_whose_frame_rates_differ_by_rounding_step_together() {
+    // A BVH frame time of 0.0333333 s (30.00003 fps) beside the same motion at exactly 30 fps,
+    // as `transfer` pairs an input file with its restyled clip: every frame alike in both panels,
+    // counters included.
+    let mut read = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 12, 30.0, 1);
+    read.frame_time = 0.0333333;
+    let exact = Motion { frame_time: 1.0 / 30.0, ..read.clone() };
+    let (a, b) = (Scene::new(&read, None), Scene::new(&exact, None));
+    let w = 96;
+    let pair = gif_of(&[View { scene: &a, label: "clip" }, View { scene: &b, label: "clip" }], w, 96);
+    assert_eq!(pair.frames.len(), 12);
+    for (f, frame) in pair.frames.iter().enumerate() {
+        let half = |from: usize| -> Vec<[u8; 3]> {
+            frame.chunks(2 * w).flat_map(|row| row[from + 1..from + w].to_vec()).collect()
+        };
+        assert!(half(0) == half(w), "frame {f}: the panels differ");
+    }
+}
+
+#[test]
 fn html_page_embeds_every_clip_and_works_offline() {
     let m = wavy_motion(&humanoid([Axis::Z, Axis::X, Axis::Y]), 5, 30.0, 1);
     let n = walking_clip(7);
