@@ -7,7 +7,7 @@ use std::time::Instant;
 use crate::error::{EvalError, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_generate::{Clip, Loaded, SamplerSettings, TransferMethod};
+use stylemotion_generate::{Clip, Loaded, SamplerSettings};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::Motion;
@@ -469,10 +469,7 @@ pub fn evaluate(
         strength: settings.strength,
         content_conditioned: settings.transfer_content,
         root_path: settings.root.name().into(),
-        method: match settings.transfer_method {
-            TransferMethod::Sdedit => "sdedit".into(),
-            TransferMethod::Inversion => "inversion".into(),
-        },
+        method: settings.transfer_method.name().into(),
         guidance: settings.sampler.guidance,
         style_guidance: settings.transfer_style_guidance,
         style_accuracy: MeanCi::of(transfer_sets.0),

@@ -9,7 +9,7 @@ use std::path::Path;
 use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
-use stylemotion_generate::{Loaded, TransferMethod};
+use stylemotion_generate::Loaded;
 use stylemotion_model::SplitMix64;
 use stylemotion_preview::chart::{Chart, Rgb, ADVANCE};
 
@@ -60,13 +60,6 @@ pub struct Curve {
     pub points: Vec<CurvePoint>,
 }
 
-fn method_name(m: TransferMethod) -> &'static str {
-    match m {
-        TransferMethod::Sdedit => "sdedit",
-        TransferMethod::Inversion => "inversion",
-    }
-}
-
 /// Runs every setting of `grid` on the same pairs (drawn from `seed`); `log` gets one line per
 /// point.
 pub fn transfer_curve(
@@ -113,7 +106,7 @@ pub fn transfer_curve(
         reference = (other.contact_agreement.mean, other.joint_distance_cm.mean);
         input_content = scores.input_content_accuracy;
         let point = CurvePoint {
-            method: method_name(settings.method).into(),
+            method: settings.method.name().into(),
             strength: settings.strength,
             guidance: settings.sampler.guidance,
             style_guidance: settings.sampler.style_guidance,

@@ -25,6 +25,16 @@ pub enum TransferMethod {
     Inversion,
 }
 
+impl TransferMethod {
+    /// The name the command line, the messages and the reports use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sdedit => "sdedit",
+            Self::Inversion => "inversion",
+        }
+    }
+}
+
 /// Where a restyled clip's root goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RootPath {

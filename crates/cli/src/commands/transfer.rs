@@ -135,9 +135,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let clock = std::time::Instant::now();
     let clip = transfer(&loaded, &input, &req)?;
     println!(
-        "restyled {} frames with {:?} at strength {} ({}) in {:.1} s",
+        "restyled {} frames with {} at strength {} ({}) in {:.1} s",
         input.frames,
-        method,
+        method.name(),
         args.strength,
         crate::commands::clip_out::describe_guidance(&req.settings),
         clock.elapsed().as_secs_f64()
