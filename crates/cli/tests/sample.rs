@@ -70,7 +70,7 @@ fn sample_labels_and_transfer() {
         "{done}"
     );
     let done = ok(&run(&d, &[&t[..], &["--method", "inversion", "--out", &s("t"), "--no-preview"]].concat()));
-    assert!(done.contains("Inversion"), "{done}");
+    assert!(done.contains("restyled 80 frames with inversion at strength 0.5"), "{done}");
     let given = ["--source-content", "walk", "--source-style", "old", "--out", &s("t"), "--no-preview"];
     let done = ok(&run(&d, &[&t[..], &["--method", "inversion"], &given[..]].concat()));
     assert!(done.contains("content walk (--source-content), style old (--source-style)"), "{done}");
