@@ -61,9 +61,11 @@ fn train_one(
     log: &mut dyn FnMut(&str),
 ) -> Result<(Vec<u8>, Vec<f64>)> {
     let device = Device::flex().autodiff();
-    device.seed(settings.seed);
-    let mut net = Classifier::new(config, &device);
-    init_params(&net);
+    let mut net = stylemotion_model::seeded(&device, settings.seed, || {
+        let net = Classifier::new(config, &device);
+        init_params(&net);
+        net
+    });
     let mut opt = AdamConfig::new().init();
     let train = ds.train_windows();
     let mut rng = SplitMix64::new(settings.seed ^ (target as u64 + 1).wrapping_mul(0x9E37_79B9));

@@ -43,29 +43,24 @@ fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
 }
 
 fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {
-    device.seed(seed);
-    let model = Model::new(config, device);
-    init_params(&model);
-    model
+    crate::seeded(device, seed, || {
+        let model = Model::new(config, device);
+        init_params(&model);
+        model
+    })
 }
 
 /// A reproducible synthetic batch of `b` windows of `frames` frames.
 fn batch(config: &ModelConfig, b: usize, frames: usize, seed: u64, device: &Device) -> Batch {
-    device.seed(seed);
     let normal = |c: usize| Tensor::<3>::random([b, c, frames], Distribution::Normal(0.0, 1.0), device);
-    let contacts = Tensor::<3>::random([b, config.network.n_contact, frames], Distribution::Bernoulli(0.5), device);
+    let (x, root, contacts) = crate::seeded(device, seed, || {
+        let contacts = Tensor::<3>::random([b, config.network.n_contact, frames], Distribution::Bernoulli(0.5), device);
+        (normal(config.network.n_rot), normal(config.network.n_root), contacts)
+    });
     let mut rng = SplitMix64::new(seed);
     let content = (0..b).map(|_| rng.below(config.network.n_contents)).collect();
     let style = (0..b).map(|_| rng.below(config.network.n_styles)).collect();
-    Batch::with_random_noise(
-        config,
-        normal(config.network.n_rot),
-        normal(config.network.n_root),
-        contacts,
-        content,
-        style,
-        &mut rng,
-    )
+    Batch::with_random_noise(config, x, root, contacts, content, style, &mut rng)
 }
 
 #[test]

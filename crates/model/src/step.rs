@@ -139,17 +139,20 @@ pub fn adam(config: &ModelConfig) -> ModuleOptimizer {
 }
 
 impl Trainer {
-    /// Seeds `device` and initialises the model, then the discriminator, in that order.
+    /// Seeds `device` and initialises the model, then the discriminator, in that order (under
+    /// [`crate::seeded`]'s lock, so parallel threads cannot interleave their draws).
     /// `device` must have autodiff enabled (`Device::flex().autodiff()`).
     pub fn new(config: &ModelConfig, device: &Device, seed: u64) -> Self {
         assert!(device.is_autodiff(), "training needs an autodiff device");
-        device.seed(seed);
-        let model = Model::new(config, device);
-        init_params(&model);
-        let disc = config.training.terms.disc.then(|| {
-            let d = Discriminator::new(config, device);
-            init_params(&d);
-            d
+        let (model, disc) = crate::seeded(device, seed, || {
+            let model = Model::new(config, device);
+            init_params(&model);
+            let disc = config.training.terms.disc.then(|| {
+                let d = Discriminator::new(config, device);
+                init_params(&d);
+                d
+            });
+            (model, disc)
         });
         Self {
             config: config.clone(),

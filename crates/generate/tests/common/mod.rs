@@ -60,9 +60,11 @@ pub fn tiny_loaded(root: &Path) -> Loaded {
     // older random output layer makes an untrained model whose predictions depend on both.
     config.network.net.linear_output = false;
     let device = Device::flex();
-    device.seed(3);
-    let model = Model::new(&config, &device);
-    init_params(&model);
+    let model = stylemotion_model::seeded(&device, 3, || {
+        let model = Model::new(&config, &device);
+        init_params(&model);
+        model
+    });
     let path = root.join("model.smm");
     io::save_model(&path, &model, "ema", &config, serde_json::json!({ "step": 0, "info": info })).unwrap();
     load(root, &device).unwrap()
