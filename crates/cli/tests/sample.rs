@@ -104,6 +104,7 @@ fn the_built_in_model_samples_from_anywhere() {
         .output()
         .unwrap());
     assert!(printed.contains("foot skating"), "{printed}");
+    assert!(printed.contains("sampled 1 clip(s) of 96 frames with DDIM-5 (guidance 1)"), "{printed}");
     let bvh = out.join("walk_angry_seed0_000.bvh");
     let motion = stylemotion_motion::read_bvh(&bvh).unwrap();
     assert_eq!(motion.frames, 96, "three windows by default");

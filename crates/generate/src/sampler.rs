@@ -19,6 +19,16 @@ pub enum Method {
     Ddim { steps: usize },
 }
 
+/// `DDPM` or `DDIM-K`, as the messages and tables name the samplers.
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Method::Ddpm => write!(f, "DDPM"),
+            Method::Ddim { steps } => write!(f, "DDIM-{steps}"),
+        }
+    }
+}
+
 impl Method {
     /// The timesteps visited, from `start` (inclusive) down to 0.
     pub fn timesteps(&self, start: usize) -> Vec<usize> {

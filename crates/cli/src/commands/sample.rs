@@ -89,7 +89,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let clock = std::time::Instant::now();
     let samples = sample(&loaded, &req)?;
     println!(
-        "sampled {} clip(s) of {} frames with {:?} ({}) in {:.1} s",
+        "sampled {} clip(s) of {} frames with {} ({}) in {:.1} s",
         args.n,
         req.frames,
         method,
