@@ -17,7 +17,7 @@ mod timing;
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use stylemotion_generate::{Conditions, Denoiser};
-use stylemotion_model::{init_params, Model, ModelConfig};
+use stylemotion_model::{seeded_module, Model, ModelConfig};
 use timing::{median, time_ms};
 
 /// (what, c_in, c_out, kernel, output frames, occurrences per forward).
@@ -51,10 +51,8 @@ fn main() {
     let batch: usize = args.get(1).map_or(64, |s| s.parse().expect("batch"));
     let repeats: usize = args.get(2).map_or(7, |s| s.parse().expect("repeats"));
     let device = Device::flex();
-    device.seed(1);
     let config = ModelConfig::preset("cpu", 126, 21, 19).expect("the cpu preset");
-    let model = Model::new(&config, &device);
-    init_params(&model);
+    let model = seeded_module(&device, 1, || Model::new(&config, &device));
     let mut style = vec![0.0; config.network.n_styles + 1];
     style[0] = 1.0;
     let cond = Conditions::repeat(0, style, batch);

@@ -9,7 +9,7 @@ use burn::prelude::*;
 use clap::{Args, ValueEnum};
 use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
-use stylemotion_model::{backend, init_params, Diffusion, Model, ModelConfig};
+use stylemotion_model::{backend, seeded_module, Diffusion, Model, ModelConfig};
 use stylemotion_preview::table::Table;
 
 /// The reverse processes to time.
@@ -63,9 +63,7 @@ pub fn run(args: &SampleBench) -> Result<()> {
     let device = backend::device(&args.device)?;
     let sizes = BANDAI_NAMCO;
     let config = ModelConfig::preset(&args.preset, sizes.rotation_channels, sizes.contents, sizes.styles)?;
-    device.seed(0);
-    let model = Model::new(&config, &device);
-    init_params(&model);
+    let model = seeded_module(&device, 0, || Model::new(&config, &device));
     let diffusion = Diffusion::new(&config.network.diffusion);
     let (c, t) = (config.diffused_channels(), config.network.window);
     println!(

@@ -17,7 +17,7 @@ use clap::{Args, Subcommand};
 use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::norm::{set_norm_path, NormPath};
-use stylemotion_model::{init_params, Batch, Model, ModelConfig, SplitMix64, Trainer};
+use stylemotion_model::{seeded_module, Batch, Model, ModelConfig, SplitMix64, Trainer};
 use stylemotion_preview::table::Table;
 
 use crate::torch_ref::{TorchReference, TorchRun};
@@ -488,9 +488,7 @@ fn ours_phases(config: &ModelConfig, batch: usize, common: &Common) -> Result<[f
 fn ours_infer(config: &ModelConfig, batch: usize, common: &Common) -> Result<Measured> {
     let total = steps_of(common)?;
     let device = Device::flex();
-    device.seed(1);
-    let model = Model::new(config, &device);
-    init_params(&model);
+    let model = seeded_module(&device, 1, || Model::new(config, &device));
     let mut rng = SplitMix64::new(2);
     let ints = |v: Vec<usize>| {
         let v: Vec<i64> = v.into_iter().map(|x| x as i64).collect();

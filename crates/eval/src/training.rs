@@ -8,7 +8,7 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use burn::tensor::activation::log_softmax;
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_model::{init_params, SplitMix64};
+use stylemotion_model::SplitMix64;
 
 use crate::classifier::{Classifier, ClassifierConfig};
 use crate::input::channels;
@@ -61,11 +61,7 @@ fn train_one(
     log: &mut dyn FnMut(&str),
 ) -> Result<(Vec<u8>, Vec<f64>)> {
     let device = Device::flex().autodiff();
-    let mut net = stylemotion_model::seeded(&device, settings.seed, || {
-        let net = Classifier::new(config, &device);
-        init_params(&net);
-        net
-    });
+    let mut net = stylemotion_model::seeded_module(&device, settings.seed, || Classifier::new(config, &device));
     let mut opt = AdamConfig::new().init();
     let train = ds.train_windows();
     let mut rng = SplitMix64::new(settings.seed ^ (target as u64 + 1).wrapping_mul(0x9E37_79B9));

@@ -289,10 +289,11 @@ pub fn invert<D: Denoiser>(
         let pred = model.predict(x.clone(), t, cond).pred;
         let (x0_hat, eps) = estimate(diffusion, x.clone(), pred, t, None);
         let mut guess = diffusion.ddim_step(x0_hat, eps, Some(next));
+        let at_t = vec![t; x.dims()[0]];
         for _ in 0..refinements {
             let pred = model.predict(guess.clone(), next, cond).pred;
             let (_, eps) = estimate(diffusion, guess, pred, next, None);
-            let x0_implied = diffusion.x0_from_eps(x.clone(), eps.clone(), &vec![t; x.dims()[0]]);
+            let x0_implied = diffusion.x0_from_eps(x.clone(), eps.clone(), &at_t);
             guess = diffusion.ddim_step(x0_implied, eps, Some(next));
         }
         x = guess;

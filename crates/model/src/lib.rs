@@ -110,7 +110,7 @@ pub use ema::{init_params, Ema};
 pub use error::ModelError;
 pub use geometric::{Body, BodyJoint, JointRotation};
 pub use run_folder::RunPaths;
-pub use seeding::seeded;
+pub use seeding::{seeded, seeded_module};
 pub use step::{Batch, Prediction, StepLosses, Trainer};
 pub use stylemotion_motion::rng::SplitMix64;
 pub use unet::{Model, ModelOutput};

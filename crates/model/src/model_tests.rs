@@ -8,7 +8,6 @@ use burn::tensor::Distribution;
 
 use crate::config::{ModelConfig, Variant};
 use crate::discriminator::Discriminator;
-use crate::ema::init_params;
 use crate::io::{load_model, load_module, read_header, save_model, with_path_ids, FORMAT_VERSION};
 use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
 use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
@@ -43,11 +42,7 @@ fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
 }
 
 fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {
-    crate::seeded(device, seed, || {
-        let model = Model::new(config, device);
-        init_params(&model);
-        model
-    })
+    crate::seeded_module(device, seed, || Model::new(config, device))
 }
 
 /// A reproducible synthetic batch of `b` windows of `frames` frames.

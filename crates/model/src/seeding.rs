@@ -2,7 +2,10 @@
 
 use std::sync::Mutex;
 
+use burn::module::Module;
 use burn::prelude::*;
+
+use crate::ema::init_params;
 
 /// Held while a seeded draw runs; one for the process, as the backend's generator is.
 static SEEDED: Mutex<()> = Mutex::new(());
@@ -16,4 +19,14 @@ pub fn seeded<T>(device: &Device, seed: u64, draw: impl FnOnce() -> T) -> T {
     let _held = SEEDED.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     device.seed(seed);
     draw()
+}
+
+/// Builds one module with `build` and initialises its parameters ([`init_params`]) from `seed`,
+/// under [`seeded`]'s lock: the seeded module of tests, benches and classifier training.
+pub fn seeded_module<M: Module>(device: &Device, seed: u64, build: impl FnOnce() -> M) -> M {
+    seeded(device, seed, || {
+        let module = build();
+        init_params(&module);
+        module
+    })
 }

@@ -9,7 +9,7 @@ use burn::prelude::*;
 use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PrepareSettings};
 use stylemotion_generate::{load, Conditions, Denoiser, Loaded};
-use stylemotion_model::{init_params, io, Model, ModelConfig, ModelOutput};
+use stylemotion_model::{io, Model, ModelConfig, ModelOutput};
 use stylemotion_motion::synthetic::write_labelled_folder;
 
 pub fn floats(t: Tensor<3>) -> Vec<f32> {
@@ -60,11 +60,7 @@ pub fn tiny_loaded(root: &Path) -> Loaded {
     // older random output layer makes an untrained model whose predictions depend on both.
     config.network.net.linear_output = false;
     let device = Device::flex();
-    let model = stylemotion_model::seeded(&device, 3, || {
-        let model = Model::new(&config, &device);
-        init_params(&model);
-        model
-    });
+    let model = stylemotion_model::seeded_module(&device, 3, || Model::new(&config, &device));
     let path = root.join("model.smm");
     io::save_model(&path, &model, "ema", &config, serde_json::json!({ "step": 0, "info": info })).unwrap();
     load(root, &device).unwrap()
