@@ -2,6 +2,7 @@
 //! PyTorch on the same network in the same run where asked. Kept apart from the `stylemotion`
 //! command line, which is for users; results and how to read them are in docs/performance.md.
 
+mod kernels;
 mod sample;
 mod torch_ref;
 mod train_infer;

@@ -9,6 +9,7 @@ use burn::prelude::*;
 use clap::{Args, ValueEnum};
 use stylemotion_data::sizes::BANDAI_NAMCO;
 use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
+use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::{backend, seeded_module, Diffusion, Model, ModelConfig};
 use stylemotion_preview::table::Table;
 
@@ -38,6 +39,13 @@ pub struct SampleBench {
     /// Classifier-free guidance scale (anything but 1 doubles the batch of every forward).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
+    /// Convolution paths, comma-separated, each in its own rows: `gemm` (one product over the
+    /// batch; what sampling uses) and `burn` (flex's own conv1d), timed in turn within each round.
+    #[arg(long, value_delimiter = ',', default_value = "gemm")]
+    conv: Vec<ConvPath>,
+    /// Rounds per row, interleaved across the --conv paths (the median is reported).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    rounds: u64,
     /// Backend: flex (CPU), or wgpu / cuda when built with them.
     #[arg(long, default_value = "flex")]
     device: String,
@@ -70,33 +78,41 @@ pub fn run(args: &SampleBench) -> Result<()> {
         "preset {}, {c} channels × {t} frames, untrained weights, guidance {}, device {}",
         args.preset, args.guidance, args.device
     );
-    let mut table = Table::new(["sampler", "batch", "forwards", "total s", "ms per clip"]);
+    let mut table = Table::new(["sampler", "conv", "batch", "forwards", "total s", "ms per clip"]);
     for &b in &args.batches {
         let cond = Conditions::repeat(0, one_hot(19, 0), b);
         // One untimed DDIM-2 run allocates the buffers for this batch size.
         warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
             let settings = SamplerSettings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None };
-            let mut noise = Noise::new(1, b);
-            let x = noise.next(c, t, &device);
-            let clock = Instant::now();
-            let out = denoise(&model, &diffusion, x, diffusion.steps() - 1, &cond, &settings, &mut noise, None);
-            let _ = out.x0.into_data();
-            let s = clock.elapsed().as_secs_f64();
-            let name = match method {
-                Method::Ddpm => "DDPM-1000".to_string(),
-                Method::Ddim { steps } => format!("DDIM-{steps}"),
-            };
+            let mut seconds = vec![Vec::new(); args.conv.len()];
+            for _ in 0..args.rounds {
+                for (path, times) in args.conv.iter().zip(&mut seconds) {
+                    set_conv_path(*path);
+                    let mut noise = Noise::new(1, b);
+                    let x = noise.next(c, t, &device);
+                    let clock = Instant::now();
+                    let out = denoise(&model, &diffusion, x, diffusion.steps() - 1, &cond, &settings, &mut noise, None);
+                    let _ = out.x0.into_data();
+                    times.push(clock.elapsed().as_secs_f64());
+                }
+            }
             let forwards = method.timesteps(diffusion.steps() - 1).len();
-            table.row([
-                name,
-                b.to_string(),
-                forwards.to_string(),
-                format!("{s:.2}"),
-                format!("{:.1}", 1000.0 * s / b as f64),
-            ]);
+            for (path, times) in args.conv.iter().zip(&mut seconds) {
+                times.sort_by(f64::total_cmp);
+                let s = times[times.len() / 2];
+                table.row([
+                    method.to_string(),
+                    path.name().to_string(),
+                    b.to_string(),
+                    forwards.to_string(),
+                    format!("{s:.2}"),
+                    format!("{:.1}", 1000.0 * s / b as f64),
+                ]);
+            }
         }
     }
+    set_conv_path(ConvPath::Gemm);
     print!("{}", table.render());
     Ok(())
 }

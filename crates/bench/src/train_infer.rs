@@ -15,11 +15,12 @@ use burn::prelude::*;
 use burn::tensor::Distribution;
 use clap::{Args, Subcommand};
 use stylemotion_data::sizes::BANDAI_NAMCO;
-use stylemotion_model::conv::{set_conv_path, ConvPath};
-use stylemotion_model::norm::{set_norm_path, NormPath};
+use stylemotion_model::conv::ConvPath;
+use stylemotion_model::norm::NormPath;
 use stylemotion_model::{seeded_module, Batch, Model, ModelConfig, SplitMix64, Trainer};
 use stylemotion_preview::table::Table;
 
+use crate::kernels::Kernels;
 use crate::torch_ref::{TorchReference, TorchRun};
 
 #[derive(Subcommand)]
@@ -73,67 +74,15 @@ pub struct Common {
     /// size for burn/flex and PyTorch's intra-op pool.
     #[arg(long, value_delimiter = ',', default_values_t = [cores()])]
     threads: Vec<usize>,
-    /// Convolution paths to time, comma-separated, each in its own rows: `gemm` (flex's forward,
-    /// the one-GEMM weight gradient; what training uses) and `burn` (burn's Conv1d as it is).
+    /// Convolution paths to time, comma-separated, each in its own rows: `gemm` (the one-GEMM
+    /// forward and weight gradient; what training uses) and `burn` (burn's Conv1d as it is).
     #[arg(long, value_delimiter = ',', default_value = "gemm")]
-    conv: Vec<String>,
+    conv: Vec<ConvPath>,
     /// GroupNorm paths to time, comma-separated, each in its own rows: `fused` (GroupNorm, scale,
     /// shift and SiLU as one op with its own backward; what training uses) and `burn` (burn's
     /// GroupNorm and separate element-wise ops).
     #[arg(long, value_delimiter = ',', default_value = "fused")]
-    norm: Vec<String>,
-}
-
-/// The kernels one row runs on.
-#[derive(Clone, Copy)]
-struct Kernels {
-    conv: ConvPath,
-    norm: NormPath,
-}
-
-impl Kernels {
-    /// Makes this process run these kernels.
-    fn select(self) {
-        set_conv_path(self.conv);
-        set_norm_path(self.norm);
-    }
-
-    fn name(self) -> String {
-        let conv = match self.conv {
-            ConvPath::Gemm => "gemm",
-            ConvPath::Burn => "burn",
-        };
-        let norm = match self.norm {
-            NormPath::Fused => "fused",
-            NormPath::Burn => "burn",
-        };
-        format!("{conv}/{norm}")
-    }
-
-    const DEFAULT: Kernels = Kernels { conv: ConvPath::Gemm, norm: NormPath::Fused };
-}
-
-/// Every `--conv` × `--norm` pair, refused when a name is unknown.
-fn kernel_rows(common: &Common) -> Result<Vec<Kernels>> {
-    let convs = common
-        .conv
-        .iter()
-        .map(|name| match name.as_str() {
-            "gemm" => Ok(ConvPath::Gemm),
-            "burn" => Ok(ConvPath::Burn),
-            other => bail!("unknown --conv `{other}` (gemm, burn)"),
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let norms = common
-        .norm
-        .iter()
-        .map(|name| match name.as_str() {
-            "fused" => Ok(NormPath::Fused),
-            "burn" => Ok(NormPath::Burn),
-            other => bail!("unknown --norm `{other}` (fused, burn)"),
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(convs.iter().flat_map(|&conv| norms.iter().map(move |&norm| Kernels { conv, norm })).collect())
+    norm: Vec<NormPath>,
 }
 
 /// A rayon pool of `threads` threads: flex's parallel loops and its GEMMs run on the pool they are
@@ -209,7 +158,7 @@ const COLUMNS: [&str; 10] = [
 ];
 
 fn train(presets: &[String], batches: &[usize], shard_counts: &[usize], phases: bool, common: &Common) -> Result<()> {
-    let rows = kernel_rows(common)?;
+    let rows = Kernels::every(&common.conv, &common.norm);
     if shard_counts.contains(&0) {
         bail!("--shards must be at least 1");
     }
@@ -292,7 +241,7 @@ fn train(presets: &[String], batches: &[usize], shard_counts: &[usize], phases: 
 }
 
 fn infer(presets: &[String], batches: &[usize], common: &Common) -> Result<()> {
-    let rows = kernel_rows(common)?;
+    let rows = Kernels::every(&common.conv, &common.norm);
     let reference = reference(common)?;
     header(&reference, common);
     let mut table = Table::new(COLUMNS);

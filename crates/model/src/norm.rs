@@ -35,6 +35,28 @@ pub enum NormPath {
     Burn,
 }
 
+impl NormPath {
+    /// The name benchmarks print and parse.
+    pub fn name(self) -> &'static str {
+        match self {
+            NormPath::Fused => "fused",
+            NormPath::Burn => "burn",
+        }
+    }
+}
+
+impl std::str::FromStr for NormPath {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fused" => Ok(NormPath::Fused),
+            "burn" => Ok(NormPath::Burn),
+            other => Err(format!("unknown path `{other}` (fused, burn)")),
+        }
+    }
+}
+
 static BURN_NORM: AtomicBool = AtomicBool::new(false);
 
 /// Chooses the GroupNorm for the whole process (benchmarks compare the two in one binary).

@@ -1,15 +1,18 @@
-//! The network's 1-D convolutions with a backward pass whose weight gradient is one matrix
-//! product over the whole batch.
+//! The network's 1-D convolutions on the CPU, forward and weight gradient each one matrix product
+//! over the whole batch.
 //!
 //! burn's flex backend has no weight-gradient kernel of its own: the generic
 //! `conv1d_weight_backward` runs a convolution with batch and channels swapped, which flex executes
 //! as one thin `[C_out × B·T] · [B·T × 3]` product per input channel, about three quarters of the
-//! U-Net's conv time (docs/performance.md). Here the forward is flex's own convolution, the input
-//! gradient flex's transposed convolution, and the weight gradient PyTorch's form:
+//! U-Net's conv time (docs/performance.md). Here the forward is [`forward::conv1d_f32`] (one
+//! product over an im2col view, no copy), the input gradient flex's transposed convolution, and
+//! the weight gradient PyTorch's form:
 //! `dW[C_out, K·C_in] = dY[C_out, B·T'] · im2col(x)[B·T', K·C_in]`, one GEMM.
 //!
 //! [`conv1d`] takes this path on the flex device and burn's `Conv1d::forward` elsewhere (GPU
 //! backends have their own kernels) or when [`set_conv_path`] chose burn's, for comparisons.
+
+mod forward;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -24,15 +27,39 @@ use burn::backend::{backend_extension, Backend, Dispatch, Flex, TensorMetadata};
 use burn::nn::conv::Conv1d;
 use burn::nn::PaddingConfig1d;
 use burn::prelude::*;
-use burn::tensor::Slice;
+use burn::tensor::{DType, Slice, TensorData};
+
+use forward::Conv1dShape;
 
 /// Which convolution the network runs on the CPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConvPath {
-    /// flex's forward, the one-GEMM weight gradient (the default).
+    /// The one-GEMM forward and weight gradient (the default).
     Gemm,
     /// burn's `Conv1d` as it is, for benchmarks against the old path.
     Burn,
+}
+
+impl ConvPath {
+    /// The name benchmarks print and parse.
+    pub fn name(self) -> &'static str {
+        match self {
+            ConvPath::Gemm => "gemm",
+            ConvPath::Burn => "burn",
+        }
+    }
+}
+
+impl std::str::FromStr for ConvPath {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gemm" => Ok(ConvPath::Gemm),
+            "burn" => Ok(ConvPath::Burn),
+            other => Err(format!("unknown path `{other}` (gemm, burn)")),
+        }
+    }
 }
 
 static BURN_CONV: AtomicBool = AtomicBool::new(false);
@@ -96,6 +123,44 @@ fn options(stride: usize, padding: usize) -> ConvOptions<1> {
     ConvOptions::new([stride], [padding], [1], 1)
 }
 
+/// The forward kernel of [`GemmConv`] on one backend.
+pub trait ConvKernels: Backend {
+    /// The same signature as [`GemmConv::conv1d_gemm`].
+    fn conv1d_forward(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self>;
+}
+
+impl ConvKernels for Flex {
+    fn conv1d_forward(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self> {
+        if x.dtype() != DType::F32 {
+            return Flex::conv1d(x, weight, Some(bias), options(stride, padding));
+        }
+        let [batch, c_in, frames] = x.shape().dims::<3>();
+        let [c_out, _, kernel] = weight.shape().dims::<3>();
+        let shape = Conv1dShape { batch, c_in, frames, c_out, kernel, stride, padding };
+        let (x, weight, bias) = (x.to_contiguous(), weight.to_contiguous(), bias.to_contiguous());
+        let y = forward::conv1d_f32(slice(&x), slice(&weight), slice(&bias), shape);
+        let data = TensorData::new(y, Shape::new([batch, c_out, shape.out_frames()]));
+        burn::backend::flex::FlexTensor::from_data(data)
+    }
+}
+
+/// `t` as a slice; `t` must be contiguous.
+fn slice(t: &FloatTensor<Flex>) -> &[f32] {
+    t.as_slice::<f32>().expect("a contiguous f32 tensor")
+}
+
 impl GemmConv for Flex {
     fn conv1d_gemm(
         x: FloatTensor<Self>,
@@ -104,11 +169,11 @@ impl GemmConv for Flex {
         stride: usize,
         padding: usize,
     ) -> FloatTensor<Self> {
-        Flex::conv1d(x, weight, Some(bias), options(stride, padding))
+        Self::conv1d_forward(x, weight, bias, stride, padding)
     }
 }
 
-impl<B: Backend, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
+impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
     fn conv1d_gemm(
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
@@ -119,14 +184,15 @@ impl<B: Backend, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
         match Conv1dGemmBackward.prepare::<C>([x.node(), weight.node(), bias.node()]).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let (x, weight, bias) = (x.into_primitive(), weight.into_primitive(), bias.into_primitive());
-                let out = B::conv1d(x.clone(), weight.clone(), Some(bias), options(stride, padding));
+                let out = B::conv1d_forward(x.clone(), weight.clone(), bias, stride, padding);
                 prep.finish((x, weight, stride, padding), out)
             }
-            OpsKind::UnTracked(prep) => prep.finish(B::conv1d(
+            OpsKind::UnTracked(prep) => prep.finish(B::conv1d_forward(
                 x.into_primitive(),
                 weight.into_primitive(),
-                Some(bias.into_primitive()),
-                options(stride, padding),
+                bias.into_primitive(),
+                stride,
+                padding,
             )),
         }
     }
@@ -238,16 +304,20 @@ mod tests {
         compare(4, 3, 3, 2, 1, 1, 9); // stride 2 on an odd length
         compare(8, 5, 1, 1, 0, 4, 8); // 1×1 skips
         compare(3, 4, 3, 1, 0, 2, 10); // no padding
+        compare(6, 5, 3, 2, 0, 3, 11); // stride 2, no padding, odd length
+        compare(4, 4, 1, 2, 0, 2, 9); // a strided 1×1
         compare(16, 32, 3, 1, 1, 64, 32); // a batch of the cpu preset's size
     }
 
     #[test]
-    fn without_autodiff_it_is_flexs_forward() {
+    fn without_autodiff_it_equals_flexs_forward() {
         let device = Device::flex();
         let conv = Conv1dConfig::new(4, 6, 3).with_padding(PaddingConfig1d::Explicit(1, 1)).init(&device);
         let x = Tensor::<3>::random([2, 4, 12], Distribution::Normal(0.0, 1.0), &device);
         let ours = conv1d(&conv, x.clone()).into_data().try_to_vec::<f32>().unwrap();
         let theirs = conv.forward(x).into_data().try_to_vec::<f32>().unwrap();
-        assert_eq!(ours, theirs);
+        assert_eq!(ours.len(), theirs.len());
+        let worst = ours.iter().zip(&theirs).map(|(p, q)| (p - q).abs()).fold(0.0, f32::max);
+        assert!(worst < 1e-5, "differs by {worst}");
     }
 }
