@@ -13,7 +13,7 @@ pub struct Kernels {
 
 impl Kernels {
     /// What training and sampling use.
-    pub const DEFAULT: Kernels = Kernels { conv: ConvPath::Gemm, norm: NormPath::Fused };
+    pub const DEFAULT: Kernels = Kernels { conv: ConvPath::Winograd, norm: NormPath::Fused };
 
     /// Every conv × norm pair, in the order given.
     pub fn every(convs: &[ConvPath], norms: &[NormPath]) -> Vec<Kernels> {

@@ -39,9 +39,11 @@ pub struct SampleBench {
     /// Classifier-free guidance scale (anything but 1 doubles the batch of every forward).
     #[arg(long, default_value_t = 1.0)]
     guidance: f32,
-    /// Convolution paths, comma-separated, each in its own rows: `gemm` (one product over the
-    /// batch; what sampling uses) and `burn` (flex's own conv1d), timed in turn within each round.
-    #[arg(long, value_delimiter = ',', default_value = "gemm")]
+    /// Convolution paths, comma-separated, each in its own rows, timed in turn within each round:
+    /// `winograd` (F(4, 3) for kernel-3 stride-1 convs, one product over the batch for the rest;
+    /// what sampling uses), `gemm` (one product over the batch everywhere) and `burn` (flex's own
+    /// conv1d).
+    #[arg(long, value_delimiter = ',', default_value = "winograd")]
     conv: Vec<ConvPath>,
     /// Rounds per row, interleaved across the --conv paths (the median is reported).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
@@ -112,7 +114,7 @@ pub fn run(args: &SampleBench) -> Result<()> {
             }
         }
     }
-    set_conv_path(ConvPath::Gemm);
+    set_conv_path(ConvPath::Winograd);
     print!("{}", table.render());
     Ok(())
 }

@@ -74,9 +74,10 @@ pub struct Common {
     /// size for burn/flex and PyTorch's intra-op pool.
     #[arg(long, value_delimiter = ',', default_values_t = [cores()])]
     threads: Vec<usize>,
-    /// Convolution paths to time, comma-separated, each in its own rows: `gemm` (the one-GEMM
-    /// forward and weight gradient; what training uses) and `burn` (burn's Conv1d as it is).
-    #[arg(long, value_delimiter = ',', default_value = "gemm")]
+    /// Convolution paths to time, comma-separated, each in its own rows: `winograd` (F(4, 3)
+    /// forward where it applies, the one-GEMM weight gradient; what training uses), `gemm` (the
+    /// one-GEMM forward everywhere) and `burn` (burn's Conv1d as it is).
+    #[arg(long, value_delimiter = ',', default_value = "winograd")]
     conv: Vec<ConvPath>,
     /// GroupNorm paths to time, comma-separated, each in its own rows: `fused` (GroupNorm, scale,
     /// shift and SiLU as one op with its own backward; what training uses) and `burn` (burn's

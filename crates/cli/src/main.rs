@@ -127,16 +127,19 @@ impl PrepArgs {
     }
 }
 
-/// `STYLEMOTION_CONV=burn` runs burn's own conv1d instead of the one-GEMM weight gradient, and
+/// `STYLEMOTION_CONV=gemm` runs the one-GEMM conv forward without Winograd's F(4, 3),
+/// `STYLEMOTION_CONV=burn` burn's own conv1d instead of both and of the one-GEMM weight gradient, and
 /// `STYLEMOTION_NORM=burn` burn's GroupNorm and element-wise ops instead of the fused GroupNorm
 /// (docs/performance.md), so that old and new paths can be compared on whole training runs.
 fn kernels_from_env() -> anyhow::Result<()> {
     use stylemotion_model::conv::{set_conv_path, ConvPath};
     use stylemotion_model::norm::{set_norm_path, NormPath};
     match std::env::var("STYLEMOTION_CONV").as_deref() {
-        Err(_) | Ok("") | Ok("gemm") => {}
-        Ok("burn") => set_conv_path(ConvPath::Burn),
-        Ok(other) => anyhow::bail!("STYLEMOTION_CONV must be `gemm` or `burn`, not `{other}`"),
+        Err(_) | Ok("") => {}
+        Ok(name) => match name.parse::<ConvPath>() {
+            Ok(path) => set_conv_path(path),
+            Err(_) => anyhow::bail!("STYLEMOTION_CONV must be `winograd`, `gemm` or `burn`, not `{name}`"),
+        },
     }
     match std::env::var("STYLEMOTION_NORM").as_deref() {
         Err(_) | Ok("") | Ok("fused") => {}

@@ -12,6 +12,7 @@
 //! frames, kernel 3).
 
 use std::cell::RefCell;
+use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
 
@@ -23,11 +24,22 @@ thread_local! {
     static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
-/// `buffer` resized to `len` zeros, keeping its allocation.
-fn zeroed(buffer: &mut Vec<f32>, len: usize) -> &mut [f32] {
-    buffer.clear();
-    buffer.resize(len, 0.0);
-    buffer
+/// The first `len` values of `buffer`, grown where it is shorter: stale values from the last
+/// call, for buffers that are written in full.
+pub(super) fn resized(buffer: &mut Vec<f32>, len: usize) -> &mut [f32] {
+    if buffer.len() < len {
+        buffer.resize(len, 0.0);
+    }
+    &mut buffer[..len]
+}
+
+/// A vector of `len` values that `fill` writes, every one of them, without zeroing it first.
+pub(super) fn uninit_vec(len: usize, fill: impl FnOnce(&mut [MaybeUninit<f32>])) -> Vec<f32> {
+    let mut out = Vec::with_capacity(len);
+    fill(&mut out.spare_capacity_mut()[..len]);
+    // SAFETY: `fill` wrote all `len` values (each caller's loops cover the whole output).
+    unsafe { out.set_len(len) };
+    out
 }
 
 /// Sizes of one conv1d call.
@@ -80,8 +92,10 @@ fn conv1d_with(
     let depth = kernel * c_in;
 
     // Channels-last, padding frames left at zero.
-    let seq = zeroed(seq, batch * span * c_in);
+    let seq = resized(seq, batch * span * c_in);
     seq.par_chunks_mut(span * c_in).zip(x.par_chunks(c_in * frames)).for_each(|(dst, src)| {
+        dst[..padding * c_in].fill(0.0);
+        dst[(padding + frames) * c_in..].fill(0.0);
         for (c, row) in src.chunks_exact(frames).enumerate() {
             for (t, &v) in row.iter().enumerate() {
                 dst[(padding + t) * c_in + c] = v;
@@ -102,7 +116,7 @@ fn conv1d_with(
     let columns = (batch * span - kernel) / stride + 1;
     // Column-major (`[columns, C_out]` in memory), the layout the GEMM's kernels write fastest
     // (85 against 74 GFLOP/s on one core at these sizes).
-    let product = zeroed(product, c_out * columns);
+    let product = resized(product, c_out * columns);
     // SAFETY: dst element (o, n) is `product[n·C_out + o]`; lhs `c_out × depth` row-major; rhs
     // element (j, n) is `seq[n·stride·C_in + j]`, and the last column's window ends at
     // `((columns − 1)·stride + K)·C_in ≤ B·S·C_in`, inside `seq`.
@@ -126,27 +140,27 @@ fn conv1d_with(
             false,
             false,
             false,
-            parallelism(c_out * columns * depth),
+            gemm_parallelism(c_out * columns * depth),
         );
     }
 
     let per_clip = span / stride;
-    let mut y = vec![0.0f32; batch * c_out * out_frames];
-    y.par_chunks_mut(c_out * out_frames).enumerate().for_each(|(b, clip)| {
-        let first = b * per_clip * c_out;
-        let frames = &product[first..first + out_frames * c_out];
-        for (o, row) in clip.chunks_exact_mut(out_frames).enumerate() {
-            for (t, v) in row.iter_mut().enumerate() {
-                *v = frames[t * c_out + o] + bias[o];
+    uninit_vec(batch * c_out * out_frames, |y| {
+        y.par_chunks_mut(c_out * out_frames).enumerate().for_each(|(b, clip)| {
+            let first = b * per_clip * c_out;
+            let frames = &product[first..first + out_frames * c_out];
+            for (o, row) in clip.chunks_exact_mut(out_frames).enumerate() {
+                for (t, v) in row.iter_mut().enumerate() {
+                    v.write(frames[t * c_out + o] + bias[o]);
+                }
             }
-        }
-    });
-    y
+        });
+    })
 }
 
 /// The products are split over the thread pool (one thread inside a shard) when they are large
 /// enough to pay for it, as flex's own matmul does.
-fn parallelism(multiply_adds: usize) -> gemm::Parallelism {
+pub(super) fn gemm_parallelism(multiply_adds: usize) -> gemm::Parallelism {
     if multiply_adds >= 1 << 18 {
         gemm::Parallelism::Rayon(0)
     } else {

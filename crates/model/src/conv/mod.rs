@@ -13,8 +13,9 @@
 //! backends have their own kernels) or when [`set_conv_path`] chose burn's, for comparisons.
 
 mod forward;
+mod winograd;
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
@@ -34,7 +35,10 @@ use forward::Conv1dShape;
 /// Which convolution the network runs on the CPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConvPath {
-    /// The one-GEMM forward and weight gradient (the default).
+    /// Winograd F(4, 3) for kernel-3 stride-1 convolutions, the one-GEMM forward for the rest,
+    /// the one-GEMM weight gradient (the default).
+    Winograd,
+    /// The one-GEMM forward everywhere and the one-GEMM weight gradient.
     Gemm,
     /// burn's `Conv1d` as it is, for benchmarks against the old path.
     Burn,
@@ -44,6 +48,7 @@ impl ConvPath {
     /// The name benchmarks print and parse.
     pub fn name(self) -> &'static str {
         match self {
+            ConvPath::Winograd => "winograd",
             ConvPath::Gemm => "gemm",
             ConvPath::Burn => "burn",
         }
@@ -55,26 +60,27 @@ impl std::str::FromStr for ConvPath {
 
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
+            "winograd" => Ok(ConvPath::Winograd),
             "gemm" => Ok(ConvPath::Gemm),
             "burn" => Ok(ConvPath::Burn),
-            other => Err(format!("unknown path `{other}` (gemm, burn)")),
+            other => Err(format!("unknown path `{other}` (winograd, gemm, burn)")),
         }
     }
 }
 
-static BURN_CONV: AtomicBool = AtomicBool::new(false);
+/// The paths, indexed by [`CONV_PATH`].
+const PATHS: [ConvPath; 3] = [ConvPath::Winograd, ConvPath::Gemm, ConvPath::Burn];
 
-/// Chooses the convolution for the whole process (benchmarks compare the two in one binary).
+static CONV_PATH: AtomicU8 = AtomicU8::new(0);
+
+/// Chooses the convolution for the whole process (benchmarks compare them in one binary).
 pub fn set_conv_path(path: ConvPath) {
-    BURN_CONV.store(path == ConvPath::Burn, Ordering::Relaxed);
+    let index = PATHS.iter().position(|&p| p == path).expect("every path is listed");
+    CONV_PATH.store(index as u8, Ordering::Relaxed);
 }
 
 pub fn conv_path() -> ConvPath {
-    if BURN_CONV.load(Ordering::Relaxed) {
-        ConvPath::Burn
-    } else {
-        ConvPath::Gemm
-    }
+    PATHS[CONV_PATH.load(Ordering::Relaxed) as usize]
 }
 
 /// `conv.forward(x)`, with the one-GEMM weight gradient where it applies: the flex device, a
@@ -90,7 +96,7 @@ fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
         PaddingConfig1d::Valid => Some(0),
         _ => None,
     };
-    let applies = path == ConvPath::Gemm && conv.groups == 1 && conv.dilation == 1 && x.device() == Device::flex();
+    let applies = path != ConvPath::Burn && conv.groups == 1 && conv.dilation == 1 && x.device() == Device::flex();
     match (applies, padding, &conv.bias) {
         (true, Some(padding), Some(bias)) => {
             let out = <Dispatch as GemmConv>::conv1d_gemm(
@@ -99,6 +105,7 @@ fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
                 bias.val().into_dispatch(),
                 conv.stride,
                 padding,
+                path == ConvPath::Winograd,
             );
             Tensor::from_dispatch(out)
         }
@@ -109,13 +116,15 @@ fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
 /// A biased conv1d whose autodiff backward computes the weight gradient as one GEMM.
 #[backend_extension(Flex, Autodiff)]
 pub trait GemmConv: Backend {
-    /// `x [B, C_in, T]`, `weight [C_out, C_in, K]`, `bias [C_out]` → `[B, C_out, T']`.
+    /// `x [B, C_in, T]`, `weight [C_out, C_in, K]`, `bias [C_out]` → `[B, C_out, T']`, by
+    /// Winograd's F(4, 3) where it applies and `winograd` is set.
     fn conv1d_gemm(
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
         stride: usize,
         padding: usize,
+        winograd: bool,
     ) -> FloatTensor<Self>;
 }
 
@@ -132,6 +141,7 @@ pub trait ConvKernels: Backend {
         bias: FloatTensor<Self>,
         stride: usize,
         padding: usize,
+        winograd: bool,
     ) -> FloatTensor<Self>;
 }
 
@@ -142,6 +152,7 @@ impl ConvKernels for Flex {
         bias: FloatTensor<Self>,
         stride: usize,
         padding: usize,
+        winograd: bool,
     ) -> FloatTensor<Self> {
         if x.dtype() != DType::F32 {
             return Flex::conv1d(x, weight, Some(bias), options(stride, padding));
@@ -150,7 +161,12 @@ impl ConvKernels for Flex {
         let [c_out, _, kernel] = weight.shape().dims::<3>();
         let shape = Conv1dShape { batch, c_in, frames, c_out, kernel, stride, padding };
         let (x, weight, bias) = (x.to_contiguous(), weight.to_contiguous(), bias.to_contiguous());
-        let y = forward::conv1d_f32(slice(&x), slice(&weight), slice(&bias), shape);
+        let (x, weight, bias) = (slice(&x), slice(&weight), slice(&bias));
+        let y = if winograd && winograd::applies(&shape) {
+            winograd::conv1d_f32(x, weight, bias, shape)
+        } else {
+            forward::conv1d_f32(x, weight, bias, shape)
+        };
         let data = TensorData::new(y, Shape::new([batch, c_out, shape.out_frames()]));
         burn::backend::flex::FlexTensor::from_data(data)
     }
@@ -168,8 +184,9 @@ impl GemmConv for Flex {
         bias: FloatTensor<Self>,
         stride: usize,
         padding: usize,
+        winograd: bool,
     ) -> FloatTensor<Self> {
-        Self::conv1d_forward(x, weight, bias, stride, padding)
+        Self::conv1d_forward(x, weight, bias, stride, padding, winograd)
     }
 }
 
@@ -180,11 +197,12 @@ impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
         bias: FloatTensor<Self>,
         stride: usize,
         padding: usize,
+        winograd: bool,
     ) -> FloatTensor<Self> {
         match Conv1dGemmBackward.prepare::<C>([x.node(), weight.node(), bias.node()]).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let (x, weight, bias) = (x.into_primitive(), weight.into_primitive(), bias.into_primitive());
-                let out = B::conv1d_forward(x.clone(), weight.clone(), bias, stride, padding);
+                let out = B::conv1d_forward(x.clone(), weight.clone(), bias, stride, padding, winograd);
                 prep.finish((x, weight, stride, padding), out)
             }
             OpsKind::UnTracked(prep) => prep.finish(B::conv1d_forward(
@@ -193,6 +211,7 @@ impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
                 bias.into_primitive(),
                 stride,
                 padding,
+                winograd,
             )),
         }
     }
@@ -280,26 +299,30 @@ mod tests {
                 conv.bias.as_ref().unwrap().grad(&grads).expect("bias grad").into_data().try_to_vec::<f32>().unwrap();
             (y.into_data().try_to_vec::<f32>().unwrap(), grab(x.grad(&grads)), grab(conv.weight.grad(&grads)), bias)
         };
-        let ours = run(ConvPath::Gemm);
         let theirs = run(ConvPath::Burn);
-        let close = |a: &[f32], b: &[f32], what: &str| {
-            assert_eq!(a.len(), b.len(), "{what}");
-            let scale = b.iter().fold(1.0f32, |m, v| m.max(v.abs()));
-            let worst = a.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f32::max);
-            assert!(
-                worst <= 1e-4 * scale,
-                "{what}: differs by {worst} (scale {scale}) for k{kernel} s{stride} p{padding}"
-            );
-        };
-        close(&ours.0, &theirs.0, "output");
-        close(&ours.1, &theirs.1, "input gradient");
-        close(&ours.2, &theirs.2, "weight gradient");
-        close(&ours.3, &theirs.3, "bias gradient");
+        for path in [ConvPath::Winograd, ConvPath::Gemm] {
+            let ours = run(path);
+            let close = |a: &[f32], b: &[f32], what: &str| {
+                assert_eq!(a.len(), b.len(), "{what}");
+                let scale = b.iter().fold(1.0f32, |m, v| m.max(v.abs()));
+                let worst = a.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f32::max);
+                assert!(
+                    worst <= 1e-4 * scale,
+                    "{what}: differs by {worst} (scale {scale}) for k{kernel} s{stride} p{padding} T{frames}"
+                );
+            };
+            close(&ours.0, &theirs.0, "output");
+            close(&ours.1, &theirs.1, "input gradient");
+            close(&ours.2, &theirs.2, "weight gradient");
+            close(&ours.3, &theirs.3, "bias gradient");
+        }
     }
 
     #[test]
     fn values_and_gradients_equal_burns_conv1d() {
         compare(5, 7, 3, 1, 1, 3, 16); // the blocks' k = 3 convs
+        compare(5, 7, 3, 1, 1, 2, 13); // Winograd's last tile cut short
+        compare(3, 2, 3, 1, 1, 2, 3); // too short for a Winograd tile
         compare(6, 6, 3, 2, 1, 2, 16); // downsampling
         compare(4, 3, 3, 2, 1, 1, 9); // stride 2 on an odd length
         compare(8, 5, 1, 1, 0, 4, 8); // 1×1 skips
