@@ -92,6 +92,7 @@ pub mod norm;
 pub mod run_folder;
 pub mod seeding;
 pub mod shards;
+mod simd;
 pub mod step;
 pub mod unet;
 

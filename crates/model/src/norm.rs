@@ -280,6 +280,7 @@ fn tensor(values: Vec<f32>, shape: impl Into<Shape>) -> FloatTensor<Flex> {
 }
 
 /// The logistic function through [`exp`].
+#[inline(always)]
 fn sigmoid(u: f32) -> f32 {
     1.0 / (1.0 + exp(-u))
 }
@@ -360,27 +361,15 @@ impl GroupNormKernels for Flex {
         let clip_len = dims.channels * dims.frames;
         let mut out = vec![0.0f32; v.x.len()];
         let mut stats = vec![0.0f32; dims.batch * dims.groups * 2];
+        let avx2 = crate::simd::avx2_fma();
         out.par_chunks_mut(clip_len).zip(stats.par_chunks_mut(dims.groups * 2)).enumerate().for_each(
             |(b, (out, stats))| {
-                let x = &v.x[b * clip_len..(b + 1) * clip_len];
-                for g in 0..dims.groups {
-                    let span = g * dims.per_group() * dims.frames..(g + 1) * dims.per_group() * dims.frames;
-                    let (mean, rstd) = moments(&x[span], shape.epsilon);
-                    stats[2 * g] = mean;
-                    stats[2 * g + 1] = rstd;
+                #[cfg(target_arch = "x86_64")]
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 and FMA.
+                    return unsafe { forward_clip_avx2(v, dims, shape, b, out, stats) };
                 }
-                for c in 0..dims.channels {
-                    let g = c / dims.per_group();
-                    let (mean, rstd) = (stats[2 * g], stats[2 * g + 1]);
-                    let gain = v.gamma[c] * rstd * (1.0 + v.scale[b * dims.channels + c]);
-                    let offset = (v.beta[c] - v.gamma[c] * rstd * mean) * (1.0 + v.scale[b * dims.channels + c])
-                        + v.shift[b * dims.channels + c];
-                    let rows = c * dims.frames..(c + 1) * dims.frames;
-                    for (o, &xi) in out[rows.clone()].iter_mut().zip(&x[rows]) {
-                        let u = xi * gain + offset;
-                        *o = if shape.silu { u * sigmoid(u) } else { u };
-                    }
-                }
+                forward_clip(v, dims, shape, b, out, stats)
             },
         );
         (tensor(out, [dims.batch, dims.channels, dims.frames]), tensor(stats, [dims.batch, dims.groups, 2]))
@@ -462,7 +451,46 @@ impl GroupNormKernels for Flex {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn forward_clip_avx2(v: Slices, dims: Dims, shape: NormShape, b: usize, out: &mut [f32], stats: &mut [f32]) {
+    forward_clip(v, dims, shape, b, out, stats)
+}
+
+/// Clip `b` of the forward pass: its groups' `[mean, 1/σ]` into `stats`, its output into `out`.
+/// Inlined into the baseline and the AVX2 + FMA build ([`crate::simd`]).
+#[inline(always)]
+fn forward_clip(v: Slices, dims: Dims, shape: NormShape, b: usize, out: &mut [f32], stats: &mut [f32]) {
+    let clip_len = dims.channels * dims.frames;
+    let x = &v.x[b * clip_len..(b + 1) * clip_len];
+    for g in 0..dims.groups {
+        let span = g * dims.per_group() * dims.frames..(g + 1) * dims.per_group() * dims.frames;
+        let (mean, rstd) = moments(&x[span], shape.epsilon);
+        stats[2 * g] = mean;
+        stats[2 * g + 1] = rstd;
+    }
+    for c in 0..dims.channels {
+        let g = c / dims.per_group();
+        let (mean, rstd) = (stats[2 * g], stats[2 * g + 1]);
+        let gain = v.gamma[c] * rstd * (1.0 + v.scale[b * dims.channels + c]);
+        let offset = (v.beta[c] - v.gamma[c] * rstd * mean) * (1.0 + v.scale[b * dims.channels + c])
+            + v.shift[b * dims.channels + c];
+        let rows = c * dims.frames..(c + 1) * dims.frames;
+        if shape.silu {
+            for (o, &xi) in out[rows.clone()].iter_mut().zip(&x[rows]) {
+                let u = xi * gain + offset;
+                *o = u * sigmoid(u);
+            }
+        } else {
+            for (o, &xi) in out[rows.clone()].iter_mut().zip(&x[rows]) {
+                *o = xi * gain + offset;
+            }
+        }
+    }
+}
+
 /// Mean and 1/σ of one group's values (two passes, the variance biased as GroupNorm's).
+#[inline(always)]
 fn moments(values: &[f32], epsilon: f32) -> (f32, f32) {
     let n = values.len() as f64;
     let mean = lane_sum(values, |v| v) / n;
@@ -476,6 +504,7 @@ fn moments(values: &[f32], epsilon: f32) -> (f32, f32) {
 const LANES: usize = 8;
 
 /// `Σ f(v)` over `values`, in [`LANES`] f32 partial sums added in f64.
+#[inline(always)]
 fn lane_sum(values: &[f32], f: impl Fn(f32) -> f32) -> f64 {
     let mut acc = [0.0f32; LANES];
     let chunks = values.chunks_exact(LANES);

@@ -12,6 +12,7 @@
 //! float rounding only (the conv tests hold both to 1e-4 of burn's `Conv1d`).
 
 use std::cell::RefCell;
+use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
 
@@ -79,7 +80,7 @@ fn conv1d_with(
     v: &mut Vec<f32>,
     m: &mut Vec<f32>,
 ) -> Vec<f32> {
-    let Conv1dShape { batch, c_in, frames, c_out, padding, .. } = s;
+    let Conv1dShape { batch, c_in, frames, c_out, .. } = s;
     let out_frames = s.out_frames();
     let tiles = out_frames.div_ceil(OUT);
     let columns = batch * tiles;
@@ -95,17 +96,10 @@ fn conv1d_with(
     // V_ξ = Bᵀ d for every tile and input channel: `[clip, tile][ξ][C_in]`, so that each clip
     // owns one contiguous chunk.
     let v = resized(v, columns * TILE * c_in);
-    v.par_chunks_mut(tiles * TILE * c_in).zip(x.par_chunks(c_in * frames)).for_each(|(v, clip)| {
-        for (c, row) in clip.chunks_exact(frames).enumerate() {
-            for tile in 0..tiles {
-                let d = input_transform(input_tile(row, (tile * OUT) as isize - padding as isize));
-                let at = tile * TILE * c_in + c;
-                for (xi, d) in d.into_iter().enumerate() {
-                    v[at + xi * c_in] = d;
-                }
-            }
-        }
-    });
+    let kernels = Kernels::detect();
+    v.par_chunks_mut(tiles * TILE * c_in)
+        .zip(x.par_chunks(c_in * frames))
+        .for_each(|(v, clip)| kernels.input(clip, v, s, tiles));
 
     // M_ξ = U_ξ · V_ξ: `[clip, tile][ξ][C_out]`.
     let m = resized(m, columns * TILE * c_out);
@@ -140,36 +134,108 @@ fn conv1d_with(
 
     // y = Aᵀ M + bias, the last tile cut at T'.
     uninit_vec(batch * c_out * out_frames, |y| {
-        y.par_chunks_mut(c_out * out_frames).zip(m.par_chunks(tiles * TILE * c_out)).for_each(|(y, m)| {
-            for tile in 0..tiles {
-                let first = tile * OUT;
-                let count = OUT.min(out_frames - first);
-                let products = &m[tile * TILE * c_out..(tile + 1) * TILE * c_out];
-                for o in 0..c_out {
-                    let p = output_transform(std::array::from_fn(|xi| products[xi * c_out + o]));
-                    let row = &mut y[o * out_frames + first..o * out_frames + first + count];
-                    for (out, p) in row.iter_mut().zip(p) {
-                        out.write(p + bias[o]);
-                    }
-                }
-            }
-        });
+        y.par_chunks_mut(c_out * out_frames)
+            .zip(m.par_chunks(tiles * TILE * c_out))
+            .for_each(|(y, m)| kernels.output(m, bias, y, s, tiles));
     })
 }
 
-/// The six input frames of a tile starting at frame `start` of `row`, zero outside it (the
-/// padding, and past the end when the last tile runs over).
-fn input_tile(row: &[f32], start: isize) -> [f32; TILE] {
-    if start >= 0 && start as usize + TILE <= row.len() {
-        let s = start as usize;
-        return std::array::from_fn(|i| row[s + i]);
+/// The per-clip transforms, compiled twice: for the baseline x86-64 target and for AVX2 + FMA,
+/// chosen at run time ([`crate::simd`]).
+#[derive(Clone, Copy)]
+struct Kernels {
+    avx2: bool,
+}
+
+impl Kernels {
+    fn detect() -> Self {
+        Self { avx2: crate::simd::avx2_fma() }
     }
-    std::array::from_fn(|i| {
-        let t = start + i as isize;
-        if t >= 0 && (t as usize) < row.len() {
-            row[t as usize]
-        } else {
-            0.0
+
+    fn input(self, clip: &[f32], v: &mut [f32], s: Conv1dShape, tiles: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: the CPU has AVX2 and FMA (checked in `detect`).
+            return unsafe { input_clip_avx2(clip, v, s, tiles) };
         }
-    })
+        input_clip(clip, v, s, tiles)
+    }
+
+    fn output(self, m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dShape, tiles: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: as in `input`.
+            return unsafe { output_clip_avx2(m, bias, y, s, tiles) };
+        }
+        output_clip(m, bias, y, s, tiles)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn input_clip_avx2(clip: &[f32], v: &mut [f32], s: Conv1dShape, tiles: usize) {
+    input_clip(clip, v, s, tiles)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn output_clip_avx2(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dShape, tiles: usize) {
+    output_clip(m, bias, y, s, tiles)
+}
+
+/// One clip's V: the clip channels-last with its padding (`[4·tiles + 2, C_in]`, small enough to
+/// stay in the L1 cache), then each tile's six frames transformed along the channels, so that
+/// every load and store of the transform is contiguous.
+#[inline(always)]
+fn input_clip(clip: &[f32], v: &mut [f32], s: Conv1dShape, tiles: usize) {
+    let (c_in, frames, padding) = (s.c_in, s.frames, s.padding);
+    let mut seq = vec![0.0f32; (tiles * OUT + 2) * c_in];
+    for (c, row) in clip.chunks_exact(frames).enumerate() {
+        for (t, &value) in row.iter().enumerate() {
+            seq[(padding + t) * c_in + c] = value;
+        }
+    }
+    for (tile, v) in v.chunks_exact_mut(TILE * c_in).enumerate() {
+        let d = &seq[tile * OUT * c_in..(tile * OUT + TILE) * c_in];
+        let (d0, d1, d2, d3, d4, d5) = six(d, c_in);
+        let (v0, rest) = v.split_at_mut(c_in);
+        let (v1, rest) = rest.split_at_mut(c_in);
+        let (v2, rest) = rest.split_at_mut(c_in);
+        let (v3, rest) = rest.split_at_mut(c_in);
+        let (v4, v5) = rest.split_at_mut(c_in);
+        for c in 0..c_in {
+            let t = input_transform([d0[c], d1[c], d2[c], d3[c], d4[c], d5[c]]);
+            (v0[c], v1[c], v2[c], v3[c], v4[c], v5[c]) = (t[0], t[1], t[2], t[3], t[4], t[5]);
+        }
+    }
+}
+
+/// One clip's output: each tile's four frames transformed back along the channels into a
+/// channels-last block, then written out `[C_out, T']` with the bias.
+#[inline(always)]
+fn output_clip(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dShape, tiles: usize) {
+    let (c_out, out_frames) = (s.c_out, s.out_frames());
+    let mut frames = vec![0.0f32; tiles * OUT * c_out];
+    for (p, out) in m.chunks_exact(TILE * c_out).zip(frames.chunks_exact_mut(OUT * c_out)) {
+        let (p0, p1, p2, p3, p4, p5) = six(p, c_out);
+        let (y0, rest) = out.split_at_mut(c_out);
+        let (y1, rest) = rest.split_at_mut(c_out);
+        let (y2, y3) = rest.split_at_mut(c_out);
+        for o in 0..c_out {
+            let t = output_transform([p0[o], p1[o], p2[o], p3[o], p4[o], p5[o]]);
+            (y0[o], y1[o], y2[o], y3[o]) = (t[0] + bias[o], t[1] + bias[o], t[2] + bias[o], t[3] + bias[o]);
+        }
+    }
+    for (o, row) in y.chunks_exact_mut(out_frames).enumerate() {
+        for (t, out) in row.iter_mut().enumerate() {
+            out.write(frames[t * c_out + o]);
+        }
+    }
+}
+
+/// The six consecutive `n`-long rows of `rows`.
+#[inline(always)]
+fn six(rows: &[f32], n: usize) -> (&[f32], &[f32], &[f32], &[f32], &[f32], &[f32]) {
+    let row = |i: usize| &rows[i * n..(i + 1) * n];
+    (row(0), row(1), row(2), row(3), row(4), row(5))
 }
