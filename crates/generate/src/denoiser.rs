@@ -3,7 +3,7 @@
 
 use burn::prelude::*;
 use stylemotion_model::shards::forward_in_shards;
-use stylemotion_model::{Model, ModelOutput};
+use stylemotion_model::{Heads, Model, ModelOutput};
 
 /// Per-sample conditions: a content index (`n_contents` = "none") and a row of style weights over
 /// the `n_styles + 1` style rows (one-hot for a single style; a blend for style mixing).
@@ -56,13 +56,20 @@ impl Conditions {
 
 /// A network that predicts from `x_t [B, C, T]` at one timestep `t` for every sample.
 pub trait Denoiser {
-    fn predict(&self, x_t: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput;
+    /// The prediction, with the root and contact heads run or skipped (`None` then).
+    fn predict_with(&self, x_t: Tensor<3>, t: usize, cond: &Conditions, heads: Heads) -> ModelOutput;
+
+    /// The prediction with the heads.
+    fn predict(&self, x_t: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput {
+        self.predict_with(x_t, t, cond, Heads::Predict)
+    }
+
     /// The content index that means "none".
     fn none_content(&self) -> usize;
 }
 
 impl Denoiser for Model {
-    fn predict(&self, x_t: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput {
+    fn predict_with(&self, x_t: Tensor<3>, t: usize, cond: &Conditions, heads: Heads) -> ModelOutput {
         let device = x_t.device();
         let b = cond.batch();
         let rows = cond.style_weights.first().map_or(0, Vec::len);
@@ -73,15 +80,16 @@ impl Denoiser for Model {
         let t = Tensor::<1, Int>::from_data(TensorData::new(vec![t as i64; b], [b]), &device);
         if device.is_autodiff() {
             // Gradients through the network (path guidance) want one graph.
-            return self.forward_with_style_weights(x_t, t, content, style);
+            return self.forward_weighted(x_t, t, content, style, heads);
         }
         forward_in_shards(b, |r| {
             let (start, len) = (r.start, r.len());
-            self.forward_with_style_weights(
+            self.forward_weighted(
                 x_t.clone().narrow(0, start, len),
                 t.clone().narrow(0, start, len),
                 content.clone().narrow(0, start, len),
                 style.clone().narrow(0, start, len),
+                heads,
             )
         })
     }

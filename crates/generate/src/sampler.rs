@@ -5,7 +5,7 @@
 //! pass of twice the batch. Noise comes from [`Noise`], so a seed fixes the result.
 
 use burn::prelude::*;
-use stylemotion_model::{Diffusion, ModelOutput};
+use stylemotion_model::{Diffusion, Heads, ModelOutput};
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
@@ -110,13 +110,13 @@ pub struct Denoised {
 /// The network's prediction under guidance `w`, with the conditional pass's heads. The
 /// combination u + w (c − u) is affine with weights summing to 1, so it means the same whether
 /// the prediction is ε, x0 or v.
-pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions, w: f32) -> ModelOutput {
+pub fn guided<D: Denoiser>(model: &D, x: Tensor<3>, t: usize, cond: &Conditions, w: f32, heads: Heads) -> ModelOutput {
     if w == 1.0 {
-        return model.predict(x, t, cond);
+        return model.predict_with(x, t, cond, heads);
     }
     let b = cond.batch();
     let both = cond.concat(&cond.unconditional(model.none_content()));
-    let out = model.predict(Tensor::cat(vec![x.clone(), x], 0), t, &both);
+    let out = model.predict_with(Tensor::cat(vec![x.clone(), x], 0), t, &both, heads);
     let [_, c, frames] = out.pred.dims();
     let pred_c = out.pred.clone().slice([0..b, 0..c, 0..frames]);
     let pred_u = out.pred.slice([b..2 * b, 0..c, 0..frames]);
@@ -141,10 +141,11 @@ pub fn guided_separately<D: Denoiser>(
     cond: &Conditions,
     content_weight: f32,
     style_weight: f32,
+    heads: Heads,
 ) -> ModelOutput {
     let b = cond.batch();
     let all = cond.concat(&cond.without_style()).concat(&cond.unconditional(model.none_content()));
-    let out = model.predict(Tensor::cat(vec![x.clone(), x.clone(), x], 0), t, &all);
+    let out = model.predict_with(Tensor::cat(vec![x.clone(), x.clone(), x], 0), t, &all, heads);
     let [_, c, frames] = out.pred.dims();
     let part = |k: usize| out.pred.clone().slice([k * b..(k + 1) * b, 0..c, 0..frames]);
     let (full, content_only, none) = (part(0), part(1), part(2));
@@ -166,10 +167,11 @@ pub fn guided_by<D: Denoiser>(
     t: usize,
     cond: &Conditions,
     settings: &SamplerSettings,
+    heads: Heads,
 ) -> ModelOutput {
     match settings.style_guidance {
-        Some(ws) if ws != settings.guidance => guided_separately(model, x, t, cond, settings.guidance, ws),
-        _ => guided(model, x, t, cond, settings.guidance),
+        Some(ws) if ws != settings.guidance => guided_separately(model, x, t, cond, settings.guidance, ws, heads),
+        _ => guided(model, x, t, cond, settings.guidance, heads),
     }
 }
 
@@ -230,13 +232,15 @@ pub fn denoise_steered<D: Denoiser>(
 ) -> Denoised {
     let ts = settings.method.timesteps(start);
     let device = x.device();
-    let mut heads = (None, None);
+    let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         if let Some(k) = known {
             x = k.impose(x, diffusion, t, noise);
         }
-        let out = guided_by(model, x.clone(), t, cond, settings);
-        heads = (out.root, out.contacts);
+        // Only the last step's heads are returned.
+        let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
+        let out = guided_by(model, x.clone(), t, cond, settings, heads);
+        last_heads = (out.root, out.contacts);
         let (mut x0, mut eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
         if let Some(steer) = steer {
             x0 = x0 + steer(&x, t);
@@ -253,7 +257,7 @@ pub fn denoise_steered<D: Denoiser>(
     if let Some(k) = known.filter(|k| k.exact) {
         x = k.blend(k.values.clone(), x);
     }
-    Denoised { x0: x, root: heads.0, contacts: heads.1 }
+    Denoised { x0: x, root: last_heads.0, contacts: last_heads.1 }
 }
 
 /// Refinements of each DDIM inversion step (see [`invert`]). On the shipped model's transfer
@@ -286,12 +290,12 @@ pub fn invert<D: Denoiser>(
     let mut x = x0;
     for w in ts.windows(2) {
         let (t, next) = (w[0], w[1]);
-        let pred = model.predict(x.clone(), t, cond).pred;
+        let pred = model.predict_with(x.clone(), t, cond, Heads::Skip).pred;
         let (x0_hat, eps) = estimate(diffusion, x.clone(), pred, t, None);
         let mut guess = diffusion.ddim_step(x0_hat, eps, Some(next));
         let at_t = vec![t; x.dims()[0]];
         for _ in 0..refinements {
-            let pred = model.predict(guess.clone(), next, cond).pred;
+            let pred = model.predict_with(guess.clone(), next, cond, Heads::Skip).pred;
             let (_, eps) = estimate(diffusion, guess, pred, next, None);
             let x0_implied = diffusion.x0_from_eps(x.clone(), eps.clone(), &at_t);
             guess = diffusion.ddim_step(x0_implied, eps, Some(next));

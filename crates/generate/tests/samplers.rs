@@ -7,7 +7,7 @@ use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert, INVERSION_REFINEMENTS};
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, SamplerSettings};
 use stylemotion_model::config::DiffusionConfig;
-use stylemotion_model::Diffusion;
+use stylemotion_model::{Diffusion, Heads};
 
 fn paper() -> Diffusion {
     Diffusion::new(&DiffusionConfig::paper())
@@ -72,10 +72,10 @@ fn guidance_scale_one_is_the_conditional_model_and_zero_the_unconditional() {
     let c = floats(m.predict(x.clone(), 500, &cond).pred);
     let u = floats(m.predict(x.clone(), 500, &cond.unconditional(m.none_content())).pred);
     let close = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-    assert_eq!(floats(guided(m, x.clone(), 500, &cond, 1.0).pred), c);
-    assert!(close(&floats(guided(m, x.clone(), 500, &cond, 0.0).pred), &u) < 1e-5);
+    assert_eq!(floats(guided(m, x.clone(), 500, &cond, 1.0, Heads::Predict).pred), c);
+    assert!(close(&floats(guided(m, x.clone(), 500, &cond, 0.0, Heads::Predict).pred), &u) < 1e-5);
     let w3: Vec<f32> = c.iter().zip(&u).map(|(c, u)| u + 3.0 * (c - u)).collect();
-    assert!(close(&floats(guided(m, x, 500, &cond, 3.0).pred), &w3) < 1e-4);
+    assert!(close(&floats(guided(m, x, 500, &cond, 3.0, Heads::Predict).pred), &w3) < 1e-4);
     assert!(close(&c, &u) > 1e-4, "the conditions change the prediction");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -143,13 +143,13 @@ fn separated_guidance_weighs_content_and_style_on_their_own() {
     let (full, content_only, none) =
         (pred(&cond), pred(&cond.without_style()), pred(&cond.unconditional(m.none_content())));
     let close = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-    let separated = |wc: f32, ws: f32| floats(guided_separately(m, x.clone(), 400, &cond, wc, ws).pred);
+    let separated = |wc: f32, ws: f32| floats(guided_separately(m, x.clone(), 400, &cond, wc, ws, Heads::Predict).pred);
     // Weights (1, 1): the plain conditional model; (1, 0): the content alone; (0, 0): nothing.
     assert!(close(&separated(1.0, 1.0), &full) < 1e-5);
     assert!(close(&separated(1.0, 0.0), &content_only) < 1e-5);
     assert!(close(&separated(0.0, 0.0), &none) < 1e-5);
     // Equal weights are plain guidance with that weight.
-    assert!(close(&separated(2.5, 2.5), &floats(guided(m, x.clone(), 400, &cond, 2.5).pred)) < 1e-4);
+    assert!(close(&separated(2.5, 2.5), &floats(guided(m, x.clone(), 400, &cond, 2.5, Heads::Predict).pred)) < 1e-4);
     // Each weight by hand.
     let by_hand: Vec<f32> = (0..full.len())
         .map(|i| none[i] + 1.5 * (content_only[i] - none[i]) + 4.0 * (full[i] - content_only[i]))

@@ -114,4 +114,4 @@ pub use run_folder::RunPaths;
 pub use seeding::{seeded, seeded_module};
 pub use step::{Batch, Prediction, StepLosses, Trainer};
 pub use stylemotion_motion::rng::SplitMix64;
-pub use unet::{Model, ModelOutput};
+pub use unet::{Heads, Model, ModelOutput};

@@ -11,7 +11,7 @@ use crate::discriminator::Discriminator;
 use crate::io::{load_model, load_module, read_header, save_model, with_path_ids, FORMAT_VERSION};
 use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
 use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
-use crate::unet::{one_hot, Model};
+use crate::unet::{one_hot, Heads, Model};
 use crate::SplitMix64;
 
 const N_ROT: usize = 12;
@@ -164,6 +164,21 @@ fn one_hot_style_weights_equal_the_index_and_blends_differ() {
     let mixed = model.forward_with_style_weights(x, t, content, blend);
     let diff: f32 = floats(mixed.pred).iter().zip(floats(by_index.pred)).map(|(a, b)| (a - b).abs()).sum();
     assert!(diff > 1e-3);
+}
+
+#[test]
+fn skipping_the_heads_leaves_the_prediction_unchanged() {
+    let _rng = rng_lock();
+    let device = Device::flex();
+    let model = seeded_model(&random_output(), 3, &device);
+    let x = Tensor::<3>::random([2, N_ROT, 16], Distribution::Normal(0.0, 1.0), &device);
+    let (t, content) = (ints(&[10, 700], &device), ints(&[1, 2], &device));
+    let weights = one_hot(ints(&[3, 4], &device), N_STYLES + 1);
+    let full = model.forward_weighted(x.clone(), t.clone(), content.clone(), weights.clone(), Heads::Predict);
+    let bare = model.forward_weighted(x, t, content, weights, Heads::Skip);
+    assert!(full.root.is_some() && full.contacts.is_some());
+    assert!(bare.root.is_none() && bare.contacts.is_none());
+    assert_eq!(floats(full.pred), floats(bare.pred));
 }
 
 /// The network sees (x_t, t, labels) only: the same weights give the same output whatever the

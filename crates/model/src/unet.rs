@@ -33,6 +33,14 @@ pub struct ModelOutput {
     pub contacts: Option<Tensor<3>>,
 }
 
+/// Whether a forward pass runs the root and contact heads. A sampler reads them only at its last
+/// step (and path guidance at its own passes), so its other steps skip their convolutions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Heads {
+    Predict,
+    Skip,
+}
+
 /// The residual blocks of one level, each optionally followed by attention.
 #[derive(Module, Debug)]
 pub struct Level {
@@ -151,7 +159,7 @@ impl Model {
         style: Tensor<1, Int>,
     ) -> ModelOutput {
         let cond = self.cond.forward(t, content, style);
-        self.forward_cond(x_t, cond)
+        self.forward_cond(x_t, cond, Heads::Predict)
     }
 
     /// Predicts from blended style-table rows (style mixing): `style_weights [B, n_styles + 1]`,
@@ -163,9 +171,22 @@ impl Model {
         content: Tensor<1, Int>,
         style_weights: Tensor<2>,
     ) -> ModelOutput {
+        self.forward_weighted(x_t, t, content, style_weights, Heads::Predict)
+    }
+
+    /// [`Model::forward_with_style_weights`], with the heads run or skipped (`root` and
+    /// `contacts` are then `None`).
+    pub fn forward_weighted(
+        &self,
+        x_t: Tensor<3>,
+        t: Tensor<1, Int>,
+        content: Tensor<1, Int>,
+        style_weights: Tensor<2>,
+        heads: Heads,
+    ) -> ModelOutput {
         let content_weights = one_hot(content, self.n_contents + 1);
         let cond = self.cond.forward_weighted(t, content_weights, style_weights);
-        self.forward_cond(x_t, cond)
+        self.forward_cond(x_t, cond, heads)
     }
 
     /// The same network over another label vocabulary: new content `i` starts from old row
@@ -186,7 +207,7 @@ impl Model {
         (self.n_contents + 1, self.n_styles + 1)
     }
 
-    fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>) -> ModelOutput {
+    fn forward_cond(&self, x_t: Tensor<3>, cond: Tensor<2>, heads: Heads) -> ModelOutput {
         let frames = x_t.dims()[2];
         assert!(
             frames.is_multiple_of(self.frame_multiple),
@@ -209,8 +230,9 @@ impl Model {
         }
         let act = if self.linear_output { Activation::Identity } else { Activation::Silu };
         let pred = conv1d(&self.out_conv, group_norm_act(&self.out_norm, h.clone(), None, act));
-        let root = self.root_head.as_ref().map(|head| head.forward(h.clone()));
-        let contacts = self.contact_head.as_ref().map(|head| sigmoid(head.forward(h)));
+        let wanted = heads == Heads::Predict;
+        let root = self.root_head.as_ref().filter(|_| wanted).map(|head| head.forward(h.clone()));
+        let contacts = self.contact_head.as_ref().filter(|_| wanted).map(|head| sigmoid(head.forward(h)));
         ModelOutput { pred, root, contacts }
     }
 }

@@ -9,7 +9,7 @@ use burn::prelude::*;
 use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PrepareSettings};
 use stylemotion_generate::{load, Conditions, Denoiser, Loaded};
-use stylemotion_model::{io, Model, ModelConfig, ModelOutput};
+use stylemotion_model::{io, Heads, Model, ModelConfig, ModelOutput};
 use stylemotion_motion::synthetic::write_labelled_folder;
 
 pub fn floats(t: Tensor<3>) -> Vec<f32> {
@@ -24,7 +24,7 @@ pub fn toy_k(t: usize) -> f64 {
 }
 
 impl Denoiser for Toy {
-    fn predict(&self, x: Tensor<3>, t: usize, cond: &Conditions) -> ModelOutput {
+    fn predict_with(&self, x: Tensor<3>, t: usize, cond: &Conditions, _heads: Heads) -> ModelOutput {
         let [b, c, f] = x.dims();
         let shift: Vec<f32> =
             cond.content.iter().flat_map(|&k| std::iter::repeat_n(0.1 * (k as f32 + 1.0), c * f)).collect();

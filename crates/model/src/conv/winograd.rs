@@ -190,11 +190,7 @@ unsafe fn output_clip_avx2(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], 
 fn input_clip(clip: &[f32], v: &mut [f32], s: Conv1dShape, tiles: usize) {
     let (c_in, frames, padding) = (s.c_in, s.frames, s.padding);
     let mut seq = vec![0.0f32; (tiles * OUT + 2) * c_in];
-    for (c, row) in clip.chunks_exact(frames).enumerate() {
-        for (t, &value) in row.iter().enumerate() {
-            seq[(padding + t) * c_in + c] = value;
-        }
-    }
+    transpose(clip, c_in, frames, &mut seq[padding * c_in..]);
     for (tile, v) in v.chunks_exact_mut(TILE * c_in).enumerate() {
         let d = &seq[tile * OUT * c_in..(tile * OUT + TILE) * c_in];
         let (d0, d1, d2, d3, d4, d5) = six(d, c_in);
@@ -226,9 +222,47 @@ fn output_clip(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dSha
             (y0[o], y1[o], y2[o], y3[o]) = (t[0] + bias[o], t[1] + bias[o], t[2] + bias[o], t[3] + bias[o]);
         }
     }
-    for (o, row) in y.chunks_exact_mut(out_frames).enumerate() {
-        for (t, out) in row.iter_mut().enumerate() {
-            out.write(frames[t * c_out + o]);
+    transpose_uninit(&frames[..out_frames * c_out], out_frames, c_out, y);
+}
+
+/// Edge of the square blocks the transposes move through a small array (8 × 8 floats: whole
+/// cache lines read and written, where element by element every store or every load would
+/// stride across the matrix).
+const BLOCK: usize = 8;
+
+/// `dst[j·rows + i] = src[i·cols + j]` for the `rows × cols` row-major `src`.
+#[inline(always)]
+fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+    transpose_with(src, rows, cols, |at, values| dst[at..at + values.len()].copy_from_slice(values));
+}
+
+/// [`transpose`] into an output not yet written.
+#[inline(always)]
+fn transpose_uninit(src: &[f32], rows: usize, cols: usize, dst: &mut [MaybeUninit<f32>]) {
+    transpose_with(src, rows, cols, |at, values| {
+        for (d, &v) in dst[at..at + values.len()].iter_mut().zip(values) {
+            d.write(v);
+        }
+    });
+}
+
+/// The transpose by blocks; `store(at, values)` writes one block row of the output.
+#[inline(always)]
+fn transpose_with(src: &[f32], rows: usize, cols: usize, mut store: impl FnMut(usize, &[f32])) {
+    for i0 in (0..rows).step_by(BLOCK) {
+        let ni = BLOCK.min(rows - i0);
+        for j0 in (0..cols).step_by(BLOCK) {
+            let nj = BLOCK.min(cols - j0);
+            let mut block = [[0.0f32; BLOCK]; BLOCK];
+            for di in 0..ni {
+                let row = &src[(i0 + di) * cols + j0..(i0 + di) * cols + j0 + nj];
+                for (dj, &v) in row.iter().enumerate() {
+                    block[dj][di] = v;
+                }
+            }
+            for (dj, column) in block.iter().enumerate().take(nj) {
+                store((j0 + dj) * rows + i0, &column[..ni]);
+            }
         }
     }
 }
