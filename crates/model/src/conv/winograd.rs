@@ -193,7 +193,7 @@ fn input_clip(clip: &[f32], v: &mut [f32], s: Conv1dShape, tiles: usize) {
     transpose(clip, c_in, frames, &mut seq[padding * c_in..]);
     for (tile, v) in v.chunks_exact_mut(TILE * c_in).enumerate() {
         let d = &seq[tile * OUT * c_in..(tile * OUT + TILE) * c_in];
-        let (d0, d1, d2, d3, d4, d5) = six(d, c_in);
+        let [d0, d1, d2, d3, d4, d5] = six(d, c_in);
         let (v0, rest) = v.split_at_mut(c_in);
         let (v1, rest) = rest.split_at_mut(c_in);
         let (v2, rest) = rest.split_at_mut(c_in);
@@ -213,7 +213,7 @@ fn output_clip(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dSha
     let (c_out, out_frames) = (s.c_out, s.out_frames());
     let mut frames = vec![0.0f32; tiles * OUT * c_out];
     for (p, out) in m.chunks_exact(TILE * c_out).zip(frames.chunks_exact_mut(OUT * c_out)) {
-        let (p0, p1, p2, p3, p4, p5) = six(p, c_out);
+        let [p0, p1, p2, p3, p4, p5] = six(p, c_out);
         let (y0, rest) = out.split_at_mut(c_out);
         let (y1, rest) = rest.split_at_mut(c_out);
         let (y2, y3) = rest.split_at_mut(c_out);
@@ -269,7 +269,6 @@ fn transpose_with(src: &[f32], rows: usize, cols: usize, mut store: impl FnMut(u
 
 /// The six consecutive `n`-long rows of `rows`.
 #[inline(always)]
-fn six(rows: &[f32], n: usize) -> (&[f32], &[f32], &[f32], &[f32], &[f32], &[f32]) {
-    let row = |i: usize| &rows[i * n..(i + 1) * n];
-    (row(0), row(1), row(2), row(3), row(4), row(5))
+fn six(rows: &[f32], n: usize) -> [&[f32]; TILE] {
+    std::array::from_fn(|i| &rows[i * n..(i + 1) * n])
 }
