@@ -1,6 +1,6 @@
 //! Profiling aid for docs/performance.md: the time of every k=3 conv shape of the `cpu` preset at
 //! batch 128, forward and forward + backward, with burn's `Conv1d` (flex backend) and with
-//! stylemotion's `conv1d` (flex's forward, the one-GEMM weight gradient; crates/model/src/conv.rs).
+//! stylemotion's `conv1d` (flex's forward, the one-GEMM weight gradient; crates/model/src/conv/mod.rs).
 //!
 //! `cargo run --release -p stylemotion-bench --example conv_ops -- [batch] [repeats]`
 //!
