@@ -1,12 +1,13 @@
-//! The network's 1-D convolutions on the CPU, forward and weight gradient each one matrix product
-//! over the whole batch.
+//! The network's 1-D convolutions on the CPU: forward and weight gradient as matrix products over
+//! the whole batch.
 //!
 //! burn's flex backend has no weight-gradient kernel of its own: the generic
 //! `conv1d_weight_backward` runs a convolution with batch and channels swapped, which flex executes
 //! as one thin `[C_out × B·T] · [B·T × 3]` product per input channel, about three quarters of the
-//! U-Net's conv time (docs/performance.md). Here the forward is [`forward::conv1d_f32`] (one
-//! product over an im2col view, no copy), the input gradient flex's transposed convolution, and
-//! the weight gradient PyTorch's form:
+//! U-Net's conv time (docs/performance.md). Here the forward is Winograd's F(4, 3) for the
+//! kernel-3 stride-1 convolutions (`winograd`, half the multiply-adds) and one product over an
+//! im2col view of the input elsewhere (`forward`, no copy), the input gradient flex's transposed
+//! convolution, and the weight gradient PyTorch's form:
 //! `dW[C_out, K·C_in] = dY[C_out, B·T'] · im2col(x)[B·T', K·C_in]`, one GEMM.
 //!
 //! [`conv1d`] takes this path on the flex device and burn's `Conv1d::forward` elsewhere (GPU
@@ -103,9 +104,7 @@ fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
                 x.into_dispatch(),
                 conv.weight.val().into_dispatch(),
                 bias.val().into_dispatch(),
-                conv.stride,
-                padding,
-                path == ConvPath::Winograd,
+                ConvSettings { stride: conv.stride, padding, winograd: path == ConvPath::Winograd },
             );
             Tensor::from_dispatch(out)
         }
@@ -116,20 +115,29 @@ fn conv1d_on(conv: &Conv1d, x: Tensor<3>, path: ConvPath) -> Tensor<3> {
 /// A biased conv1d whose autodiff backward computes the weight gradient as one GEMM.
 #[backend_extension(Flex, Autodiff)]
 pub trait GemmConv: Backend {
-    /// `x [B, C_in, T]`, `weight [C_out, C_in, K]`, `bias [C_out]` → `[B, C_out, T']`, by
-    /// Winograd's F(4, 3) where it applies and `winograd` is set.
+    /// `x [B, C_in, T]`, `weight [C_out, C_in, K]`, `bias [C_out]` → `[B, C_out, T']`.
     fn conv1d_gemm(
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
-        stride: usize,
-        padding: usize,
-        winograd: bool,
+        settings: ConvSettings,
     ) -> FloatTensor<Self>;
 }
 
-fn options(stride: usize, padding: usize) -> ConvOptions<1> {
-    ConvOptions::new([stride], [padding], [1], 1)
+/// Stride and symmetric padding of one convolution, and whether its forward may use Winograd's
+/// F(4, 3) (where it applies: kernel 3, stride 1).
+#[derive(Clone, Copy, Debug)]
+pub struct ConvSettings {
+    pub stride: usize,
+    pub padding: usize,
+    pub winograd: bool,
+}
+
+impl ConvSettings {
+    /// burn's options for the same convolution.
+    fn options(self) -> ConvOptions<1> {
+        ConvOptions::new([self.stride], [self.padding], [1], 1)
+    }
 }
 
 /// The forward kernel of [`GemmConv`] on one backend.
@@ -139,9 +147,7 @@ pub trait ConvKernels: Backend {
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
-        stride: usize,
-        padding: usize,
-        winograd: bool,
+        settings: ConvSettings,
     ) -> FloatTensor<Self>;
 }
 
@@ -150,19 +156,18 @@ impl ConvKernels for Flex {
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
-        stride: usize,
-        padding: usize,
-        winograd: bool,
+        settings: ConvSettings,
     ) -> FloatTensor<Self> {
         if x.dtype() != DType::F32 {
-            return Flex::conv1d(x, weight, Some(bias), options(stride, padding));
+            return Flex::conv1d(x, weight, Some(bias), settings.options());
         }
         let [batch, c_in, frames] = x.shape().dims::<3>();
         let [c_out, _, kernel] = weight.shape().dims::<3>();
+        let (stride, padding) = (settings.stride, settings.padding);
         let shape = Conv1dShape { batch, c_in, frames, c_out, kernel, stride, padding };
         let (x, weight, bias) = (x.to_contiguous(), weight.to_contiguous(), bias.to_contiguous());
         let (x, weight, bias) = (slice(&x), slice(&weight), slice(&bias));
-        let y = if winograd && winograd::applies(&shape) {
+        let y = if settings.winograd && winograd::applies(&shape) {
             winograd::conv1d_f32(x, weight, bias, shape)
         } else {
             forward::conv1d_f32(x, weight, bias, shape)
@@ -182,11 +187,9 @@ impl GemmConv for Flex {
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
-        stride: usize,
-        padding: usize,
-        winograd: bool,
+        settings: ConvSettings,
     ) -> FloatTensor<Self> {
-        Self::conv1d_forward(x, weight, bias, stride, padding, winograd)
+        Self::conv1d_forward(x, weight, bias, settings)
     }
 }
 
@@ -195,23 +198,19 @@ impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
-        stride: usize,
-        padding: usize,
-        winograd: bool,
+        settings: ConvSettings,
     ) -> FloatTensor<Self> {
         match Conv1dGemmBackward.prepare::<C>([x.node(), weight.node(), bias.node()]).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let (x, weight, bias) = (x.into_primitive(), weight.into_primitive(), bias.into_primitive());
-                let out = B::conv1d_forward(x.clone(), weight.clone(), bias, stride, padding, winograd);
-                prep.finish((x, weight, stride, padding), out)
+                let out = B::conv1d_forward(x.clone(), weight.clone(), bias, settings);
+                prep.finish((x, weight, settings), out)
             }
             OpsKind::UnTracked(prep) => prep.finish(B::conv1d_forward(
                 x.into_primitive(),
                 weight.into_primitive(),
                 bias.into_primitive(),
-                stride,
-                padding,
-                winograd,
+                settings,
             )),
         }
     }
@@ -221,20 +220,23 @@ impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
 struct Conv1dGemmBackward;
 
 impl<B: Backend> Backward<B, 3> for Conv1dGemmBackward {
-    /// The forward's input and weight, its stride and padding.
-    type State = (FloatTensor<B>, FloatTensor<B>, usize, usize);
+    /// The forward's input, weight and settings.
+    type State = (FloatTensor<B>, FloatTensor<B>, ConvSettings);
 
     fn backward(self, ops: Ops<Self::State, 3>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
         let [node_x, node_weight, node_bias] = ops.parents;
         let grad = grads.consume::<B>(&ops.node);
-        let (x, weight, stride, padding) = ops.state;
+        let (x, weight, settings) = ops.state;
         if let Some(node) = node_x {
-            let dx = B::conv1d_x_backward(x.clone(), weight.clone(), grad.clone(), options(stride, padding));
+            let dx = B::conv1d_x_backward(x.clone(), weight.clone(), grad.clone(), settings.options());
             grads.register::<B>(node.id, dx);
         }
         if let Some(node) = node_weight {
             let kernel = weight.shape().dims::<3>()[2];
-            grads.register::<B>(node.id, weight_grad_gemm::<B>(x, grad.clone(), kernel, stride, padding));
+            grads.register::<B>(
+                node.id,
+                weight_grad_gemm::<B>(x, grad.clone(), kernel, settings.stride, settings.padding),
+            );
         }
         if let Some(node) = node_bias {
             let c_out = grad.shape().dims::<3>()[1];
