@@ -219,7 +219,7 @@ impl<B: ConvKernels, C: CheckpointStrategy> GemmConv for Autodiff<B, C> {
 #[derive(Debug)]
 struct Conv1dGemmBackward;
 
-impl<B: Backend> Backward<B, 3> for Conv1dGemmBackward {
+impl<B: ConvKernels> Backward<B, 3> for Conv1dGemmBackward {
     /// The forward's input, weight and settings.
     type State = (FloatTensor<B>, FloatTensor<B>, ConvSettings);
 
@@ -228,8 +228,7 @@ impl<B: Backend> Backward<B, 3> for Conv1dGemmBackward {
         let grad = grads.consume::<B>(&ops.node);
         let (x, weight, settings) = ops.state;
         if let Some(node) = node_x {
-            let dx = B::conv1d_x_backward(x.clone(), weight.clone(), grad.clone(), settings.options());
-            grads.register::<B>(node.id, dx);
+            grads.register::<B>(node.id, input_grad::<B>(&x, weight.clone(), grad.clone(), settings));
         }
         if let Some(node) = node_weight {
             let kernel = weight.shape().dims::<3>()[2];
@@ -244,6 +243,26 @@ impl<B: Backend> Backward<B, 3> for Conv1dGemmBackward {
             grads.register::<B>(node.id, B::float_reshape(db, Shape::new([c_out])));
         }
     }
+}
+
+/// `dX [B, C_in, T]` of a conv1d from its output gradient `dY [B, C_out, T']`. For stride 1 it is
+/// itself a stride-1 convolution: of dY with the kernel flipped in time and its channel axes
+/// swapped, padded `K − 1 − p`, which the forward kernels run (Winograd's F(4, 3) for kernel 3,
+/// where `settings` allows it); otherwise flex's transposed convolution.
+fn input_grad<B: ConvKernels>(
+    x: &FloatTensor<B>,
+    weight: FloatTensor<B>,
+    output_grad: FloatTensor<B>,
+    settings: ConvSettings,
+) -> FloatTensor<B> {
+    let [_, c_in, kernel] = weight.shape().dims::<3>();
+    if !(settings.winograd && settings.stride == 1 && settings.padding < kernel) {
+        return B::conv1d_x_backward(x.clone(), weight, output_grad, settings.options());
+    }
+    let flipped = B::float_flip(B::float_swap_dims(weight, 0, 1), &[2]);
+    let zero = B::float_zeros(Shape::new([c_in]), &output_grad.device(), output_grad.dtype().into());
+    let transposed = ConvSettings { stride: 1, padding: kernel - 1 - settings.padding, winograd: true };
+    B::conv1d_forward(output_grad, flipped, zero, transposed)
 }
 
 /// `dW [C_out, C_in, K]` of a conv1d from its input `x [B, C_in, T]` and output gradient
