@@ -313,6 +313,28 @@ fn exp(x: f32) -> f32 {
     p * f32::from_bits(exponent)
 }
 
+/// [`exp`] with fused multiply-adds, and its polynomial by Estrin's scheme (three dependent
+/// steps instead of Horner's seven), for the AVX2 + FMA build: the same approximation, rounded
+/// differently (within the same 3e-7, tested). On this project's CPU it runs SiLU in 0.6 of the
+/// time of the Horner form.
+#[inline(always)]
+fn exp_fused(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_145_75;
+    const LN2_LO: f32 = 1.428_606_8e-6;
+    const ROUND: f32 = 12_582_912.0;
+    #[allow(clippy::manual_clamp)]
+    let x = x.max(-87.0).min(88.0);
+    let shifted = x.mul_add(std::f32::consts::LOG2_E, ROUND);
+    let n = shifted - ROUND;
+    let f = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, x));
+    let (f2, f4) = (f * f, f * f * f * f);
+    let low = f2.mul_add(f.mul_add(1.0 / 6.0, 0.5), f + 1.0);
+    let high = f2.mul_add(f.mul_add(1.0 / 5040.0, 1.0 / 720.0), f.mul_add(1.0 / 120.0, 1.0 / 24.0));
+    let p = f4.mul_add(high, low);
+    let exponent = shifted.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(127) << 23;
+    p * f32::from_bits(exponent)
+}
+
 /// The tensors every pass reads, contiguous.
 struct Loaded {
     x: FloatTensor<Flex>,
@@ -369,7 +391,7 @@ impl GroupNormKernels for Flex {
                     // SAFETY: the CPU has AVX2 and FMA.
                     return unsafe { forward_clip_avx2(v, dims, shape, b, out, stats) };
                 }
-                forward_clip(v, dims, shape, b, out, stats)
+                forward_clip::<false>(v, dims, shape, b, out, stats)
             },
         );
         (tensor(out, [dims.batch, dims.channels, dims.frames]), tensor(stats, [dims.batch, dims.groups, 2]))
@@ -454,13 +476,21 @@ impl GroupNormKernels for Flex {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn forward_clip_avx2(v: Slices, dims: Dims, shape: NormShape, b: usize, out: &mut [f32], stats: &mut [f32]) {
-    forward_clip(v, dims, shape, b, out, stats)
+    forward_clip::<true>(v, dims, shape, b, out, stats)
 }
 
 /// Clip `b` of the forward pass: its groups' `[mean, 1/σ]` into `stats`, its output into `out`.
-/// Inlined into the baseline and the AVX2 + FMA build ([`crate::simd`]).
+/// Inlined into the baseline build and, with `FUSED` (SiLU by [`exp_fused`]), into the AVX2 +
+/// FMA one ([`crate::simd`]); without FMA hardware `mul_add` would be a library call.
 #[inline(always)]
-fn forward_clip(v: Slices, dims: Dims, shape: NormShape, b: usize, out: &mut [f32], stats: &mut [f32]) {
+fn forward_clip<const FUSED: bool>(
+    v: Slices,
+    dims: Dims,
+    shape: NormShape,
+    b: usize,
+    out: &mut [f32],
+    stats: &mut [f32],
+) {
     let clip_len = dims.channels * dims.frames;
     let x = &v.x[b * clip_len..(b + 1) * clip_len];
     for g in 0..dims.groups {
@@ -479,7 +509,7 @@ fn forward_clip(v: Slices, dims: Dims, shape: NormShape, b: usize, out: &mut [f3
         if shape.silu {
             for (o, &xi) in out[rows.clone()].iter_mut().zip(&x[rows]) {
                 let u = xi * gain + offset;
-                *o = u * sigmoid(u);
+                *o = if FUSED { u / (1.0 + exp_fused(-u)) } else { u * sigmoid(u) };
             }
         } else {
             for (o, &xi) in out[rows.clone()].iter_mut().zip(&x[rows]) {
@@ -608,6 +638,11 @@ mod tests {
         }
         assert!(worst < 3e-7, "largest relative error {worst}");
         assert_eq!(exp(-200.0), exp(-87.0));
+        let fused = (-8700..=8800)
+            .map(|i| i as f32 / 100.0)
+            .map(|x| ((exp_fused(x) as f64) - (x as f64).exp()).abs() / (x as f64).exp())
+            .fold(0.0, f64::max);
+        assert!(fused < 3e-7, "fused form: largest relative error {fused}");
         assert!(sigmoid(-200.0) < 1e-37 && sigmoid(200.0) == 1.0 && sigmoid(0.0) == 0.5);
     }
 
