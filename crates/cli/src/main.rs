@@ -142,9 +142,11 @@ fn kernels_from_env() -> anyhow::Result<()> {
         },
     }
     match std::env::var("STYLEMOTION_NORM").as_deref() {
-        Err(_) | Ok("") | Ok("fused") => {}
-        Ok("burn") => set_norm_path(NormPath::Burn),
-        Ok(other) => anyhow::bail!("STYLEMOTION_NORM must be `fused` or `burn`, not `{other}`"),
+        Err(_) | Ok("") => {}
+        Ok(name) => match name.parse::<NormPath>() {
+            Ok(path) => set_norm_path(path),
+            Err(_) => anyhow::bail!("STYLEMOTION_NORM must be `fused` or `burn`, not `{name}`"),
+        },
     }
     Ok(())
 }

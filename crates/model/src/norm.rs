@@ -292,16 +292,7 @@ fn sigmoid(u: f32) -> f32 {
 /// clamped to where `e^x` is a normal f32.
 #[inline(always)]
 fn exp(x: f32) -> f32 {
-    const LN2_HI: f32 = 0.693_145_75;
-    const LN2_LO: f32 = 1.428_606_8e-6;
-    // Adding 1.5 · 2^23 rounds to the nearest integer in plain SSE2 arithmetic and leaves that
-    // integer in the low mantissa bits (`round`/`floor` are library calls on the baseline x86-64
-    // target, and a float-to-int cast checks for overflow), so 2^n is built from the bits.
-    const ROUND: f32 = 12_582_912.0;
-    // max/min rather than clamp: they compile to single min/max instructions, clamp's NaN
-    // handling to compares and blends.
-    #[allow(clippy::manual_clamp)]
-    let x = x.max(-87.0).min(88.0);
+    let x = clamp_exponent(x);
     let shifted = x * std::f32::consts::LOG2_E + ROUND;
     let n = shifted - ROUND;
     let f = x - n * LN2_HI - n * LN2_LO;
@@ -309,8 +300,30 @@ fn exp(x: f32) -> f32 {
     for c in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0] {
         p = p * f + c;
     }
-    let exponent = shifted.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(127) << 23;
-    p * f32::from_bits(exponent)
+    p * two_to(shifted)
+}
+
+/// ln 2 split in two for an exact `x − n ln 2`.
+const LN2_HI: f32 = 0.693_145_75;
+const LN2_LO: f32 = 1.428_606_8e-6;
+/// Adding 1.5 · 2^23 rounds to the nearest integer in plain SSE2 arithmetic and leaves that
+/// integer in the low mantissa bits (`round`/`floor` are library calls on the baseline x86-64
+/// target, and a float-to-int cast checks for overflow), so 2^n is built from the bits.
+const ROUND: f32 = 12_582_912.0;
+
+/// `x` clamped to where `e^x` is a normal f32.
+#[inline(always)]
+fn clamp_exponent(x: f32) -> f32 {
+    // max/min rather than clamp: they compile to single min/max instructions, clamp's NaN
+    // handling to compares and blends.
+    #[allow(clippy::manual_clamp)]
+    x.max(-87.0).min(88.0)
+}
+
+/// 2^n from `shifted = x·log2(e) + ROUND`, whose low mantissa bits hold n.
+#[inline(always)]
+fn two_to(shifted: f32) -> f32 {
+    f32::from_bits(shifted.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(127) << 23)
 }
 
 /// [`exp`] with fused multiply-adds, and its polynomial by Estrin's scheme (three dependent
@@ -319,20 +332,14 @@ fn exp(x: f32) -> f32 {
 /// time of the Horner form.
 #[inline(always)]
 fn exp_fused(x: f32) -> f32 {
-    const LN2_HI: f32 = 0.693_145_75;
-    const LN2_LO: f32 = 1.428_606_8e-6;
-    const ROUND: f32 = 12_582_912.0;
-    #[allow(clippy::manual_clamp)]
-    let x = x.max(-87.0).min(88.0);
+    let x = clamp_exponent(x);
     let shifted = x.mul_add(std::f32::consts::LOG2_E, ROUND);
     let n = shifted - ROUND;
     let f = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, x));
     let (f2, f4) = (f * f, f * f * f * f);
     let low = f2.mul_add(f.mul_add(1.0 / 6.0, 0.5), f + 1.0);
     let high = f2.mul_add(f.mul_add(1.0 / 5040.0, 1.0 / 720.0), f.mul_add(1.0 / 120.0, 1.0 / 24.0));
-    let p = f4.mul_add(high, low);
-    let exponent = shifted.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(127) << 23;
-    p * f32::from_bits(exponent)
+    f4.mul_add(high, low) * two_to(shifted)
 }
 
 /// The tensors every pass reads, contiguous.

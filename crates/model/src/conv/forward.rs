@@ -12,9 +12,10 @@
 //! frames, kernel 3).
 
 use std::cell::RefCell;
-use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
+
+use super::layout::{resized, transpose, transpose_uninit, uninit_vec};
 
 thread_local! {
     /// The channels-last input and the product of the last call on this thread, kept: fresh
@@ -22,24 +23,6 @@ thread_local! {
     /// cost more than the copies themselves (one level-0 conv of a 32-clip shard: 4.5 ms with
     /// fresh buffers, 1.9 ms with kept ones, on this project's 2-core machine).
     static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
-}
-
-/// The first `len` values of `buffer`, grown where it is shorter: stale values from the last
-/// call, for buffers that are written in full.
-pub(super) fn resized(buffer: &mut Vec<f32>, len: usize) -> &mut [f32] {
-    if buffer.len() < len {
-        buffer.resize(len, 0.0);
-    }
-    &mut buffer[..len]
-}
-
-/// A vector of `len` values that `fill` writes, every one of them, without zeroing it first.
-pub(super) fn uninit_vec(len: usize, fill: impl FnOnce(&mut [MaybeUninit<f32>])) -> Vec<f32> {
-    let mut out = Vec::with_capacity(len);
-    fill(&mut out.spare_capacity_mut()[..len]);
-    // SAFETY: `fill` wrote all `len` values (each caller's loops cover the whole output).
-    unsafe { out.set_len(len) };
-    out
 }
 
 /// Sizes of one conv1d call.
@@ -96,11 +79,7 @@ fn conv1d_with(
     seq.par_chunks_mut(span * c_in).zip(x.par_chunks(c_in * frames)).for_each(|(dst, src)| {
         dst[..padding * c_in].fill(0.0);
         dst[(padding + frames) * c_in..].fill(0.0);
-        for (c, row) in src.chunks_exact(frames).enumerate() {
-            for (t, &v) in row.iter().enumerate() {
-                dst[(padding + t) * c_in + c] = v;
-            }
-        }
+        transpose(src, c_in, frames, &mut dst[padding * c_in..]);
     });
     // Weights tap-major along the depth, to match the view's `K` consecutive frames.
     let mut w = vec![0.0f32; c_out * depth];
@@ -148,12 +127,7 @@ fn conv1d_with(
     uninit_vec(batch * c_out * out_frames, |y| {
         y.par_chunks_mut(c_out * out_frames).enumerate().for_each(|(b, clip)| {
             let first = b * per_clip * c_out;
-            let frames = &product[first..first + out_frames * c_out];
-            for (o, row) in clip.chunks_exact_mut(out_frames).enumerate() {
-                for (t, v) in row.iter_mut().enumerate() {
-                    v.write(frames[t * c_out + o] + bias[o]);
-                }
-            }
+            transpose_uninit(&product[first..first + out_frames * c_out], out_frames, c_out, bias, clip);
         });
     })
 }

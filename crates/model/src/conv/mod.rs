@@ -14,6 +14,7 @@
 //! backends have their own kernels) or when [`set_conv_path`] chose burn's, for comparisons.
 
 mod forward;
+mod layout;
 mod winograd;
 
 use std::sync::atomic::{AtomicU8, Ordering};

@@ -16,7 +16,8 @@ use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
 
-use super::forward::{gemm_parallelism, resized, uninit_vec, Conv1dShape};
+use super::forward::{gemm_parallelism, Conv1dShape};
+use super::layout::{resized, transpose, transpose_uninit, uninit_vec};
 
 /// Output frames per tile.
 const OUT: usize = 4;
@@ -219,52 +220,10 @@ fn output_clip(m: &[f32], bias: &[f32], y: &mut [MaybeUninit<f32>], s: Conv1dSha
         let (y2, y3) = rest.split_at_mut(c_out);
         for o in 0..c_out {
             let t = output_transform([p0[o], p1[o], p2[o], p3[o], p4[o], p5[o]]);
-            (y0[o], y1[o], y2[o], y3[o]) = (t[0] + bias[o], t[1] + bias[o], t[2] + bias[o], t[3] + bias[o]);
+            (y0[o], y1[o], y2[o], y3[o]) = (t[0], t[1], t[2], t[3]);
         }
     }
-    transpose_uninit(&frames[..out_frames * c_out], out_frames, c_out, y);
-}
-
-/// Edge of the square blocks the transposes move through a small array (8 × 8 floats: whole
-/// cache lines read and written, where element by element every store or every load would
-/// stride across the matrix).
-const BLOCK: usize = 8;
-
-/// `dst[j·rows + i] = src[i·cols + j]` for the `rows × cols` row-major `src`.
-#[inline(always)]
-fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
-    transpose_with(src, rows, cols, |at, values| dst[at..at + values.len()].copy_from_slice(values));
-}
-
-/// [`transpose`] into an output not yet written.
-#[inline(always)]
-fn transpose_uninit(src: &[f32], rows: usize, cols: usize, dst: &mut [MaybeUninit<f32>]) {
-    transpose_with(src, rows, cols, |at, values| {
-        for (d, &v) in dst[at..at + values.len()].iter_mut().zip(values) {
-            d.write(v);
-        }
-    });
-}
-
-/// The transpose by blocks; `store(at, values)` writes one block row of the output.
-#[inline(always)]
-fn transpose_with(src: &[f32], rows: usize, cols: usize, mut store: impl FnMut(usize, &[f32])) {
-    for i0 in (0..rows).step_by(BLOCK) {
-        let ni = BLOCK.min(rows - i0);
-        for j0 in (0..cols).step_by(BLOCK) {
-            let nj = BLOCK.min(cols - j0);
-            let mut block = [[0.0f32; BLOCK]; BLOCK];
-            for di in 0..ni {
-                let row = &src[(i0 + di) * cols + j0..(i0 + di) * cols + j0 + nj];
-                for (dj, &v) in row.iter().enumerate() {
-                    block[dj][di] = v;
-                }
-            }
-            for (dj, column) in block.iter().enumerate().take(nj) {
-                store((j0 + dj) * rows + i0, &column[..ni]);
-            }
-        }
-    }
+    transpose_uninit(&frames[..out_frames * c_out], out_frames, c_out, bias, y);
 }
 
 /// The six consecutive `n`-long rows of `rows`.
