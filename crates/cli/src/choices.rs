@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Result};
 use clap::ValueEnum;
-use stylemotion_generate::{Method, RootPath, TransferMethod};
+use stylemotion_generate::{Method, RootPath, Stitching, TransferMethod};
 use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
 use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
 use stylemotion_train::Ablation;
@@ -160,6 +160,24 @@ impl From<Transfer> for TransferMethod {
         match t {
             Transfer::Sdedit => TransferMethod::Sdedit,
             Transfer::Inversion => TransferMethod::Inversion,
+        }
+    }
+}
+
+/// How `sample` stitches a clip longer than the model's window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StitchArg {
+    /// All windows denoised together, their predictions averaged over the overlaps at every step.
+    Joint,
+    /// Each window inpaints the one before; the two are cross-faded over the overlap.
+    Sequential,
+}
+
+impl From<StitchArg> for Stitching {
+    fn from(s: StitchArg) -> Self {
+        match s {
+            StitchArg::Joint => Stitching::Joint,
+            StitchArg::Sequential => Stitching::Sequential,
         }
     }
 }

@@ -4,6 +4,7 @@ use crate::error::Result;
 
 use crate::clip::{to_clips, Clip};
 use crate::denoiser::Conditions;
+use crate::joint::denoise_jointly;
 use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::sampler::SamplerSettings;
@@ -18,10 +19,24 @@ pub struct Request {
     /// Samples, generated as one batch.
     pub n: usize,
     pub frames: usize,
-    /// Frames each later window inpaints from the previous one.
+    /// Frames each later window shares with the previous one.
     pub overlap: usize,
+    /// How the windows of a clip longer than one are made to agree.
+    pub stitching: Stitching,
     pub settings: SamplerSettings,
     pub seed: u64,
+}
+
+/// How a clip longer than the model's window is stitched from windows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Stitching {
+    /// All windows denoised together, their predictions averaged over the overlaps at every
+    /// step ([`crate::joint`]; the default: it skates less on long walks, docs/sampling.md).
+    #[default]
+    Joint,
+    /// One window after the other, each inpainting the previous one's overlap, the two
+    /// cross-faded at the end ([`crate::windows`]).
+    Sequential,
 }
 
 /// Generated clips, with the frames where window borders fall.
@@ -38,8 +53,17 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
     let mut noise = Noise::new(req.seed, req.n);
     let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
     let device = loaded.device.clone();
-    let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {
-        (noise.next(c, window, &device), last)
-    });
+    let (model, diffusion) = (&loaded.model, &loaded.diffusion);
+    let out = match req.stitching {
+        Stitching::Joint => {
+            let x = noise.next(c, plan.span(), &device);
+            denoise_jointly(model, diffusion, &plan, &cond, &req.settings, &mut noise, x, last)
+        }
+        Stitching::Sequential => {
+            denoise_windows(model, diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {
+                (noise.next(c, window, &device), last)
+            })
+        }
+    };
     Ok(Samples { clips: to_clips(loaded, out.x0, out.root, out.contacts), borders: out.borders })
 }

@@ -7,7 +7,8 @@
 //!   classifier-free guidance, inpainting, DDIM inversion; [`denoiser`]: what a sampler needs
 //!   from a network; [`noise`]: seeded host-side noise.
 //! - [`windows`]: clips of any length from overlapping, inpainted windows; [`jump`]: how visible
-//!   their borders are.
+//!   their borders are; [`joint`]: the same windows denoised together, their predictions
+//!   averaged over the overlaps at every step.
 //! - [`generate`]: [`sample`] clips; [`transfer`](mod@transfer): restyle an input clip (SDEdit or DDIB, with
 //!   [`path_guide`] steering towards the kept root path and [`retime`] walking the input's route at
 //!   the new style's pace); [`clip`]: tensors ↔ feature rows ↔ motion; [`labels`]: label names and
@@ -18,6 +19,7 @@ pub mod clip;
 pub mod denoiser;
 pub mod error;
 pub mod generate;
+pub mod joint;
 pub mod jump;
 pub mod labels;
 pub mod model_file;
@@ -32,7 +34,7 @@ pub mod windows;
 pub use clip::{Clip, Input};
 pub use denoiser::{Conditions, Denoiser};
 pub use error::GenerateError;
-pub use generate::{sample, Request, Samples};
+pub use generate::{sample, Request, Samples, Stitching};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
 pub use sampler::{denoise, Method, SamplerSettings};

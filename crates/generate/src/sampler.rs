@@ -177,7 +177,7 @@ pub fn guided_by<D: Denoiser>(
 
 /// (x̂0, ε̂) at x_t from the (guided) prediction, with x̂0 clamped to ±`clamp` when asked (ε̂
 /// then follows the clamped x̂0).
-fn estimate(
+pub(crate) fn estimate(
     diffusion: &Diffusion,
     x: Tensor<3>,
     pred: Tensor<3>,

@@ -42,6 +42,11 @@ impl Plan {
         Ok(Self { frames, window, starts })
     }
 
+    /// Frames the windows cover: the clip, or one whole window when the clip is shorter.
+    pub fn span(&self) -> usize {
+        self.starts.last().map_or(0, |s| s + self.window)
+    }
+
     /// The frames where each later window's new part begins (where [`denoise_windows`] joins windows).
     pub fn borders(&self) -> Vec<usize> {
         self.starts.windows(2).map(|w| w[0] + self.window).collect()

@@ -7,7 +7,9 @@ use common::{floats, temp_dir, tiny_loaded};
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::style_weights;
 use stylemotion_generate::sampler::Known;
-use stylemotion_generate::{denoise, sample, transfer, Conditions, Input, Method, Noise, Request, SamplerSettings};
+use stylemotion_generate::{
+    denoise, sample, transfer, Conditions, Input, Method, Noise, Request, SamplerSettings, Stitching,
+};
 use stylemotion_generate::{RootPath, TransferMethod, TransferRequest};
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::world_positions;
@@ -36,6 +38,63 @@ fn inpainting_keeps_the_known_frames() {
 }
 
 #[test]
+fn joint_stitching_of_one_window_is_the_plain_sampler() {
+    let dir = temp_dir("joint-one");
+    let loaded = tiny_loaded(&dir);
+    for method in [Method::Ddim { steps: 10 }, Method::Ddpm] {
+        let req = |stitching| Request {
+            content: 0,
+            style_weights: style_weights(&loaded.info.styles, "old").unwrap(),
+            n: 2,
+            frames: 32,
+            overlap: 8,
+            stitching,
+            settings: SamplerSettings { method, guidance: 1.5, style_guidance: None, clamp_x0: None },
+            seed: 3,
+        };
+        let joint = sample(&loaded, &req(Stitching::Joint)).unwrap();
+        let sequential = sample(&loaded, &req(Stitching::Sequential)).unwrap();
+        for (a, b) in joint.clips.iter().zip(&sequential.clips) {
+            let largest = a.rows.iter().zip(&b.rows).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+            assert!(largest < 1e-3, "{method}: joint and sequential differ by {largest}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn long_clips_stitched_jointly_cover_the_clip_and_repeat_with_the_seed() {
+    let dir = temp_dir("joint-long");
+    let loaded = tiny_loaded(&dir);
+    let req = Request {
+        content: 0,
+        style_weights: style_weights(&loaded.info.styles, "old=0.5,proud=0.5").unwrap(),
+        n: 2,
+        frames: 90,
+        overlap: 8,
+        stitching: Stitching::Joint,
+        settings: SamplerSettings {
+            method: Method::Ddim { steps: 10 },
+            guidance: 1.5,
+            style_guidance: None,
+            clamp_x0: None,
+        },
+        seed: 7,
+    };
+    let out = sample(&loaded, &req).unwrap();
+    assert_eq!(out.borders, vec![32, 56, 80]);
+    let again = sample(&loaded, &req).unwrap();
+    assert_eq!(out.clips, again.clips);
+    let sequential = sample(&loaded, &Request { stitching: Stitching::Sequential, ..req.clone() }).unwrap();
+    assert_ne!(out.clips, sequential.clips, "the two stitchings are different samplers");
+    for clip in &out.clips {
+        assert_eq!(clip.decode(&loaded).frames(), 90);
+        assert!(clip.rows.iter().all(|v| v.is_finite()));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn long_clips_are_stitched_and_their_borders_measured() {
     let dir = temp_dir("long");
     let loaded = tiny_loaded(&dir);
@@ -45,6 +104,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
         n: 2,
         frames: 90,
         overlap: 8,
+        stitching: Stitching::Sequential,
         settings: SamplerSettings {
             method: Method::Ddim { steps: 10 },
             guidance: 1.5,

@@ -27,12 +27,17 @@ pub struct SampleArgs {
     #[arg(short = 'n', long, default_value_t = 1, value_parser = crate::choices::at_least_one)]
     n: usize,
     /// Frames per clip (default: three of the model's windows, 96 frames = 3.2 s for the built-in
-    /// model); clips longer than a window are stitched from inpainted windows.
+    /// model); clips longer than a window are stitched from overlapping windows.
     #[arg(long, value_parser = crate::choices::at_least_one)]
     frames: Option<usize>,
-    /// Frames each later window inpaints from the previous one (default: a quarter window).
+    /// Frames each later window shares with the previous one (default: a quarter window).
     #[arg(long)]
     overlap: Option<usize>,
+    /// How windows are stitched: `joint` (all denoised together, their predictions averaged
+    /// over the overlaps at every step) or `sequential` (each inpaints the one before, the two
+    /// cross-faded over the overlap).
+    #[arg(long, value_enum, default_value = "joint")]
+    stitch: crate::choices::StitchArg,
     #[command(flatten)]
     sampler: crate::choices::SamplerArgs,
     /// Write the clips on this BVH file's rig (its skeleton, channels and joint names; the CMU
@@ -78,6 +83,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         n: args.n,
         frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
         overlap: args.overlap.unwrap_or(window / 4),
+        stitching: args.stitch.into(),
         settings: SamplerSettings {
             method,
             guidance: args.flags.guidance,

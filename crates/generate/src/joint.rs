@@ -1,0 +1,190 @@
+//! Long clips with all of their windows denoised together: at every step each window predicts
+//! x̂0 for its frames, the predictions are averaged where windows overlap, and the whole clip
+//! takes one DDIM or DDPM step from that fused x̂0 (the "MultiDiffusion" form, Bar-Tal et al.
+//! 2023, "MultiDiffusion: Fusing Diffusion Paths for Controlled Image Generation").
+//!
+//! The windows then agree by construction: from the first step on, a frame in an overlap has one
+//! x_t that both windows read, so their final predictions differ only by what each window sees
+//! around it. [`crate::windows`]' sequential form makes each window inpaint the previous one's
+//! frames and cross-fades the two final predictions over the overlap, which averages two
+//! different foot trajectories there: on the default model's 300-frame walks the overlap frames
+//! skated about five points more than the rest (docs/sampling.md, "Joint windows"). Here every
+//! window of every clip is one forward pass per step (a batch of windows × clips), so a long clip
+//! also costs one sampler run instead of one per window.
+//!
+//! The averaging weights ramp linearly across each overlap, as the sequential cross-fade did, and
+//! sum to 1 at every frame.
+
+use burn::prelude::*;
+use stylemotion_model::{Diffusion, Heads};
+
+use crate::denoiser::{Conditions, Denoiser};
+use crate::noise::Noise;
+use crate::sampler::{estimate, guided_by, Method, SamplerSettings};
+use crate::windows::{Plan, Stitched};
+
+/// Each window's weight at each of its frames in the fused clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fusion {
+    starts: Vec<usize>,
+    window: usize,
+    span: usize,
+    /// `weights[j][i]`: window j at its frame i.
+    weights: Vec<Vec<f32>>,
+}
+
+impl Fusion {
+    /// Weights of `plan`'s windows: 1 where a window is alone; across an overlap of k frames
+    /// with the window before it, its frame i weighs (i + 1) / (k + 1), the earlier window the
+    /// rest. Normalised so that the windows covering a frame sum to 1 there.
+    pub fn new(plan: &Plan) -> Self {
+        let (w, starts) = (plan.window, plan.starts.clone());
+        let span = plan.span();
+        let mut weights: Vec<Vec<f32>> = (0..starts.len())
+            .map(|j| {
+                let left = if j > 0 { starts[j - 1] + w - starts[j] } else { 0 };
+                let right = starts.get(j + 1).map_or(0, |&next| starts[j] + w - next);
+                (0..w)
+                    .map(|i| {
+                        let rise = if i < left { (i + 1) as f32 / (left + 1) as f32 } else { 1.0 };
+                        let fall = if i + right >= w { (w - i) as f32 / (right + 1) as f32 } else { 1.0 };
+                        rise.min(fall)
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut total = vec![0.0f32; span];
+        for (s, row) in starts.iter().zip(&weights) {
+            for (i, v) in row.iter().enumerate() {
+                total[s + i] += v;
+            }
+        }
+        for (s, row) in starts.iter().zip(&mut weights) {
+            for (i, v) in row.iter_mut().enumerate() {
+                *v /= total[s + i];
+            }
+        }
+        Self { starts, window: w, span, weights }
+    }
+
+    /// The windows of `x [B, C, span]`, window-major along the batch: `[windows · B, C, window]`.
+    pub fn split(&self, x: &Tensor<3>) -> Tensor<3> {
+        let [b, c, _] = x.dims();
+        Tensor::cat(self.starts.iter().map(|&s| x.clone().slice([0..b, 0..c, s..s + self.window])).collect(), 0)
+    }
+
+    /// The weighted sum of per-window values `[windows · B, C, window]` as one clip `[B, C, span]`.
+    pub fn fuse(&self, windows: Tensor<3>) -> Tensor<3> {
+        let [n, c, w] = windows.dims();
+        let b = n / self.starts.len();
+        let device = windows.device();
+        let parts = self.starts.iter().zip(&self.weights).enumerate().map(|(j, (&s, weights))| {
+            let weight = Tensor::<1>::from_floats(weights.as_slice(), &device).reshape([1, 1, w]);
+            let part = windows.clone().slice([j * b..(j + 1) * b, 0..c, 0..w]) * weight;
+            let mut pieces = Vec::with_capacity(3);
+            if s > 0 {
+                pieces.push(Tensor::zeros([b, c, s], &device));
+            }
+            pieces.push(part);
+            if s + w < self.span {
+                pieces.push(Tensor::zeros([b, c, self.span - s - w], &device));
+            }
+            Tensor::cat(pieces, 2)
+        });
+        parts.reduce(|a, p| a + p).expect("a plan has at least one window")
+    }
+}
+
+/// Runs `plan` with every window at once from `x [B, C, plan.span()]` at timestep `start` (pure
+/// noise at T − 1 for sampling).
+// The arguments are `denoise`'s (model, diffusion, labels, settings, noise stream, state, start)
+// and the plan; bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
+pub fn denoise_jointly<D: Denoiser>(
+    model: &D,
+    diffusion: &Diffusion,
+    plan: &Plan,
+    cond: &Conditions,
+    settings: &SamplerSettings,
+    noise: &mut Noise,
+    mut x: Tensor<3>,
+    start: usize,
+) -> Stitched {
+    let fusion = Fusion::new(plan);
+    let b = cond.batch();
+    let per_window = (1..plan.starts.len()).fold(cond.clone(), |all, _| all.concat(cond));
+    let ts = settings.method.timesteps(start);
+    let device = x.device();
+    let mut last_heads = (None, None);
+    for (i, &t) in ts.iter().enumerate() {
+        let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
+        let windows = fusion.split(&x);
+        let out = guided_by(model, windows.clone(), t, &per_window, settings, heads);
+        let (x0, _) = estimate(diffusion, windows, out.pred, t, settings.clamp_x0);
+        let x0 = fusion.fuse(x0);
+        last_heads = (out.root.map(|r| fusion.fuse(r)), out.contacts.map(|p| fusion.fuse(p)));
+        let [_, c, span] = x.dims();
+        x = match settings.method {
+            Method::Ddpm => diffusion.ddpm_step(x, x0, t, || noise.next(c, span, &device)),
+            Method::Ddim { .. } => {
+                let eps = diffusion.eps_from_x0(x, x0.clone(), &vec![t; b]);
+                diffusion.ddim_step(x0, eps, ts.get(i + 1).copied())
+            }
+        };
+    }
+    let cut = |t: Tensor<3>| {
+        let [b, c, _] = t.dims();
+        t.slice([0..b, 0..c, 0..plan.frames])
+    };
+    Stitched { x0: cut(x), root: last_heads.0.map(cut), contacts: last_heads.1.map(cut), borders: plan.borders() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(t: Tensor<3>) -> Vec<f32> {
+        t.into_data().try_into_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn weights_sum_to_one_and_ramp_as_the_sequential_cross_fade() {
+        // 90 frames: windows at 0, 24, 48 and (pulled back) 58; overlaps of 8, 8 and 22 frames.
+        let plan = Plan::new(90, 32, 8).unwrap();
+        let fusion = Fusion::new(&plan);
+        let mut total = vec![0.0f32; plan.span()];
+        for (s, row) in fusion.starts.iter().zip(&fusion.weights) {
+            for (i, v) in row.iter().enumerate() {
+                total[s + i] += v;
+            }
+        }
+        assert!(total.iter().all(|t| (t - 1.0).abs() < 1e-6), "{total:?}");
+        // Frame i of the 8-frame overlap at 24..32 weighs the second window by (i + 1) / 9.
+        for i in 0..8 {
+            assert!((fusion.weights[1][i] - (i + 1) as f32 / 9.0).abs() < 1e-6);
+            assert!((fusion.weights[0][24 + i] - (8 - i) as f32 / 9.0).abs() < 1e-6);
+        }
+        assert_eq!(fusion.weights[1][8..24], [1.0; 16]);
+    }
+
+    #[test]
+    fn fusing_the_windows_of_a_clip_gives_the_clip_back() {
+        let plan = Plan::new(90, 32, 8).unwrap();
+        let fusion = Fusion::new(&plan);
+        let d = Device::flex();
+        let clip: Vec<f32> = (0..2 * 3 * 90).map(|i| (i as f32 * 0.37).sin()).collect();
+        let x = Tensor::<3>::from_data(TensorData::new(clip.clone(), [2, 3, 90]), &d);
+        let windows = fusion.split(&x);
+        assert_eq!(windows.dims(), [4 * 2, 3, 32]);
+        let back = values(fusion.fuse(windows));
+        assert!(back.iter().zip(&clip).all(|(a, b)| (a - b).abs() < 1e-5));
+    }
+
+    #[test]
+    fn a_clip_shorter_than_a_window_is_one_window() {
+        let plan = Plan::new(20, 32, 8).unwrap();
+        let fusion = Fusion::new(&plan);
+        assert_eq!(plan.span(), 32);
+        assert_eq!(fusion.weights, vec![vec![1.0; 32]]);
+    }
+}
