@@ -63,48 +63,16 @@ fn joint_stitching_of_one_window_is_the_plain_sampler() {
 }
 
 #[test]
-fn long_clips_stitched_jointly_cover_the_clip_and_repeat_with_the_seed() {
-    let dir = temp_dir("joint-long");
-    let loaded = tiny_loaded(&dir);
-    let req = Request {
-        content: 0,
-        style_weights: style_weights(&loaded.info.styles, "old=0.5,proud=0.5").unwrap(),
-        n: 2,
-        frames: 90,
-        overlap: 8,
-        stitching: Stitching::Joint,
-        settings: SamplerSettings {
-            method: Method::Ddim { steps: 10 },
-            guidance: 1.5,
-            style_guidance: None,
-            clamp_x0: None,
-        },
-        seed: 7,
-    };
-    let out = sample(&loaded, &req).unwrap();
-    assert_eq!(out.borders, vec![32, 56, 80]);
-    let again = sample(&loaded, &req).unwrap();
-    assert_eq!(out.clips, again.clips);
-    let sequential = sample(&loaded, &Request { stitching: Stitching::Sequential, ..req.clone() }).unwrap();
-    assert_ne!(out.clips, sequential.clips, "the two stitchings are different samplers");
-    for clip in &out.clips {
-        assert_eq!(clip.decode(&loaded).frames(), 90);
-        assert!(clip.rows.iter().all(|v| v.is_finite()));
-    }
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
 fn long_clips_are_stitched_and_their_borders_measured() {
     let dir = temp_dir("long");
     let loaded = tiny_loaded(&dir);
-    let req = Request {
+    let req = |stitching| Request {
         content: 0,
         style_weights: style_weights(&loaded.info.styles, "old=0.5,proud=0.5").unwrap(),
         n: 2,
         frames: 90,
         overlap: 8,
-        stitching: Stitching::Sequential,
+        stitching,
         settings: SamplerSettings {
             method: Method::Ddim { steps: 10 },
             guidance: 1.5,
@@ -113,18 +81,21 @@ fn long_clips_are_stitched_and_their_borders_measured() {
         },
         seed: 7,
     };
-    let out = sample(&loaded, &req).unwrap();
-    assert_eq!(out.borders, vec![32, 56, 80]);
-    assert_eq!(stylemotion_generate::windows::Plan::new(90, 32, 8).unwrap().borders(), out.borders);
-    assert_eq!(out.clips.len(), 2);
-    let again = sample(&loaded, &req).unwrap();
-    for (a, b) in out.clips.iter().zip(&again.clips) {
-        assert_eq!(a, b);
+    let mut made = Vec::new();
+    for stitching in [Stitching::Sequential, Stitching::Joint] {
+        let out = sample(&loaded, &req(stitching)).unwrap();
+        assert_eq!(out.borders, vec![32, 56, 80]);
+        assert_eq!(stylemotion_generate::windows::Plan::new(90, 32, 8).unwrap().borders(), out.borders);
+        assert_eq!(out.clips.len(), 2);
+        let again = sample(&loaded, &req(stitching)).unwrap();
+        assert_eq!(out.clips, again.clips, "{stitching:?}: the same seed gives the same clips");
+        let motion = out.clips[0].decode(&loaded);
+        assert_eq!(motion.frames(), 90);
+        let jump = border_jump(&world_positions(&motion), motion.skeleton.len(), &out.borders).unwrap();
+        assert!(jump.ratio.is_finite() && jump.median > 0.0, "{stitching:?}: {jump:?}");
+        made.push(out.clips);
     }
-    let motion = out.clips[0].decode(&loaded);
-    assert_eq!(motion.frames(), 90);
-    let jump = border_jump(&world_positions(&motion), motion.skeleton.len(), &out.borders).unwrap();
-    assert!(jump.ratio.is_finite() && jump.median > 0.0, "{jump:?}");
+    assert_ne!(made[0], made[1], "the two stitchings are different samplers");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
