@@ -13,7 +13,9 @@ use crate::error::Result;
 use stylemotion_data::representation::Start;
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::{transfer, Input, Loaded, RootPath, SamplerSettings, TransferMethod, TransferRequest};
+use stylemotion_generate::{
+    transfer, Input, Loaded, RootPath, SamplerSettings, Stitching, TransferMethod, TransferRequest,
+};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::motion_kept::MotionKept;
 use stylemotion_motion::postprocess::{postprocess_no_worse, PostProcess};
@@ -197,6 +199,8 @@ impl<'a> TransferData<'a> {
                 path_guidance: settings.path_guidance,
                 settings: settings.sampler,
                 overlap: ds.settings.window / 4,
+                // One window: both stitchings are the same sampler.
+                stitching: Stitching::Joint,
                 // A stream family of its own, apart from the generation noise of the repeat.
                 seed: (seed ^ 0x7472_616E_7366_6572).wrapping_add(k as u64),
             };

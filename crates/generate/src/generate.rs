@@ -57,7 +57,7 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
     let out = match req.stitching {
         Stitching::Joint => {
             let x = noise.next(c, plan.span(), &device);
-            denoise_jointly(model, diffusion, &plan, &cond, &req.settings, &mut noise, x, last)
+            denoise_jointly(model, diffusion, &plan, &cond, &req.settings, &mut noise, x, last, None)
         }
         Stitching::Sequential => {
             denoise_windows(model, diffusion, &plan, &cond, &req.settings, &mut noise, |_, noise| {

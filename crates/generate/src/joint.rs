@@ -21,7 +21,7 @@ use stylemotion_model::{Diffusion, Heads};
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
 use crate::sampler::{estimate, guided_by, Method, SamplerSettings};
-use crate::windows::{Plan, Stitched};
+use crate::windows::{Plan, Stitched, WindowSteer};
 
 /// Each window's weight at each of its frames in the fused clip.
 #[derive(Clone, Debug, PartialEq)]
@@ -96,9 +96,10 @@ impl Fusion {
 }
 
 /// Runs `plan` with every window at once from `x [B, C, plan.span()]` at timestep `start` (pure
-/// noise at T − 1 for sampling).
-// The arguments are `denoise`'s (model, diffusion, labels, settings, noise stream, state, start)
-// and the plan; bundling them would only rename them.
+/// noise at T − 1 for sampling, the noised input for SDEdit), each window's x̂0 corrected by
+/// `steer(window start, its x_t, t)` before the fusion when given.
+// The arguments are `denoise_steered`'s (model, diffusion, labels, settings, noise stream,
+// state, start, steering) and the plan; bundling them would only rename them.
 #[allow(clippy::too_many_arguments)]
 pub fn denoise_jointly<D: Denoiser>(
     model: &D,
@@ -109,6 +110,7 @@ pub fn denoise_jointly<D: Denoiser>(
     noise: &mut Noise,
     mut x: Tensor<3>,
     start: usize,
+    steer: Option<WindowSteer>,
 ) -> Stitched {
     let fusion = Fusion::new(plan);
     let b = cond.batch();
@@ -120,7 +122,16 @@ pub fn denoise_jointly<D: Denoiser>(
         let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
         let windows = fusion.split(&x);
         let out = guided_by(model, windows.clone(), t, &per_window, settings, heads);
-        let (x0, _) = estimate(diffusion, windows, out.pred, t, settings.clamp_x0);
+        let (mut x0, _) = estimate(diffusion, windows.clone(), out.pred, t, settings.clamp_x0);
+        if let Some(steer) = steer {
+            let [_, c, w] = windows.dims();
+            let corrections = plan
+                .starts
+                .iter()
+                .enumerate()
+                .map(|(j, &s)| steer(s, &windows.clone().slice([j * b..(j + 1) * b, 0..c, 0..w]), t));
+            x0 = x0 + Tensor::cat(corrections.collect(), 0);
+        }
         let x0 = fusion.fuse(x0);
         last_heads = (out.root.map(|r| fusion.fuse(r)), out.contacts.map(|p| fusion.fuse(p)));
         let [_, c, span] = x.dims();

@@ -12,6 +12,8 @@ use stylemotion_motion::Motion;
 
 use crate::clip::{to_clips, Clip, Input};
 use crate::denoiser::Conditions;
+use crate::generate::Stitching;
+use crate::joint::denoise_jointly;
 use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
@@ -77,6 +79,9 @@ pub struct TransferRequest {
     /// The reverse process (DDPM or DDIM) and guidance. Inversion always goes back with DDIM.
     pub settings: SamplerSettings,
     pub overlap: usize,
+    /// How SDEdit stitches the windows of an input longer than one; inversion always runs its
+    /// windows one after the other (each is inverted on its own).
+    pub stitching: Stitching,
     pub seed: u64,
 }
 
@@ -120,25 +125,35 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
         .flatten();
     let steer = |s: usize, x: &Tensor<3>, t: usize| guide.as_ref().expect("a guide").correction(s, x, t);
     let steer = guide.as_ref().map(|_| &steer as WindowSteer);
-    let out = denoise_windows_steered(
-        model,
-        diffusion,
-        &plan,
-        &cond,
-        &settings,
-        &mut noise,
-        |s, noise| {
-            let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
-            let x = match req.method {
-                TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
-                TransferMethod::Inversion => {
-                    invert(model, diffusion, part, t0, ddim_steps, &source, INVERSION_REFINEMENTS)
-                }
-            };
-            (x, t0)
-        },
-        steer,
-    );
+    // Joint SDEdit noises the whole input once and denoises its windows together; DDIB inverts
+    // each window on its own, so its windows are decoded one after the other.
+    let out = match req.method {
+        TransferMethod::Sdedit if req.stitching == Stitching::Joint => {
+            let span = plan.span();
+            let x = x_in.clone().slice([0..1, 0..c, 0..span]);
+            let x = diffusion.q_sample(x, noise.next(c, span, &loaded.device), &[t0]);
+            denoise_jointly(model, diffusion, &plan, &cond, &settings, &mut noise, x, t0, steer)
+        }
+        TransferMethod::Sdedit | TransferMethod::Inversion => denoise_windows_steered(
+            model,
+            diffusion,
+            &plan,
+            &cond,
+            &settings,
+            &mut noise,
+            |s, noise| {
+                let part = x_in.clone().slice([0..1, 0..c, s..s + window]);
+                let x = match req.method {
+                    TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
+                    TransferMethod::Inversion => {
+                        invert(model, diffusion, part, t0, ddim_steps, &source, INVERSION_REFINEMENTS)
+                    }
+                };
+                (x, t0)
+            },
+            steer,
+        ),
+    };
     let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
     if req.root == RootPath::Free {
         return Ok(Clip { start: input.start, ..made });

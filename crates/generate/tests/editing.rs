@@ -115,6 +115,7 @@ fn transfer_strength_zero_returns_the_input_and_the_root_is_kept() {
         path_guidance: 0.0,
         settings: SamplerSettings { method: Method::Ddim { steps: 10 }, ..SamplerSettings::default() },
         overlap: 8,
+        stitching: Stitching::Joint,
         seed: 1,
     };
     let same = transfer(&loaded, &input, &req).unwrap();

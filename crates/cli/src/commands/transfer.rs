@@ -58,6 +58,11 @@ pub struct TransferArgs {
     /// Frames each later window shares with the previous one, for inputs longer than a window.
     #[arg(long)]
     overlap: Option<usize>,
+    /// How SDEdit stitches the windows of a long input: `joint` (all denoised together, their
+    /// predictions averaged over the overlaps at every step) or `sequential` (each inpaints the
+    /// one before). Inversion always runs its windows one after the other.
+    #[arg(long, value_enum, default_value = "joint")]
+    stitch: crate::choices::StitchArg,
     /// Let the model choose the root's speed and path for the new style (its root head) instead
     /// of keeping the input's.
     #[arg(long, conflicts_with = "retime_root")]
@@ -130,6 +135,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             clamp_x0: None,
         },
         overlap: args.overlap.unwrap_or(loaded.config.network.window / 4),
+        stitching: args.stitch.into(),
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
