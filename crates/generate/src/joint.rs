@@ -3,16 +3,15 @@
 //! takes one DDIM or DDPM step from that fused x̂0 (the "MultiDiffusion" form, Bar-Tal et al.
 //! 2023, "MultiDiffusion: Fusing Diffusion Paths for Controlled Image Generation").
 //!
-//! The windows then agree by construction: from the first step on, a frame in an overlap has one
-//! x_t that both windows read, so their final predictions differ only by what each window sees
-//! around it. [`crate::windows`]' sequential form makes each window inpaint the previous one's
-//! frames and cross-fades the two final predictions over the overlap, which averages two
-//! different foot trajectories there: on the default model's 300-frame walks the overlap frames
-//! skated about five points more than the rest (docs/sampling.md, "Joint windows"). Here every
-//! window of every clip is one forward pass per step (a batch of windows × clips), so a long clip
-//! also costs one sampler run instead of one per window.
+//! The windows share one x_t from the first step on, where [`crate::windows`]' sequential form
+//! has each window inpaint the previous one's result and cross-fades the two final predictions
+//! over the overlap. Every window of every clip is one forward pass per step (a batch of
+//! windows × clips), so a few long clips take one sampler run instead of one per window. On the
+//! default model's 300-frame walks it skated 1.2–1.9 points less after post-processing than the
+//! sequential form, its planted feet slid less, and its seams measured the same
+//! (docs/sampling.md, "Long clips (`--frames 300`)").
 //!
-//! The averaging weights ramp linearly across each overlap, as the sequential cross-fade did, and
+//! The averaging weights ramp linearly across each overlap, as the sequential cross-fade does, and
 //! sum to 1 at every frame.
 
 use burn::prelude::*;
