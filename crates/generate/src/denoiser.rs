@@ -45,6 +45,11 @@ impl Conditions {
         out
     }
 
+    /// Samples `range` of the batch.
+    pub fn range(&self, range: std::ops::Range<usize>) -> Self {
+        Self { content: self.content[range.clone()].to_vec(), style_weights: self.style_weights[range].to_vec() }
+    }
+
     /// `self` then `other`, as one batch.
     pub fn concat(&self, other: &Self) -> Self {
         let mut out = self.clone();

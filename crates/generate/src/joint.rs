@@ -15,12 +15,17 @@
 //! sum to 1 at every frame.
 
 use burn::prelude::*;
-use stylemotion_model::{Diffusion, Heads};
+use stylemotion_model::{Diffusion, Heads, ModelOutput};
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
 use crate::sampler::{estimate, guided_by, Method, SamplerSettings};
 use crate::windows::{Plan, Stitched, WindowSteer};
+
+/// Windows per forward pass at most. Every window of every clip at once makes the batch grow
+/// with clip length × clips (48 clips of 300 frames are 576 windows); beyond this the windows
+/// are predicted in turn, in batches of this size, so memory stays bounded.
+const WINDOWS_PER_PASS: usize = 512;
 
 /// Each window's weight at each of its frames in the fused clip.
 #[derive(Clone, Debug, PartialEq)]
@@ -120,7 +125,7 @@ pub fn denoise_jointly<D: Denoiser>(
     for (i, &t) in ts.iter().enumerate() {
         let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
         let windows = fusion.split(&x);
-        let out = guided_by(model, windows.clone(), t, &per_window, settings, heads);
+        let out = predict_in_batches(model, &windows, t, &per_window, settings, heads, WINDOWS_PER_PASS);
         let (mut x0, _) = estimate(diffusion, windows.clone(), out.pred, t, settings.clamp_x0);
         if let Some(steer) = steer {
             let [_, c, w] = windows.dims();
@@ -147,6 +152,38 @@ pub fn denoise_jointly<D: Denoiser>(
         t.slice([0..b, 0..c, 0..plan.frames])
     };
     Stitched { x0: cut(x), root: last_heads.0.map(cut), contacts: last_heads.1.map(cut), borders: plan.borders() }
+}
+
+/// [`guided_by`] on `windows`, at most `per_pass` of them per forward pass.
+fn predict_in_batches<D: Denoiser>(
+    model: &D,
+    windows: &Tensor<3>,
+    t: usize,
+    cond: &Conditions,
+    settings: &SamplerSettings,
+    heads: Heads,
+    per_pass: usize,
+) -> ModelOutput {
+    let n = cond.batch();
+    if n <= per_pass {
+        return guided_by(model, windows.clone(), t, cond, settings, heads);
+    }
+    let [_, c, w] = windows.dims();
+    let outs: Vec<ModelOutput> = (0..n)
+        .step_by(per_pass)
+        .map(|s| {
+            let e = (s + per_pass).min(n);
+            guided_by(model, windows.clone().slice([s..e, 0..c, 0..w]), t, &cond.range(s..e), settings, heads)
+        })
+        .collect();
+    let cat = |parts: Vec<Tensor<3>>| Tensor::cat(parts, 0);
+    let heads_of =
+        |pick: fn(&ModelOutput) -> Option<Tensor<3>>| outs.iter().map(pick).collect::<Option<Vec<_>>>().map(cat);
+    ModelOutput {
+        pred: cat(outs.iter().map(|o| o.pred.clone()).collect()),
+        root: heads_of(|o| o.root.clone()),
+        contacts: heads_of(|o| o.contacts.clone()),
+    }
 }
 
 #[cfg(test)]
@@ -188,6 +225,36 @@ mod tests {
         assert_eq!(windows.dims(), [4 * 2, 3, 32]);
         let back = values(fusion.fuse(windows));
         assert!(back.iter().zip(&clip).all(|(a, b)| (a - b).abs() < 1e-5));
+    }
+
+    /// x_t scaled, shifted by the content label: a prediction that shows which rows went where.
+    struct Toy;
+
+    impl Denoiser for Toy {
+        fn predict_with(&self, x: Tensor<3>, t: usize, cond: &Conditions, _heads: Heads) -> ModelOutput {
+            let [b, c, f] = x.dims();
+            let shift: Vec<f32> = cond.content.iter().flat_map(|&k| std::iter::repeat_n(k as f32, c * f)).collect();
+            let shift = Tensor::<3>::from_data(TensorData::new(shift, [b, c, f]), &x.device());
+            let root = x.clone().slice([0..b, 0..1, 0..f]) * 2.0;
+            ModelOutput { pred: x * (t as f32 * 0.01) + shift, root: Some(root), contacts: None }
+        }
+        fn none_content(&self) -> usize {
+            9
+        }
+    }
+
+    #[test]
+    fn windows_predicted_in_batches_equal_one_pass() {
+        let d = Device::flex();
+        let x: Vec<f32> = (0..7 * 2 * 5).map(|i| (i as f32 * 0.13).cos()).collect();
+        let x = Tensor::<3>::from_data(TensorData::new(x, [7, 2, 5]), &d);
+        let cond = Conditions { content: (0..7).collect(), style_weights: vec![vec![1.0, 0.0]; 7] };
+        let settings = SamplerSettings { guidance: 2.0, ..SamplerSettings::default() };
+        let whole = predict_in_batches(&Toy, &x, 30, &cond, &settings, Heads::Predict, 7);
+        let batched = predict_in_batches(&Toy, &x, 30, &cond, &settings, Heads::Predict, 3);
+        assert_eq!(values(whole.pred), values(batched.pred));
+        assert_eq!(values(whole.root.unwrap()), values(batched.root.unwrap()));
+        assert!(batched.contacts.is_none());
     }
 
     #[test]
