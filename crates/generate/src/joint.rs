@@ -32,7 +32,6 @@ const WINDOWS_PER_PASS: usize = 512;
 pub struct Fusion {
     starts: Vec<usize>,
     window: usize,
-    span: usize,
     /// `weights[j][i]`: window j at its frame i.
     weights: Vec<Vec<f32>>,
 }
@@ -43,7 +42,6 @@ impl Fusion {
     /// rest. Normalised so that the windows covering a frame sum to 1 there.
     pub fn new(plan: &Plan) -> Self {
         let (w, starts) = (plan.window, plan.starts.clone());
-        let span = plan.span();
         let mut weights: Vec<Vec<f32>> = (0..starts.len())
             .map(|j| {
                 let left = if j > 0 { starts[j - 1] + w - starts[j] } else { 0 };
@@ -57,7 +55,7 @@ impl Fusion {
                     .collect()
             })
             .collect();
-        let mut total = vec![0.0f32; span];
+        let mut total = vec![0.0f32; plan.span()];
         for (s, row) in starts.iter().zip(&weights) {
             for (i, v) in row.iter().enumerate() {
                 total[s + i] += v;
@@ -68,7 +66,7 @@ impl Fusion {
                 *v /= total[s + i];
             }
         }
-        Self { starts, window: w, span, weights }
+        Self { starts, window: w, weights }
     }
 
     /// The windows of `x [B, C, span]`, window-major along the batch: `[windows · B, C, window]`.
@@ -77,25 +75,36 @@ impl Fusion {
         Tensor::cat(self.starts.iter().map(|&s| x.clone().slice([0..b, 0..c, s..s + self.window])).collect(), 0)
     }
 
-    /// The weighted sum of per-window values `[windows · B, C, window]` as one clip `[B, C, span]`.
+    /// The weighted sum of per-window values `[windows · B, C, window]` as one clip `[B, C, span]`,
+    /// built segment by segment between window edges (each segment the sum of the two or three
+    /// windows over it), so that the work grows with the windows, not with windows × clip length.
     pub fn fuse(&self, windows: Tensor<3>) -> Tensor<3> {
         let [n, c, w] = windows.dims();
         let b = n / self.starts.len();
         let device = windows.device();
-        let parts = self.starts.iter().zip(&self.weights).enumerate().map(|(j, (&s, weights))| {
-            let weight = Tensor::<1>::from_floats(weights.as_slice(), &device).reshape([1, 1, w]);
-            let part = windows.clone().slice([j * b..(j + 1) * b, 0..c, 0..w]) * weight;
-            let mut pieces = Vec::with_capacity(3);
-            if s > 0 {
-                pieces.push(Tensor::zeros([b, c, s], &device));
-            }
-            pieces.push(part);
-            if s + w < self.span {
-                pieces.push(Tensor::zeros([b, c, self.span - s - w], &device));
-            }
-            Tensor::cat(pieces, 2)
+        let weighted: Vec<Tensor<3>> = self
+            .weights
+            .iter()
+            .enumerate()
+            .map(|(j, weights)| {
+                let weight = Tensor::<1>::from_floats(weights.as_slice(), &device).reshape([1, 1, w]);
+                windows.clone().slice([j * b..(j + 1) * b, 0..c, 0..w]) * weight
+            })
+            .collect();
+        let mut edges: Vec<usize> = self.starts.iter().flat_map(|&s| [s, s + w]).collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let segments = edges.windows(2).map(|edge| {
+            let (from, to) = (edge[0], edge[1]);
+            self.starts
+                .iter()
+                .zip(&weighted)
+                .filter(|(&s, _)| s <= from && to <= s + w)
+                .map(|(&s, part)| part.clone().slice([0..b, 0..c, from - s..to - s]))
+                .reduce(|sum, part| sum + part)
+                .expect("the windows cover the span")
         });
-        parts.reduce(|a, p| a + p).expect("a plan has at least one window")
+        Tensor::cat(segments.collect(), 2)
     }
 }
 
