@@ -86,7 +86,8 @@ pub fn run(args: &SampleBench) -> Result<()> {
         // One untimed DDIM-2 run allocates the buffers for this batch size.
         warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
-            let settings = SamplerSettings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None };
+            let settings =
+                SamplerSettings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None, eta: 0.0 };
             let mut seconds = vec![Vec::new(); args.conv.len()];
             for _ in 0..args.rounds {
                 for (path, times) in args.conv.iter().zip(&mut seconds) {

@@ -29,6 +29,10 @@ pub struct SamplerArgs {
     /// x0 model; 50 for `eval`; docs/sampling.md).
     #[arg(long, value_parser = at_least_one)]
     pub steps: Option<usize>,
+    /// DDIM's stochasticity η: 0 (deterministic, the default) to 1 (each jump drawn with the
+    /// posterior's variance, as DDPM). ddim only.
+    #[arg(long, default_value_t = 0.0, value_parser = unit_interval)]
+    pub eta: f64,
 }
 
 impl SamplerArgs {
@@ -36,6 +40,9 @@ impl SamplerArgs {
     pub fn method(&self, default_steps: usize) -> Result<Method> {
         Ok(match (self.sampler, self.steps) {
             (Sampler::Ddpm, Some(_)) => bail!("--steps applies to ddim only; ddpm always takes one step per timestep"),
+            (Sampler::Ddpm, None) if self.eta != 0.0 => {
+                bail!("--eta applies to ddim only; ddpm always draws fresh noise")
+            }
             (Sampler::Ddpm, None) => Method::Ddpm,
             (Sampler::Ddim, steps) => Method::Ddim { steps: steps.unwrap_or(default_steps) },
         })
@@ -106,7 +113,7 @@ pub fn at_least_one(text: &str) -> Result<usize, String> {
     }
 }
 
-/// A number in 0..=1, for strengths.
+/// A number in 0..=1, for strengths and DDIM's η.
 pub fn unit_interval(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
@@ -355,11 +362,13 @@ mod tests {
 
     #[test]
     fn the_sampler_group_gives_the_method() {
-        let args = |sampler, steps| SamplerArgs { sampler, steps };
+        let args = |sampler, steps| SamplerArgs { sampler, steps, eta: 0.0 };
         assert_eq!(args(Sampler::Ddim, None).method(20).unwrap(), Method::Ddim { steps: 20 });
         assert_eq!(args(Sampler::Ddim, Some(7)).method(20).unwrap(), Method::Ddim { steps: 7 });
         assert_eq!(args(Sampler::Ddpm, None).method(20).unwrap(), Method::Ddpm);
         assert!(args(Sampler::Ddpm, Some(7)).method(20).unwrap_err().to_string().contains("--steps applies to ddim"));
+        let stochastic = SamplerArgs { sampler: Sampler::Ddpm, steps: None, eta: 0.5 };
+        assert!(stochastic.method(20).unwrap_err().to_string().contains("--eta applies to ddim"));
         assert!(at_least_one("0").is_err() && at_least_one("x").is_err() && at_least_one("3") == Ok(3));
         assert!(unit_interval("1.5").unwrap_err().contains("between 0 and 1") && unit_interval("0.5") == Ok(0.5));
         assert!(finite("inf").is_err() && finite("2") == Ok(2.0));

@@ -51,6 +51,7 @@ impl Default for EvalSettings {
                 guidance: 1.0,
                 style_guidance: None,
                 clamp_x0: None,
+                eta: 0.0,
             },
             seed: 0,
             transfer_pairs: 100,

@@ -152,7 +152,8 @@ pub fn denoise_jointly<D: Denoiser>(
             Method::Ddpm => diffusion.ddpm_step(x, x0, t, || noise.next(c, span, &device)),
             Method::Ddim { .. } => {
                 let eps = diffusion.eps_from_x0(x, x0.clone(), &vec![t; b]);
-                diffusion.ddim_step(x0, eps, ts.get(i + 1).copied())
+                let next = ts.get(i + 1).copied();
+                diffusion.ddim_step_eta(x0, eps, t, next, settings.eta as f64, || noise.next(c, span, &device))
             }
         };
     }

@@ -64,11 +64,14 @@ pub struct SamplerSettings {
     pub style_guidance: Option<f32>,
     /// Clamp x̂0 to ±this at every step (off by default, as in the design).
     pub clamp_x0: Option<f32>,
+    /// DDIM's stochasticity η ([`Diffusion::ddim_step_eta`]): 0 is deterministic DDIM, 1 gives
+    /// each jump the posterior's variance. Ignored by DDPM and by DDIM inversion.
+    pub eta: f32,
 }
 
 impl Default for SamplerSettings {
     fn default() -> Self {
-        Self { method: Method::Ddpm, guidance: 1.0, style_guidance: None, clamp_x0: None }
+        Self { method: Method::Ddpm, guidance: 1.0, style_guidance: None, clamp_x0: None, eta: 0.0 }
     }
 }
 
@@ -251,7 +254,12 @@ pub fn denoise_steered<D: Denoiser>(
                 let [_, c, f] = eps.dims();
                 noise.next(c, f, &device)
             }),
-            Method::Ddim { .. } => diffusion.ddim_step(x0, eps, ts.get(i + 1).copied()),
+            Method::Ddim { .. } => {
+                let [_, c, f] = eps.dims();
+                diffusion.ddim_step_eta(x0, eps, t, ts.get(i + 1).copied(), settings.eta as f64, || {
+                    noise.next(c, f, &device)
+                })
+            }
         };
     }
     if let Some(k) = known.filter(|k| k.exact) {

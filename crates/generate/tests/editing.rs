@@ -49,7 +49,7 @@ fn joint_stitching_of_one_window_is_the_plain_sampler() {
             frames: 32,
             overlap: 8,
             stitching,
-            settings: SamplerSettings { method, guidance: 1.5, style_guidance: None, clamp_x0: None },
+            settings: SamplerSettings { method, guidance: 1.5, style_guidance: None, clamp_x0: None, eta: 0.0 },
             seed: 3,
         };
         let joint = sample(&loaded, &req(Stitching::Joint)).unwrap();
@@ -78,6 +78,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
             guidance: 1.5,
             style_guidance: None,
             clamp_x0: None,
+            eta: 0.0,
         },
         seed: 7,
     };

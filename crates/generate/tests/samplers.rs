@@ -43,6 +43,45 @@ fn ddim_with_every_timestep_matches_the_formula() {
 }
 
 #[test]
+fn stochastic_ddim_matches_the_formula_with_the_same_noise() {
+    let s = paper();
+    let d = Device::flex();
+    let x_t = Noise::new(1, 2).next(3, 8, &d);
+    let mut reference: Vec<f64> = floats(x_t.clone()).iter().map(|&v| v as f64).collect();
+    let (steps, eta) = (50, 0.7);
+    let settings = SamplerSettings { method: Method::Ddim { steps }, eta: eta as f32, ..SamplerSettings::default() };
+    let out = denoise(&Toy, &s, x_t, 999, &toy_cond(2), &settings, &mut Noise::new(9, 2), None);
+    let ab = s.alpha_bars();
+    let ts = ddim_timesteps(999, steps);
+    let mut z = Noise::new(9, 2);
+    for (i, &t) in ts.iter().enumerate() {
+        let next = ts.get(i + 1).copied();
+        // A draw only where the step has noise: every jump but the last.
+        let noise = if next.is_some() { floats(z.next(3, 8, &d)) } else { vec![0.0; 48] };
+        for (v, n) in reference.iter_mut().zip(noise) {
+            let eps = toy_k(t) * *v + 0.2;
+            let x0 = (*v - (1.0 - ab[t]).sqrt() * eps) / ab[t].sqrt();
+            *v = match next {
+                None => x0,
+                Some(m) => {
+                    let sigma = eta * ((1.0 - ab[m]) / (1.0 - ab[t]) * (1.0 - ab[t] / ab[m])).sqrt();
+                    ab[m].sqrt() * x0 + (1.0 - ab[m] - sigma * sigma).sqrt() * eps + sigma * n as f64
+                }
+            };
+        }
+    }
+    let got = floats(out.x0);
+    assert!(max_diff(&got, &reference) < 1e-3, "max diff {}", max_diff(&got, &reference));
+    // η = 0 is the deterministic sampler whatever the noise stream.
+    let plain = SamplerSettings { method: Method::Ddim { steps }, ..SamplerSettings::default() };
+    let x_t = Noise::new(1, 2).next(3, 8, &d);
+    let a = floats(denoise(&Toy, &s, x_t.clone(), 999, &toy_cond(2), &plain, &mut Noise::new(9, 2), None).x0);
+    let b = floats(denoise(&Toy, &s, x_t, 999, &toy_cond(2), &plain, &mut Noise::new(4, 2), None).x0);
+    assert_eq!(a, b);
+    assert!(max_diff(&a, &reference) > 1e-2, "η = 0.7 should differ from η = 0");
+}
+
+#[test]
 fn ddpm_matches_paper_eq_3_with_the_same_noise() {
     let s = paper();
     let d = Device::flex();
@@ -165,7 +204,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
     let loaded = tiny_loaded(&dir);
     let run = |method: Method, seed: u64| {
         let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
-        let settings = SamplerSettings { method, guidance: 2.0, style_guidance: None, clamp_x0: None };
+        let settings = SamplerSettings { method, guidance: 2.0, style_guidance: None, clamp_x0: None, eta: 0.0 };
         let x = Noise::new(seed, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
         let out =
             denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);

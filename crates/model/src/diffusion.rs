@@ -238,6 +238,31 @@ impl Diffusion {
             }
         }
     }
+
+    /// The DDIM step from `t` to `next` with stochasticity η (Song et al. 2021, eq. 12):
+    /// x_next = √ᾱ_n x̂0 + √(1 − ᾱ_n − σ²) ε̂ + σ z, σ = η √((1 − ᾱ_n)/(1 − ᾱ_t)) √(1 − ᾱ_t/ᾱ_n).
+    /// η = 0 is [`Diffusion::ddim_step`]; η = 1 gives every jump the posterior variance of
+    /// q(x_next | x_t, x0), so with one-step jumps it is DDPM with σ² = β̃_t. `z` is drawn only
+    /// when σ > 0.
+    pub fn ddim_step_eta(
+        &self,
+        x0: Tensor<3>,
+        eps: Tensor<3>,
+        t: usize,
+        next: Option<usize>,
+        eta: f64,
+        z: impl FnOnce() -> Tensor<3>,
+    ) -> Tensor<3> {
+        match next {
+            Some(s) if eta > 0.0 => {
+                let (at, an) = (self.alpha_bars[t], self.alpha_bars[s]);
+                let sigma = eta * ((1.0 - an) / (1.0 - at) * (1.0 - at / an)).max(0.0).sqrt();
+                let direction = (1.0 - an - sigma * sigma).max(0.0).sqrt();
+                x0 * an.sqrt() as f32 + eps * direction as f32 + z() * sigma as f32
+            }
+            _ => self.ddim_step(x0, eps, next),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -396,6 +421,31 @@ mod tests {
         assert_eq!(s.posterior_variance(0), 0.0);
         let beta_tilde = (1.0 - s.alpha_bars()[t - 1]) / (1.0 - ab) * b;
         assert!((s.posterior_variance(t) - beta_tilde).abs() < 1e-15 && beta_tilde < b);
+    }
+
+    #[test]
+    fn ddim_with_eta_one_over_one_step_is_the_posterior_and_eta_zero_is_plain_ddim() {
+        let s = paper_schedule();
+        let d = plain();
+        let (_, x0, eps) = sample_tensors(&d);
+        let (t, z_values) = (420, (0..24).map(|i| (i as f32 * 0.91).cos()).collect::<Vec<_>>());
+        let x_t = s.q_sample(x0.clone(), eps.clone(), &[t; 3]);
+        let z = || t3(&z_values, [3, 2, 4], &d);
+        // One-step jump, η = 1: μ̃_t(x_t, x0) + √β̃_t z, the posterior q(x_{t−1} | x_t, x0).
+        let ours = floats(s.ddim_step_eta(x0.clone(), eps.clone(), t, Some(t - 1), 1.0, z));
+        let want = floats(s.posterior_mean(x0.clone(), x_t.clone(), t) + z() * s.posterior_variance(t).sqrt() as f32);
+        assert_close(&ours, &want, 1e-5);
+        // η = 0 draws nothing and is the deterministic step, also over a long jump.
+        let never = || -> Tensor<3> { panic!("η = 0 draws no noise") };
+        let plain_ddim = floats(s.ddim_step(x0.clone(), eps.clone(), Some(100)));
+        assert_close(&floats(s.ddim_step_eta(x0.clone(), eps.clone(), t, Some(100), 0.0, never)), &plain_ddim, 0.0);
+        // η > 0 over a long jump adds noise of σ = η √((1 − ᾱ_n)/(1 − ᾱ_t)) √(1 − ᾱ_t/ᾱ_n).
+        let (at, an) = (s.alpha_bars()[t], s.alpha_bars()[100]);
+        let sigma = 0.5 * ((1.0 - an) / (1.0 - at) * (1.0 - at / an)).sqrt();
+        let noisy = floats(s.ddim_step_eta(x0.clone(), eps.clone(), t, Some(100), 0.5, z));
+        let mean = floats(x0 * an.sqrt() as f32 + eps * (1.0 - an - sigma * sigma).sqrt() as f32);
+        let want: Vec<f32> = mean.iter().zip(&z_values).map(|(m, z)| m + z * sigma as f32).collect();
+        assert_close(&noisy, &want, 1e-5);
     }
 
     #[test]

@@ -97,6 +97,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 guidance: args.guidance,
                 style_guidance: args.style_guidance,
                 clamp_x0: None,
+                eta: args.sampler.eta as f32,
             },
             transfer_method: TransferMethod::from(args.transfer_method),
             seed: args.seed,

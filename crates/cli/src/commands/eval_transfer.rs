@@ -116,7 +116,13 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                             method: m,
                             content_known,
                             root,
-                            sampler: SamplerSettings { method, guidance: w, style_guidance: ws, clamp_x0: None },
+                            sampler: SamplerSettings {
+                                method,
+                                guidance: w,
+                                style_guidance: ws,
+                                clamp_x0: None,
+                                eta: 0.0,
+                            },
                             min_target_clips: args.min_target_clips,
                             post: args.smoothing.post_process(),
                         });

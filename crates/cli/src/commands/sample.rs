@@ -89,6 +89,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
             guidance: args.flags.guidance,
             style_guidance: args.flags.style_guidance,
             clamp_x0: None,
+            eta: args.sampler.eta as f32,
         },
         seed: args.flags.seed,
     };

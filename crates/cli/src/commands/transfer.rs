@@ -133,6 +133,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
                 args.flags.style_guidance.unwrap_or(stylemotion_eval::settings::TRANSFER_STYLE_GUIDANCE),
             ),
             clamp_x0: None,
+            eta: args.sampler.eta as f32,
         },
         overlap: args.overlap.unwrap_or(loaded.config.network.window / 4),
         stitching: args.stitch.into(),
