@@ -224,6 +224,11 @@ fn merge_flicker(runs: &[(usize, usize)]) -> Vec<(usize, usize)> {
 /// the joint's own path; elsewhere `None` (leave it alone). Where the blends of two runs overlap
 /// in a gap, the target is the weighted mean of both pulls, so it does not jump from one pin to
 /// the other in mid-gap; a contact's own frames keep its pin exactly.
+///
+/// The blend pulls the foot towards the pin across the floor, but in height only by the pin's
+/// offset at the contact's edge: the foot lifts off and comes down as its own path does. Pulling
+/// the height towards the pin as well flattened the first and last frames of every swing onto
+/// the floor while the foot moved on, which counted as skating (docs/generation.md).
 fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Option<Vec3>> {
     let frames = path.len();
     let mut pinned: Vec<Option<Vec3>> = vec![None; frames];
@@ -233,15 +238,19 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Opt
     for (s, e) in merge_flicker(runs) {
         let pin = path[s..e].iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / (e - s) as f64);
         pinned[s..e].iter_mut().for_each(|p| *p = Some(pin));
-        let mut add = |f: usize, w: f64| {
+        let mut add = |f: usize, edge: usize, w: f64| {
+            let across = pin - path[f];
             weight[f] += w;
-            pull[f] = pull[f] + (pin - path[f]) * w;
+            pull[f] = pull[f] + Vec3::new(across.x(), pin.y() - path[edge].y(), across.z()) * w;
         };
         for d in 1..=blend {
             let t = d as f64 / (blend + 1) as f64;
             let w = 2.0 * t.powi(3) - 3.0 * t.powi(2) + 1.0;
-            for f in [s.checked_sub(d), Some(e - 1 + d).filter(|f| *f < frames)].into_iter().flatten() {
-                add(f, w);
+            if let Some(f) = s.checked_sub(d) {
+                add(f, s, w);
+            }
+            if let Some(f) = Some(e - 1 + d).filter(|f| *f < frames) {
+                add(f, e - 1, w);
             }
         }
     }
@@ -578,6 +587,32 @@ mod tests {
         let steps: Vec<f64> = (1..20).map(|f| (t[f].unwrap() - t[f - 1].unwrap()).norm()).collect();
         let largest = steps.iter().cloned().fold(0.0, f64::max);
         assert!(largest < 5.0, "{steps:?}");
+    }
+
+    #[test]
+    fn the_blend_holds_the_foot_back_across_the_floor_but_lets_it_lift_as_its_path_does() {
+        // Planted at the origin for frames 0..4, then lifting 2 cm and moving 3 cm per frame.
+        let path: Vec<Vec3> = (0..12usize)
+            .map(|f| {
+                let up = f.saturating_sub(3) as f64;
+                Vec3::new(3.0 * up, 2.0 * up, 0.0)
+            })
+            .collect();
+        let t = foot_targets(&path, &[(0, 4)], 5);
+        for f in 4..=8 {
+            let goal = t[f].unwrap();
+            assert!((goal.y() - path[f].y()).abs() < 1e-12, "frame {f}: height {} against {}", goal.y(), path[f].y());
+            assert!(goal.x() < path[f].x() && goal.x() > 0.0, "frame {f}: held back to {}", goal.x());
+        }
+        assert!(t[9].is_none());
+        // Off a pin above the contact's last frame (the run's mean height is 0.75), the height
+        // eases back from that offset to the path's own.
+        let mut raised = path.clone();
+        raised[..3].iter_mut().for_each(|p| *p = Vec3::new(0.0, 1.0, 0.0));
+        let t = foot_targets(&raised, &[(0, 4)], 5);
+        let lifts: Vec<f64> = (4..=8).map(|f| t[f].unwrap().y() - raised[f].y()).collect();
+        assert!(lifts[0] > 0.6 && lifts[0] < 0.75, "{lifts:?}");
+        assert!(lifts.windows(2).all(|w| w[1] < w[0] && w[1] > 0.0), "{lifts:?}");
     }
 
     #[test]
