@@ -22,9 +22,9 @@ pub enum SmoothScope {
 /// Settings of [`postprocess`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PostProcess {
-    /// Gaussian σ in frames; 0 turns smoothing off. Default 1 with [`SmoothScope::KeepFeet`],
-    /// chosen by `stylemotion eval` (docs/generation.md); the paper's filter is σ 1.5 on
-    /// [`SmoothScope::All`].
+    /// Gaussian σ in frames; 0 turns smoothing off. Default 0.75 with [`SmoothScope::KeepFeet`],
+    /// chosen by `stylemotion eval` on the default model (it brings the network's jitter to real
+    /// motion's; docs/generation.md); the paper's filter is σ 1.5 on [`SmoothScope::All`].
     pub sigma: f64,
     /// The joints it smooths.
     pub scope: SmoothScope,
@@ -36,7 +36,7 @@ pub struct PostProcess {
 
 impl Default for PostProcess {
     fn default() -> Self {
-        PostProcess { sigma: 1.0, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
+        PostProcess { sigma: 0.75, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
     }
 }
 
