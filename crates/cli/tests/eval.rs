@@ -147,8 +147,13 @@ fn classifiers_and_eval_end_to_end() {
     ok(&eval("e2", &[]));
     let again: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e2/report.json")).unwrap()).unwrap();
     assert_eq!(again["generated"], report["generated"]);
-    ok(&eval("e3", &["--strength", "0"]));
+    // (e3 also samples with stochastic DDIM: the report says so, where e1's says nothing.)
+    ok(&eval("e3", &["--strength", "0", "--eta", "1"]));
     let zero: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e3/report.json")).unwrap()).unwrap();
+    assert_eq!(zero["settings"]["ddim_eta"].as_f64(), Some(1.0), "{}", zero["settings"]);
+    assert!(report["settings"].get("ddim_eta").is_none(), "{}", report["settings"]);
+    let md3 = std::fs::read_to_string(d.join("e3/report.md")).unwrap();
+    assert!(md3.contains("steps at η 1,") && !md.contains(" at η "), "{md3}");
     let t = &zero["transfer"];
     assert_eq!(t["content_accuracy"], t["input_content_accuracy"]);
     assert_eq!(t["root_distance_m"]["mean"].as_f64().unwrap(), 0.0);

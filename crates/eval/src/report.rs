@@ -195,6 +195,9 @@ pub struct ReportedSettings {
     pub repeats: usize,
     pub sampler: String,
     pub ddim_steps: Option<usize>,
+    /// DDIM's η (absent: 0, deterministic, as in every report before it was a choice).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ddim_eta: f32,
     pub guidance: f32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub style_guidance: Option<f32>,
@@ -206,6 +209,10 @@ pub struct ReportedSettings {
     /// choice: the paper's filter on every joint, σ 1.5).
     #[serde(default = "paper_post_processing")]
     pub post_processing: String,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 fn paper_post_processing() -> String {
@@ -360,6 +367,7 @@ impl Report {
                 repeats: settings.repeats,
                 sampler: sampler.into(),
                 ddim_steps,
+                ddim_eta: if ddim_steps.is_some() { settings.sampler.eta } else { 0.0 },
                 guidance: settings.sampler.guidance,
                 style_guidance: settings.sampler.style_guidance,
                 seed: settings.seed,
@@ -380,7 +388,10 @@ impl Report {
     /// The report as Markdown.
     pub fn markdown(&self) -> String {
         let s = &self.settings;
-        let steps = s.ddim_steps.map(|k| format!(" {k} steps")).unwrap_or_default();
+        let mut steps = s.ddim_steps.map(|k| format!(" {k} steps")).unwrap_or_default();
+        if s.ddim_eta > 0.0 {
+            steps.push_str(&format!(" at η {}", s.ddim_eta));
+        }
         let mut md = format!(
             "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers {} \
              (test accuracy: content {:.1} %, style {:.1} %).\n\n\
