@@ -109,6 +109,16 @@ fn the_built_in_model_samples_from_anywhere() {
     let motion = stylemotion_motion::read_bvh(&bvh).unwrap();
     assert_eq!(motion.frames, 96, "three windows by default");
     assert!(out.join("walk_angry_seed0_000.gif").exists());
+    // Stochastic DDIM says so, and draws another clip from the same seed.
+    let stochastic = ok(&Command::new(env!("CARGO_BIN_EXE_stylemotion"))
+        .args(args)
+        .args(["--eta", "1", "--no-preview", "--out", d.join("eta").to_str().unwrap()])
+        .current_dir(&d)
+        .output()
+        .unwrap());
+    assert!(stochastic.contains("with DDIM-5 (guidance 1, η 1)"), "{stochastic}");
+    let other = std::fs::read(d.join("eta/walk_angry_seed0_000.bvh")).unwrap();
+    assert_ne!(other, std::fs::read(&bvh).unwrap());
     let err = failed(&run(&d, &["sample", "--content", "walk", "--style", "sleepy"]));
     assert!(err.contains("sleepy") && err.contains("angry"), "{err}");
     let _ = std::fs::remove_dir_all(&d);

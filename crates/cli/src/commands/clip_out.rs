@@ -44,11 +44,16 @@ impl ClipFlags {
     }
 }
 
-/// How the guidance of `settings` is described in printouts.
-pub fn describe_guidance(settings: &stylemotion_generate::SamplerSettings) -> String {
-    match settings.style_guidance {
+/// The sampler's settings as `sample` and `transfer` print them beside the method: the guidance
+/// weights, and DDIM's η when it is not 0.
+pub fn describe_sampling(settings: &stylemotion_generate::SamplerSettings) -> String {
+    let guidance = match settings.style_guidance {
         Some(ws) if ws != settings.guidance => format!("guidance: content {}, style {ws}", settings.guidance),
         _ => format!("guidance {}", settings.guidance),
+    };
+    match settings.method {
+        stylemotion_generate::Method::Ddim { .. } if settings.eta > 0.0 => format!("{guidance}, η {}", settings.eta),
+        _ => guidance,
     }
 }
 

@@ -100,7 +100,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
         args.n,
         req.frames,
         method,
-        crate::commands::clip_out::describe_guidance(&req.settings),
+        crate::commands::clip_out::describe_sampling(&req.settings),
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;

@@ -146,7 +146,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         input.frames,
         method.name(),
         args.strength,
-        crate::commands::clip_out::describe_guidance(&req.settings),
+        crate::commands::clip_out::describe_sampling(&req.settings),
         clock.elapsed().as_secs_f64()
     );
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
