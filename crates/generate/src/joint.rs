@@ -19,7 +19,7 @@ use stylemotion_model::{Diffusion, Heads, ModelOutput};
 
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
-use crate::sampler::{estimate, guided_by, Method, SamplerSettings};
+use crate::sampler::{estimate, guided_by, reverse_step, SamplerSettings};
 use crate::windows::{Plan, Stitched, WindowSteer};
 
 /// Windows per forward pass at most. Every window of every clip at once makes the batch grow
@@ -129,7 +129,6 @@ pub fn denoise_jointly<D: Denoiser>(
     let b = cond.batch();
     let per_window = (1..plan.starts.len()).fold(cond.clone(), |all, _| all.concat(cond));
     let ts = settings.method.timesteps(start);
-    let device = x.device();
     let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
@@ -147,15 +146,7 @@ pub fn denoise_jointly<D: Denoiser>(
         }
         let x0 = fusion.fuse(x0);
         last_heads = (out.root.map(|r| fusion.fuse(r)), out.contacts.map(|p| fusion.fuse(p)));
-        let [_, c, span] = x.dims();
-        x = match settings.method {
-            Method::Ddpm => diffusion.ddpm_step(x, x0, t, || noise.next(c, span, &device)),
-            Method::Ddim { .. } => {
-                let eps = diffusion.eps_from_x0(x, x0.clone(), &vec![t; b]);
-                let next = ts.get(i + 1).copied();
-                diffusion.ddim_step_eta(x0, eps, t, next, settings.eta as f64, || noise.next(c, span, &device))
-            }
-        };
+        x = reverse_step(diffusion, settings, x, x0, None, t, ts.get(i + 1).copied(), noise);
     }
     let cut = |t: Tensor<3>| {
         let [b, c, _] = t.dims();

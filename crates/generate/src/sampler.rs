@@ -199,6 +199,34 @@ pub(crate) fn estimate(
     }
 }
 
+/// One step of `settings.method` from `x` at timestep `t` to `next` (`None`: the end), given x̂0
+/// and, where the caller has it, ε̂ (else it is read from x_t and x̂0): DDPM's ancestral step or
+/// DDIM's with `settings.eta`. Noise is drawn from `noise` only where the step has some. Both
+/// samplers' loops ([`denoise_steered`], `joint::denoise_jointly`) take their steps here.
+// The arguments are the step's whole state; bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn reverse_step(
+    diffusion: &Diffusion,
+    settings: &SamplerSettings,
+    x: Tensor<3>,
+    x0: Tensor<3>,
+    eps: Option<Tensor<3>>,
+    t: usize,
+    next: Option<usize>,
+    noise: &mut Noise,
+) -> Tensor<3> {
+    let [b, c, frames] = x.dims();
+    let device = x.device();
+    let z = || noise.next(c, frames, &device);
+    match settings.method {
+        Method::Ddpm => diffusion.ddpm_step(x, x0, t, z),
+        Method::Ddim { .. } => {
+            let eps = eps.unwrap_or_else(|| diffusion.eps_from_x0(x, x0.clone(), &vec![t; b]));
+            diffusion.ddim_step_eta(x0, eps, t, next, settings.eta as f64, z)
+        }
+    }
+}
+
 /// A correction of x̂0 at every step, from (x_t, t): steers the reverse process towards a
 /// constraint that is not a diffused channel (transfer's kept root path, [`crate::path_guide`]).
 pub type Steer<'a> = &'a dyn Fn(&Tensor<3>, usize) -> Tensor<3>;
@@ -234,7 +262,6 @@ pub fn denoise_steered<D: Denoiser>(
     steer: Option<Steer>,
 ) -> Denoised {
     let ts = settings.method.timesteps(start);
-    let device = x.device();
     let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         if let Some(k) = known {
@@ -249,18 +276,7 @@ pub fn denoise_steered<D: Denoiser>(
             x0 = x0 + steer(&x, t);
             eps = diffusion.eps_from_x0(x.clone(), x0.clone(), &vec![t; x.dims()[0]]);
         }
-        x = match settings.method {
-            Method::Ddpm => diffusion.ddpm_step(x, x0, t, || {
-                let [_, c, f] = eps.dims();
-                noise.next(c, f, &device)
-            }),
-            Method::Ddim { .. } => {
-                let [_, c, f] = eps.dims();
-                diffusion.ddim_step_eta(x0, eps, t, ts.get(i + 1).copied(), settings.eta as f64, || {
-                    noise.next(c, f, &device)
-                })
-            }
-        };
+        x = reverse_step(diffusion, settings, x, x0, Some(eps), t, ts.get(i + 1).copied(), noise);
     }
     if let Some(k) = known.filter(|k| k.exact) {
         x = k.blend(k.values.clone(), x);
