@@ -92,6 +92,9 @@ pub struct LossWeights {
     /// Foot velocity where the data's contacts are on (metres per frame, squared).
     #[serde(default)]
     pub foot_velocity: f64,
+    /// Joint accelerations of x̂0 (metres per frame², squared); 0 in files written before it.
+    #[serde(default)]
+    pub joint_acceleration: f64,
 }
 
 /// Which terms are on (the ablations of paper Table 3). Off means not computed at all.
@@ -416,6 +419,8 @@ impl ModelConfig {
                 position: GEOMETRIC_WEIGHTS[0],
                 joint_velocity: GEOMETRIC_WEIGHTS[1],
                 foot_velocity: GEOMETRIC_WEIGHTS[2],
+                // Off in the presets, as in every model trained before it; stage 9's config sets it.
+                joint_acceleration: 0.0,
             },
             terms: Terms { foot: true, root: true, physical: true, disc: true, geometric: true },
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`

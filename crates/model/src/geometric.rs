@@ -1,5 +1,6 @@
 //! Geometric losses on x̂0 through differentiable forward kinematics (the MDM/EDGE form): joint
-//! positions, joint velocities, and foot velocity where the data's contacts are on.
+//! positions, joint velocities, joint accelerations, and foot velocity where the data's contacts
+//! are on.
 //!
 //! Positions are in metres, in each frame's heading frame: the pelvis stands at (0, h, 0) with
 //! its heading-relative rotation, as the representation stores it (docs/data.md). A foot's
@@ -151,12 +152,16 @@ fn frame_difference(p: Tensor<4>) -> Tensor<4> {
     p.clone().narrow(1, 1, t - 1) - p.narrow(1, 0, t - 1)
 }
 
-/// The three geometric terms of one batch, each per sample `[B]` (squared metres, element means).
+/// The four geometric terms of one batch, each per sample `[B]` (squared metres, element means).
 pub struct GeometricLosses {
     /// ‖P̂ − P‖² over joints and frames.
     pub position: Tensor<1>,
     /// ‖ΔP̂ − ΔP‖² (velocities per frame).
     pub velocity: Tensor<1>,
+    /// ‖Δ²P̂ − Δ²P‖² (accelerations per frame²): what reaches the hands' jerk, which the
+    /// rotation-space acceleration term leaves, since a small rotation error near the root swings
+    /// the whole arm.
+    pub acceleration: Tensor<1>,
     /// ‖v̂_foot · f‖² over the four foot joints, f the data's contacts at frame t.
     pub foot: Tensor<1>,
 }
@@ -175,9 +180,11 @@ pub fn geometric_losses(
     let p_hat = joint_positions(body, rot_hat, root_for_feet.clone());
     let p = joint_positions(body, rot, root).detach();
     let position = per_sample_mean4((p_hat.clone() - p.clone()).square());
-    let velocity = per_sample_mean4((frame_difference(p_hat.clone()) - frame_difference(p)).square());
+    let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p));
+    let velocity = per_sample_mean4((v_hat.clone() - v.clone()).square());
+    let acceleration = per_sample_mean4((frame_difference(v_hat) - frame_difference(v)).square());
     let foot = per_sample_mean4(foot_velocities(body, p_hat, root_for_feet) * mask(contacts));
-    GeometricLosses { position, velocity, foot }
+    GeometricLosses { position, velocity, acceleration, foot }
 }
 
 /// Squared foot velocities `[B, T−1, 4, 3]` from positions `[B, T, J, 3]` and the root channels.
@@ -297,6 +304,34 @@ mod tests {
     }
 
     #[test]
+    fn velocity_and_acceleration_terms_of_a_lift_by_hand() {
+        let d = plain();
+        // The pose holds and the predicted pelvis rises by t² units (1 cm) at frame t: every joint's
+        // per-frame velocity is off by 1, 3, 5 cm and its acceleration by 2, 2 cm, along y only.
+        let rot = clip(&[(0.1, 0.2); 4], &d);
+        let root = Tensor::<3>::zeros([1, 4, 4], &d);
+        let lifted = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 4.0, 9.0]].concat(), [1, 4, 4], &d);
+        let contacts = Tensor::<3>::zeros([1, 4, 4], &d);
+        let l = geometric_losses(&chain(), rot.clone(), rot, root, lifted, contacts);
+        let cm2 = 0.01f32 * 0.01;
+        assert_close(&floats(l.velocity), &[cm2 * (1.0 + 9.0 + 25.0) / 3.0 / 3.0], 1e-9);
+        assert_close(&floats(l.acceleration), &[cm2 * 4.0 / 3.0], 1e-9);
+        // A rise at constant speed has no acceleration error.
+        let steady = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 2.0, 3.0]].concat(), [1, 4, 4], &d);
+        let rot = clip(&[(0.1, 0.2); 4], &d);
+        let l = geometric_losses(
+            &chain(),
+            rot.clone(),
+            rot,
+            Tensor::zeros([1, 4, 4], &d),
+            steady,
+            Tensor::zeros([1, 4, 4], &d),
+        );
+        assert_close(&floats(l.acceleration), &[0.0], 1e-10);
+        assert_close(&floats(l.velocity), &[cm2 / 3.0], 1e-9);
+    }
+
+    #[test]
     fn turning_in_place_keeps_a_foot_on_the_axis_still() {
         let d = plain();
         // The root turns by ω = 0.3 rad per frame while the pose (in the heading frame) holds: a
@@ -312,7 +347,7 @@ mod tests {
         assert_close(&per_foot, &[chord, chord, 0.0, 0.0], 1e-6);
     }
 
-    /// The sum of the three terms is differentiated correctly through Gram-Schmidt, the chain of
+    /// The sum of the four terms is differentiated correctly through Gram-Schmidt, the chain of
     /// rotations and the feet's turn: autodiff against central differences, element by element.
     #[test]
     fn gradients_match_central_finite_differences() {
@@ -330,7 +365,7 @@ mod tests {
         let contacts = t3(&[1.0, 1.0, 0.0, 1.0, 0.0].repeat(4), [1, 4, frames], &d);
         let loss = |x: Tensor<3>| {
             let g = geometric_losses(&body, x, data.clone(), root.clone(), root.clone(), contacts.clone());
-            (g.position + g.velocity * 10.0 + g.foot * 10.0).sum()
+            (g.position + g.velocity * 10.0 + g.acceleration * 10.0 + g.foot * 10.0).sum()
         };
         let leaf = t3(&x, [1, 18, frames], &d).require_grad();
         let grads = loss(leaf.clone()).backward();

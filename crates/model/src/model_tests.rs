@@ -311,14 +311,17 @@ fn assert_total(l: &StepLosses, config: &ModelConfig) {
         + w.adv as f32 * l.adv
         + w.position as f32 * l.position
         + w.joint_velocity as f32 * l.joint_velocity
-        + w.foot_velocity as f32 * l.foot_velocity;
+        + w.foot_velocity as f32 * l.foot_velocity
+        + w.joint_acceleration as f32 * l.joint_acceleration;
     assert!((sum - l.total).abs() <= 1e-4 * sum.abs().max(1.0), "{l:?}");
 }
 
 #[test]
 fn full_model_computes_every_term() {
     let _rng = rng_lock();
-    let config = tiny();
+    let mut config = tiny();
+    // Off in the presets: switched on here so that the total is checked to carry it.
+    config.training.weights.joint_acceleration = 50.0;
     let l = losses_with(&config);
     for (name, v) in [
         ("noise", l.noise),
@@ -331,6 +334,7 @@ fn full_model_computes_every_term() {
         ("position", l.position),
         ("joint_velocity", l.joint_velocity),
         ("foot_velocity", l.foot_velocity),
+        ("joint_acceleration", l.joint_acceleration),
     ] {
         assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
     }
@@ -361,7 +365,14 @@ fn ablation_switches_zero_their_terms() {
     let mut config = tiny();
     config.training.terms.geometric = false;
     let l = losses_with(&config);
-    assert!(l.position == 0.0 && l.joint_velocity == 0.0 && l.foot_velocity == 0.0 && l.vel > 0.0, "{l:?}");
+    assert!(
+        l.position == 0.0
+            && l.joint_velocity == 0.0
+            && l.foot_velocity == 0.0
+            && l.joint_acceleration == 0.0
+            && l.vel > 0.0,
+        "{l:?}"
+    );
     assert_total(&l, &config);
 
     let mut config = tiny();

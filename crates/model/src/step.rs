@@ -105,6 +105,9 @@ pub struct StepLosses {
     /// Foot velocity under the data's contacts (m² per frame²).
     #[serde(default)]
     pub foot_velocity: f32,
+    /// Joint accelerations through forward kinematics (m² per frame⁴).
+    #[serde(default)]
+    pub joint_acceleration: f32,
     /// The weighted sum the generator minimised.
     pub total: f32,
 }
@@ -421,6 +424,7 @@ impl StepContext<'_> {
                 (Term::Position, g.position, w.position),
                 (Term::JointVelocity, g.velocity, w.joint_velocity),
                 (Term::FootVelocity, g.foot, w.foot_velocity),
+                (Term::JointAcceleration, g.acceleration, w.joint_acceleration),
             ] {
                 let l = physical.reduce(per_sample);
                 logged.push((term, l.clone()));
@@ -453,6 +457,7 @@ impl StepLosses {
                 Term::Position => &mut losses.position,
                 Term::JointVelocity => &mut losses.joint_velocity,
                 Term::FootVelocity => &mut losses.foot_velocity,
+                Term::JointAcceleration => &mut losses.joint_acceleration,
                 Term::Total => &mut losses.total,
             } = value;
         }
@@ -472,6 +477,7 @@ pub(crate) enum Term {
     Position,
     JointVelocity,
     FootVelocity,
+    JointAcceleration,
     Total,
 }
 

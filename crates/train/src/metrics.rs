@@ -26,8 +26,11 @@ pub struct Record {
     pub lr: Option<f64>,
 }
 
+/// How many terms [`terms`] lists (the loss plot has a colour for each).
+pub const TERM_COUNT: usize = 12;
+
 /// The names and values of every loss term, in log order.
-pub fn terms(l: &StepLosses) -> [(&'static str, f32); 11] {
+pub fn terms(l: &StepLosses) -> [(&'static str, f32); TERM_COUNT] {
     [
         ("noise", l.noise),
         ("foot", l.foot),
@@ -39,6 +42,7 @@ pub fn terms(l: &StepLosses) -> [(&'static str, f32); 11] {
         ("position", l.position),
         ("joint_velocity", l.joint_velocity),
         ("foot_velocity", l.foot_velocity),
+        ("joint_acceleration", l.joint_acceleration),
         ("total", l.total),
     ]
 }

@@ -14,7 +14,7 @@ const TOP: usize = 20;
 const BOTTOM: usize = 40;
 
 /// One colour per term of [`crate::metrics::terms`], in its order (total last, in black).
-const COLOURS: [Rgb; 11] = [
+const COLOURS: [Rgb; crate::metrics::TERM_COUNT] = [
     [31, 119, 180],
     [255, 127, 14],
     [44, 160, 44],
@@ -25,6 +25,7 @@ const COLOURS: [Rgb; 11] = [
     [127, 127, 127],
     [188, 189, 34],
     [23, 190, 207],
+    [255, 187, 120],
     [0, 0, 0],
 ];
 
@@ -108,7 +109,7 @@ mod tests {
         assert_eq!((info.width, info.height), (W as u32, H as u32));
         // The first series' colour appears: the noise curve was drawn.
         let has = |c: Rgb| buf.chunks_exact(3).any(|p| p == c);
-        assert!(has(COLOURS[0]) && has(COLOURS[10]));
+        assert!(has(COLOURS[0]) && has(COLOURS[crate::metrics::TERM_COUNT - 1]), "the noise and total curves");
         assert!(!has(COLOURS[1]), "a term that is off (zero) must not be drawn");
         // Nothing to plot still gives a valid image.
         assert!(plot_losses(&[]).unwrap().starts_with(b"\x89PNG"));

@@ -6,12 +6,13 @@ use stylemotion_model::StepLosses;
 
 use crate::metrics::terms;
 
-/// The terms worth showing: those that are switched on (non-zero).
+/// The terms worth showing: those that are switched on (non-zero). Small terms (the geometric
+/// ones are 1e-5 m²) in scientific notation, so they do not read as 0.
 pub fn describe(l: &StepLosses) -> String {
     terms(l)
         .iter()
         .filter(|(name, v)| *v != 0.0 || *name == "total")
-        .map(|(name, v)| format!("{name} {v:.4}"))
+        .map(|(name, v)| if v.abs() >= 1e-3 { format!("{name} {v:.4}") } else { format!("{name} {v:.2e}") })
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -53,5 +54,16 @@ impl Progress {
 
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_terms_show_in_scientific_notation_and_off_terms_not_at_all() {
+        let l = StepLosses { noise: 0.0422, joint_acceleration: 1.25e-5, total: 0.3, ..Default::default() };
+        assert_eq!(describe(&l), "noise 0.0422 joint_acceleration 1.25e-5 total 0.3000");
     }
 }

@@ -52,7 +52,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> RunOptions {
 }
 
 /// The logged losses of a run folder, without the wall-clock seconds.
-pub fn losses(run: &Path) -> Vec<(u64, [f32; 11])> {
+pub fn losses(run: &Path) -> Vec<(u64, [f32; stylemotion_train::metrics::TERM_COUNT])> {
     stylemotion_train::metrics::read(&run.join("metrics.jsonl"))
         .unwrap()
         .iter()
