@@ -22,9 +22,10 @@ pub enum SmoothScope {
 /// Settings of [`postprocess`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PostProcess {
-    /// Gaussian σ in frames; 0 turns smoothing off. Default 0.75 with [`SmoothScope::KeepFeet`],
-    /// chosen by `stylemotion eval` on the default model (it brings the network's jitter to real
-    /// motion's; docs/generation.md); the paper's filter is σ 1.5 on [`SmoothScope::All`].
+    /// Gaussian σ in frames; 0 turns smoothing off. Default 0 (foot clean-up only), chosen by
+    /// `stylemotion eval` on the default model: its own output is as smooth as real motion, and
+    /// any filter took its dynamics away from real motion's (docs/generation.md). The paper's
+    /// filter is σ 1.5 on [`SmoothScope::All`].
     pub sigma: f64,
     /// The joints it smooths.
     pub scope: SmoothScope,
@@ -36,7 +37,7 @@ pub struct PostProcess {
 
 impl Default for PostProcess {
     fn default() -> Self {
-        PostProcess { sigma: 0.75, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
+        PostProcess { sigma: 0.0, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
     }
 }
 
@@ -405,7 +406,8 @@ mod tests {
         let keys = sk.key_joints().unwrap();
         let n = sk.len();
         let m = wavy_motion(&sk, 40, 30.0, 5);
-        let settings = PostProcess { scope: SmoothScope::KeepFeet, foot_cleanup: false, ..PostProcess::default() };
+        let settings =
+            PostProcess { sigma: 0.75, scope: SmoothScope::KeepFeet, foot_cleanup: false, ..PostProcess::default() };
         let out = postprocess(&m, &keys, &vec![[0.0; 4]; 40], &settings);
         let (raw, kept, smoothed) =
             (world_positions(&m), world_positions(&out), world_positions(&smooth(&m, settings.sigma)));
