@@ -309,24 +309,16 @@ mod tests {
         // The pose holds and the predicted pelvis rises by t² units (1 cm) at frame t: every joint's
         // per-frame velocity is off by 1, 3, 5 cm and its acceleration by 2, 2 cm, along y only.
         let rot = clip(&[(0.1, 0.2); 4], &d);
-        let root = Tensor::<3>::zeros([1, 4, 4], &d);
+        // Zeros serve as the data's root (standing still) and as its contacts (none).
+        let still = Tensor::<3>::zeros([1, 4, 4], &d);
         let lifted = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 4.0, 9.0]].concat(), [1, 4, 4], &d);
-        let contacts = Tensor::<3>::zeros([1, 4, 4], &d);
-        let l = geometric_losses(&chain(), rot.clone(), rot, root, lifted, contacts);
+        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), still.clone(), lifted, still.clone());
         let cm2 = 0.01f32 * 0.01;
         assert_close(&floats(l.velocity), &[cm2 * (1.0 + 9.0 + 25.0) / 3.0 / 3.0], 1e-9);
         assert_close(&floats(l.acceleration), &[cm2 * 4.0 / 3.0], 1e-9);
         // A rise at constant speed has no acceleration error.
         let steady = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 2.0, 3.0]].concat(), [1, 4, 4], &d);
-        let rot = clip(&[(0.1, 0.2); 4], &d);
-        let l = geometric_losses(
-            &chain(),
-            rot.clone(),
-            rot,
-            Tensor::zeros([1, 4, 4], &d),
-            steady,
-            Tensor::zeros([1, 4, 4], &d),
-        );
+        let l = geometric_losses(&chain(), rot.clone(), rot, still.clone(), steady, still);
         assert_close(&floats(l.acceleration), &[0.0], 1e-10);
         assert_close(&floats(l.velocity), &[cm2 / 3.0], 1e-9);
     }
