@@ -9,6 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::fid::{frechet_terms, Gaussian};
 
+/// Speed, acceleration and jerk ratios as `a / b / c`.
+fn three(r: [f64; 3]) -> String {
+    format!("{:.2} / {:.2} / {:.2}", r[0], r[1], r[2])
+}
+
 /// One joint's generated/real ratios of the per-window mean speed, acceleration and jerk (the
 /// exponent of the difference of the features' means, which are logs: geometric-mean ratios).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,6 +42,95 @@ pub struct DynamicsGap {
     pub covariance_term: f64,
     /// Every joint, farthest from real first.
     pub joints: Vec<JointDynamics>,
+    /// The same comparison within each content (against that content's real test windows),
+    /// largest mean shift first: which kinds of motion the gap comes from.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub by_content: Vec<ContentDynamics>,
+}
+
+/// One content's generated windows against its real test windows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContentDynamics {
+    pub content: String,
+    /// Generated windows of this content (all repeats).
+    pub samples: usize,
+    /// |μ_generated − μ_real|² of the features within the content.
+    pub mean_term: f64,
+    /// Generated / real speed, acceleration and jerk of the four foot joints (geometric mean).
+    pub feet: [f64; 3],
+    /// The same of the pelvis, which carries the body's path: where the feet move with it, the
+    /// path drifts; where they move alone, the legs do.
+    #[serde(default)]
+    pub pelvis: [f64; 3],
+    /// The joint farthest from real within the content.
+    pub farthest: JointDynamics,
+}
+
+/// Per-window dynamics features (`3 × joints` per row, row-major) with each row's content.
+pub struct LabelledRows<'a> {
+    pub rows: &'a [f32],
+    pub contents: &'a [usize],
+}
+
+impl LabelledRows<'_> {
+    /// Mean feature vector of the rows of content `c`, with their count; `None` without any.
+    fn mean_of(&self, c: usize, d: usize) -> Option<(Vec<f64>, usize)> {
+        let mut sum = vec![0.0; d];
+        let mut n = 0;
+        for (row, _) in self.rows.chunks(d).zip(self.contents).filter(|(_, &k)| k == c) {
+            sum.iter_mut().zip(row).for_each(|(s, &v)| *s += v as f64);
+            n += 1;
+        }
+        (n > 0).then(|| (sum.into_iter().map(|s| s / n as f64).collect(), n))
+    }
+}
+
+/// Generated / real ratios of joint `k` from two mean feature vectors (logs).
+fn joint_ratios(name: &str, generated: &[f64], real: &[f64], k: usize) -> JointDynamics {
+    let ratio = |i: usize| (generated[i] - real[i]).exp();
+    JointDynamics {
+        joint: name.to_string(),
+        speed_ratio: ratio(3 * k),
+        acceleration_ratio: ratio(3 * k + 1),
+        jerk_ratio: ratio(3 * k + 2),
+    }
+}
+
+/// [`ContentDynamics`] of every content present in both sets, largest mean shift first.
+/// `keys` are the pelvis's and the four foot joints' indices in `joints`; `content_names` names
+/// the labels.
+pub fn by_content(
+    generated: &LabelledRows,
+    real: &LabelledRows,
+    joints: &[String],
+    keys: (usize, [usize; 4]),
+    content_names: &[String],
+) -> Vec<ContentDynamics> {
+    let (pelvis, feet) = keys;
+    let d = 3 * joints.len();
+    let mut rows: Vec<ContentDynamics> = content_names
+        .iter()
+        .enumerate()
+        .filter_map(|(c, name)| {
+            let ((g, samples), (r, _)) = (generated.mean_of(c, d)?, real.mean_of(c, d)?);
+            let mean_term = g.iter().zip(&r).map(|(a, b)| (a - b).powi(2)).sum();
+            let feet_ratio =
+                |order: usize| (feet.iter().map(|&k| g[3 * k + order] - r[3 * k + order]).sum::<f64>() / 4.0).exp();
+            let farthest = (0..joints.len())
+                .map(|k| joint_ratios(&joints[k], &g, &r, k))
+                .max_by(|a, b| a.worst_log_ratio().total_cmp(&b.worst_log_ratio()))?;
+            Some(ContentDynamics {
+                content: name.clone(),
+                samples,
+                mean_term,
+                feet: [0, 1, 2].map(feet_ratio),
+                pelvis: [0, 1, 2].map(|order| (g[3 * pelvis + order] - r[3 * pelvis + order]).exp()),
+                farthest,
+            })
+        })
+        .collect();
+    rows.sort_by(|a, b| b.mean_term.total_cmp(&a.mean_term));
+    rows
 }
 
 impl DynamicsGap {
@@ -47,19 +141,21 @@ impl DynamicsGap {
         assert_eq!(generated.d, real.d, "feature dimensions differ");
         let (mean_term, spread_term) = frechet_terms(generated, real);
         let fid = (mean_term + spread_term).max(0.0);
-        let ratio = |i: usize| (generated.mean[i] - real.mean[i]).exp();
-        let mut rows: Vec<JointDynamics> = joints
-            .iter()
-            .enumerate()
-            .map(|(k, name)| JointDynamics {
-                joint: name.clone(),
-                speed_ratio: ratio(3 * k),
-                acceleration_ratio: ratio(3 * k + 1),
-                jerk_ratio: ratio(3 * k + 2),
-            })
-            .collect();
+        let mut rows: Vec<JointDynamics> =
+            joints.iter().enumerate().map(|(k, name)| joint_ratios(name, &generated.mean, &real.mean, k)).collect();
         rows.sort_by(|a, b| b.worst_log_ratio().total_cmp(&a.worst_log_ratio()));
-        DynamicsGap { fid, mean_term, covariance_term: (fid - mean_term).max(0.0), joints: rows }
+        DynamicsGap {
+            fid,
+            mean_term,
+            covariance_term: (fid - mean_term).max(0.0),
+            joints: rows,
+            by_content: Vec::new(),
+        }
+    }
+
+    /// With the per-content breakdown.
+    pub fn with_contents(self, by_content: Vec<ContentDynamics>) -> DynamicsGap {
+        DynamicsGap { by_content, ..self }
     }
 
     /// A markdown table of the joints, farthest from real first.
@@ -77,6 +173,29 @@ impl DynamicsGap {
                 "| {} | {:.2} | {:.2} | {:.2} |\n",
                 j.joint, j.speed_ratio, j.acceleration_ratio, j.jerk_ratio
             ));
+        }
+        if !self.by_content.is_empty() {
+            md.push_str(&format!(
+                "\nPer content ({what}), against that content's real test windows, largest mean shift \
+                 first: the shift |μ_generated − μ_real|² within the content, the four foot joints' \
+                 and the pelvis's generated / real speed, acceleration and jerk, and the joint farthest \
+                 from real:\n\n\
+                 | content | samples | mean shift | feet | pelvis | farthest joint |\n\
+                 |---|---|---|---|---|---|\n"
+            ));
+            for c in &self.by_content {
+                let f = &c.farthest;
+                md.push_str(&format!(
+                    "| {} | {} | {:.2} | {} | {} | {} ({}) |\n",
+                    c.content,
+                    c.samples,
+                    c.mean_term,
+                    three(c.feet),
+                    three(c.pelvis),
+                    f.joint,
+                    three([f.speed_ratio, f.acceleration_ratio, f.jerk_ratio])
+                ));
+            }
         }
         md
     }
@@ -109,5 +228,39 @@ mod tests {
         assert!((gap.joints[0].jerk_ratio - 2.0).abs() < 1e-12);
         assert!((gap.joints[0].speed_ratio - 1.0).abs() < 1e-12);
         assert!(gap.markdown("network output").contains("| hand | 1.00 | 1.00 | 2.00 |"));
+    }
+
+    #[test]
+    fn per_content_names_where_the_feet_differ() {
+        // Six joints: the pelvis (0), the four feet (1..=4) and a hand (5); 18 features per row.
+        let names: Vec<String> = ["hips", "ankle_l", "toe_l", "ankle_r", "toe_r", "hand"].map(String::from).into();
+        let contents = ["walk", "stand", "kick"].map(String::from);
+        let row = |feet_log: f64, hand_jerk_log: f64| -> Vec<f32> {
+            let mut r = vec![0.0f32; 18];
+            for k in 1..=4 {
+                r[3 * k] = feet_log as f32;
+            }
+            r[3 * 5 + 2] = hand_jerk_log as f32;
+            r
+        };
+        // Real: walking and standing windows with zero features. Generated: standing feet at
+        // 4 × real speed (log 4) in both windows, walking windows as real but a hand jerking at
+        // 2 × real in one of two (mean log 2 / 2); kick only generated.
+        let real_rows = [row(0.0, 0.0), row(0.0, 0.0), row(0.0, 0.0)].concat();
+        let real = LabelledRows { rows: &real_rows, contents: &[0, 1, 1] };
+        let (four, two) = (4f64.ln(), 2f64.ln());
+        let gen_rows = [row(four, 0.0), row(0.0, 2.0 * two), row(0.0, 0.0), row(four, 0.0), row(1.0, 0.0)].concat();
+        let generated = LabelledRows { rows: &gen_rows, contents: &[1, 0, 0, 1, 2] };
+        let rows = by_content(&generated, &real, &names, (0, [1, 2, 3, 4]), &contents);
+        assert_eq!(rows.len(), 2, "kick has no real windows to compare with");
+        let (stand, walk) = (&rows[0], &rows[1]);
+        assert_eq!((stand.content.as_str(), stand.samples), ("stand", 2));
+        assert!((stand.mean_term - 4.0 * four * four).abs() < 1e-6, "{}", stand.mean_term);
+        assert!((stand.feet[0] - 4.0).abs() < 1e-5 && (stand.feet[2] - 1.0).abs() < 1e-6);
+        assert!((stand.pelvis[0] - 1.0).abs() < 1e-6);
+        assert_eq!(walk.content, "walk");
+        assert_eq!(walk.farthest.joint, "hand");
+        assert!((walk.farthest.jerk_ratio - 2.0).abs() < 1e-5, "{}", walk.farthest.jerk_ratio);
+        assert!((walk.feet[0] - 1.0).abs() < 1e-6);
     }
 }

@@ -12,7 +12,7 @@ use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::Motion;
 
-use crate::dynamics_gap::DynamicsGap;
+use crate::dynamics_gap::{by_content, DynamicsGap, LabelledRows};
 use crate::feet::{decode_rows, row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
 use crate::figure::PerStyle;
@@ -128,6 +128,30 @@ fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded) -> Gaussian {
     Gaussian::of(&dynamics_rows(motions, loaded), 3 * loaded.rig.skeleton.len())
 }
 
+/// The real test windows' dynamics, which every generated set's is compared with.
+struct RealDynamics<'a> {
+    gaussian: Gaussian,
+    rows: Vec<f32>,
+    contents: Vec<usize>,
+    joints: Vec<String>,
+    /// The pelvis's and the four foot joints' indices.
+    keys: (usize, [usize; 4]),
+    content_names: &'a [String],
+}
+
+impl RealDynamics<'_> {
+    /// The pooled gap of generated `rows` (with their contents), whole and per content.
+    fn gap(&self, rows: &[f32], contents: &[usize]) -> Option<DynamicsGap> {
+        let d = self.gaussian.d;
+        (rows.len() >= 2 * d).then(|| {
+            let real = LabelledRows { rows: &self.rows, contents: &self.contents };
+            let per_content =
+                by_content(&LabelledRows { rows, contents }, &real, &self.joints, self.keys, self.content_names);
+            DynamicsGap::of(&Gaussian::of(rows, d), &self.gaussian, &self.joints).with_contents(per_content)
+        })
+    }
+}
+
 /// The per-repeat figures of one set.
 #[derive(Default)]
 struct RepeatFigures {
@@ -148,6 +172,8 @@ struct RepeatFigures {
     /// Every repeat's dynamics features, pooled for [`DynamicsGap`] (raw and post-processed).
     dynamics_rows: Vec<f32>,
     post_dynamics_rows: Vec<f32>,
+    /// The content of each of those rows (the same for both).
+    dynamics_contents: Vec<usize>,
     /// Which clean-up each post-processed clip kept, all repeats.
     post_kept: Vec<Kept>,
     feet: FootRepeats,
@@ -178,13 +204,11 @@ impl RepeatFigures {
         self.jitter.push(motions.1);
     }
 
-    /// The figures as means ± CI; `dynamics` (the real test windows' dynamics Gaussian and the
-    /// joint names) takes the pooled dynamics features apart.
-    fn finish(self, dynamics: (&Gaussian, &[String])) -> SetMetrics {
-        let d = dynamics.0.d;
-        let gap = |rows: &[f32]| {
-            (rows.len() >= 2 * d).then(|| DynamicsGap::of(&Gaussian::of(rows, d), dynamics.0, dynamics.1))
-        };
+    /// The figures as means ± CI; `dynamics` (the real test windows') takes the pooled dynamics
+    /// features apart.
+    fn finish(self, dynamics: &RealDynamics) -> SetMetrics {
+        let contents = self.dynamics_contents;
+        let gap = |rows: &[f32]| dynamics.gap(rows, &contents);
         SetMetrics {
             fid_test: MeanCi::of(self.fid_test),
             fid_train: MeanCi::of(self.fid_train),
@@ -302,8 +326,16 @@ pub fn evaluate(
     let rig = &loaded.rig;
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode_rows(ds.window_frames(w), rig, fps);
-    let joint_names: Vec<String> = rig.skeleton.joints.iter().map(|j| j.name.clone()).collect();
-    let test_dynamics = dynamics_gaussian(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
+    let test_rows = dynamics_rows(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
+    let real_dynamics = RealDynamics {
+        gaussian: Gaussian::of(&test_rows, 3 * rig.skeleton.len()),
+        rows: test_rows,
+        contents: test.iter().map(|w| label_of(*w).0).collect(),
+        joints: rig.skeleton.joints.iter().map(|j| j.name.clone()).collect(),
+        keys: (rig.keys.pelvis, rig.keys.feet),
+        content_names: &ds.contents,
+    };
+    let test_dynamics = &real_dynamics.gaussian;
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
@@ -370,9 +402,9 @@ pub fn evaluate(
         real.fid_floor_matched.push(frechet_distance(&Gaussian::of(&matched.content_features, d), &test_g));
         let motions_of = |ws: &[Window]| ws.iter().map(|w| window_motion(*w)).collect::<Vec<_>>();
         real.fid_dynamics
-            .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded), &test_dynamics));
+            .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded), test_dynamics));
         real.fid_dynamics_matched
-            .push(frechet_distance(&dynamics_gaussian(&motions_of(&matched_windows), loaded), &test_dynamics));
+            .push(frechet_distance(&dynamics_gaussian(&motions_of(&matched_windows), loaded), test_dynamics));
         let real_fids = (
             frechet_distance(&Gaussian::of(&floor.content_features, d), &test_g),
             frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),
@@ -399,14 +431,15 @@ pub fn evaluate(
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
         gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
         let rows = dynamics_rows(&motions, loaded);
-        gen.fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), &test_dynamics));
+        gen.fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
         gen.dynamics_rows.extend(rows);
+        gen.dynamics_contents.extend(labels.iter().map(|l| l.0));
         let ((skating, jitter), posts, outcomes) = post_processed_means(&clips, &motions, loaded, &settings.post);
         let predicted: Vec<Vec<[f64; 4]>> = clips.iter().map(|c| c.contacts(&layout)).collect();
         gen.feet.push(FootFigures::of(motions.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         gen.post_feet.push(FootFigures::of(posts.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         let rows = dynamics_rows(&posts, loaded);
-        gen.post_fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), &test_dynamics));
+        gen.post_fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
         gen.post_dynamics_rows.extend(rows);
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
@@ -497,8 +530,8 @@ pub fn evaluate(
         classifiers,
         ds,
         settings,
-        gen.finish((&test_dynamics, &joint_names)),
-        real.finish((&test_dynamics, &joint_names)),
+        gen.finish(&real_dynamics),
+        real.finish(&real_dynamics),
         transfer,
         per_style,
         (sampling_s, transfer_s, clock.elapsed().as_secs_f64()),
