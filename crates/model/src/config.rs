@@ -95,6 +95,10 @@ pub struct LossWeights {
     /// Joint accelerations of x̂0 (metres per frame², squared); 0 in files written before it.
     #[serde(default)]
     pub joint_acceleration: f64,
+    /// Foot velocity error where the data's contacts are on, as a norm (metres per frame, not
+    /// squared: it keeps pushing on a standing foot's millimetre drift); 0 in files written before it.
+    #[serde(default)]
+    pub planted_feet: f64,
 }
 
 /// Which terms are on (the ablations of paper Table 3). Off means not computed at all.
@@ -421,6 +425,8 @@ impl ModelConfig {
                 foot_velocity: GEOMETRIC_WEIGHTS[2],
                 // Off in the presets, as in every model trained before it; stage 9's config sets it.
                 joint_acceleration: 0.0,
+                // Off in the presets too; stage 12's config sets it.
+                planted_feet: 0.0,
             },
             terms: Terms { foot: true, root: true, physical: true, disc: true, geometric: true },
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`

@@ -1,6 +1,6 @@
 //! Geometric losses on x̂0 through differentiable forward kinematics (the MDM/EDGE form): joint
 //! positions, joint velocities, joint accelerations, and foot velocity where the data's contacts
-//! are on.
+//! are on, squared and as a norm.
 //!
 //! Positions are in metres, in each frame's heading frame: the pelvis stands at (0, h, 0) with
 //! its heading-relative rotation, as the representation stores it (docs/data.md). A foot's
@@ -152,7 +152,11 @@ fn frame_difference(p: Tensor<4>) -> Tensor<4> {
     p.clone().narrow(1, 1, t - 1) - p.narrow(1, 0, t - 1)
 }
 
-/// The four geometric terms of one batch, each per sample `[B]` (squared metres, element means).
+/// Below this error (metres per frame, 0.3 mm/s) the planted-feet norm turns quadratic, so that it
+/// has a gradient at zero.
+const PLANTED_SOFTENING: f32 = 1e-5;
+
+/// The five geometric terms of one batch, each per sample `[B]` (element means).
 pub struct GeometricLosses {
     /// ‖P̂ − P‖² over joints and frames.
     pub position: Tensor<1>,
@@ -164,6 +168,12 @@ pub struct GeometricLosses {
     pub acceleration: Tensor<1>,
     /// ‖v̂_foot · f‖² over the four foot joints, f the data's contacts at frame t.
     pub foot: Tensor<1>,
+    /// ‖v̂_foot − v_foot‖ · f (metres per frame, not squared): a square's gradient fades with the
+    /// error, so a standing foot that wanders a few millimetres a frame is all but free under
+    /// [`GeometricLosses::foot`]; the norm pushes on it as hard as on a large slide. Against the
+    /// data's foot velocity rather than zero, so that a walking foot's roll on and off the floor
+    /// within a contact is not pushed still.
+    pub planted: Tensor<1>,
 }
 
 /// The geometric terms of predicted rotations `rot_hat` against the data's `rot`, with the root
@@ -178,16 +188,22 @@ pub fn geometric_losses(
     contacts: Tensor<3>,
 ) -> GeometricLosses {
     let p_hat = joint_positions(body, rot_hat, root_for_feet.clone());
-    let p = joint_positions(body, rot, root).detach();
+    let p = joint_positions(body, rot, root.clone()).detach();
     let position = per_sample_mean4((p_hat.clone() - p.clone()).square());
-    let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p));
+    let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p.clone()));
     let velocity = per_sample_mean4((v_hat.clone() - v.clone()).square());
     let acceleration = per_sample_mean4((frame_difference(v_hat) - frame_difference(v)).square());
-    let foot = per_sample_mean4(foot_velocities(body, p_hat, root_for_feet) * mask(contacts));
-    GeometricLosses { position, velocity, acceleration, foot }
+    let foot_hat = foot_velocities(body, p_hat, root_for_feet);
+    let on = mask(contacts);
+    let foot = per_sample_mean4(foot_hat.clone().square() * on.clone());
+    let error = (foot_hat - foot_velocities(body, p, root)).square().sum_dim(3);
+    let softened = (error + PLANTED_SOFTENING * PLANTED_SOFTENING).sqrt() - PLANTED_SOFTENING;
+    let planted = per_sample_mean4(softened * on);
+    GeometricLosses { position, velocity, acceleration, foot, planted }
 }
 
-/// Squared foot velocities `[B, T−1, 4, 3]` from positions `[B, T, J, 3]` and the root channels.
+/// Foot velocities `[B, T−1, 4, 3]` (metres per frame, frame t's heading frame) from positions
+/// `[B, T, J, 3]` and the root channels.
 fn foot_velocities(body: &Body, positions: Tensor<4>, root: Tensor<3>) -> Tensor<4> {
     let [b, frames, _, _] = positions.dims();
     let device = positions.device();
@@ -206,7 +222,7 @@ fn foot_velocities(body: &Body, positions: Tensor<4>, root: Tensor<3>) -> Tensor
     let vel_x = vx + turned_x - axis(&q_now, 0);
     let vel_y = y - axis(&q_now, 1);
     let vel_z = vz + turned_z - axis(&q_now, 2);
-    Tensor::stack::<4>(vec![vel_x, vel_y, vel_z], 3).square()
+    Tensor::stack::<4>(vec![vel_x, vel_y, vel_z], 3)
 }
 
 /// Contacts `[B, 4, T]` → the mask of frames 0..T−1, `[B, T−1, 4, 1]`.
@@ -295,12 +311,20 @@ mod tests {
         // The root moves 3 cm forward per frame while the pose holds: every foot slides 3 cm/frame,
         // and the foot term is the mean of v² over (frames, feet, xyz) = 0.03² / 3.
         let moving = t3(&[0.0, 0.0, 0.0, 3.0, 3.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [1, 4, 3], &d);
-        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), root.clone(), moving.clone(), contacts);
+        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), root.clone(), moving.clone(), contacts.clone());
+        assert_close(&floats(l.foot), &[0.03 * 0.03 / 3.0], 1e-9);
+        // The planted-feet norm is the slide itself, 3 cm per frame on every (frame, foot), less
+        // its softening.
+        assert_close(&floats(l.planted), &[(0.03f32.powi(2) + 1e-10).sqrt() - 1e-5], 1e-7);
+        // It measures against the data's own foot velocity: where the data slides as well, nothing.
+        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), moving.clone(), moving.clone(), contacts);
+        assert_close(&floats(l.planted), &[0.0], 1e-9);
         assert_close(&floats(l.foot), &[0.03 * 0.03 / 3.0], 1e-9);
         // No contact, no foot term.
         let free = Tensor::<3>::zeros([1, 4, 3], &d);
         let l = geometric_losses(&chain(), rot.clone(), rot, root, moving, free);
         assert_close(&floats(l.foot), &[0.0], 0.0);
+        assert_close(&floats(l.planted), &[0.0], 0.0);
     }
 
     #[test]
@@ -332,14 +356,14 @@ mod tests {
         let rot = clip(&[(0.0, 0.0), (0.0, 0.0)], &d);
         let root = t3(&[0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.0], [1, 4, 2], &d);
         let positions = joint_positions(&chain(), rot, root.clone());
-        let v = floats(foot_velocities(&chain(), positions, root));
+        let v = floats(foot_velocities(&chain(), positions, root).square());
         // Feet [2, 2, 1, 1]: joint 2 sits 0.5 m off the axis: |v|² = (2·0.5·sin(0.15))².
         let chord = (2.0 * 0.5 * 0.15f32.sin()).powi(2);
         let per_foot: Vec<f32> = v.chunks(3).map(|c| c.iter().sum()).collect();
         assert_close(&per_foot, &[chord, chord, 0.0, 0.0], 1e-6);
     }
 
-    /// The sum of the four terms is differentiated correctly through Gram-Schmidt, the chain of
+    /// The sum of the five terms is differentiated correctly through Gram-Schmidt, the chain of
     /// rotations and the feet's turn: autodiff against central differences, element by element.
     #[test]
     fn gradients_match_central_finite_differences() {
@@ -357,7 +381,7 @@ mod tests {
         let contacts = t3(&[1.0, 1.0, 0.0, 1.0, 0.0].repeat(4), [1, 4, frames], &d);
         let loss = |x: Tensor<3>| {
             let g = geometric_losses(&body, x, data.clone(), root.clone(), root.clone(), contacts.clone());
-            (g.position + g.velocity * 10.0 + g.acceleration * 10.0 + g.foot * 10.0).sum()
+            (g.position + g.velocity * 10.0 + g.acceleration * 10.0 + g.foot * 10.0 + g.planted * 0.1).sum()
         };
         let leaf = t3(&x, [1, 18, frames], &d).require_grad();
         let grads = loss(leaf.clone()).backward();

@@ -312,7 +312,8 @@ fn assert_total(l: &StepLosses, config: &ModelConfig) {
         + w.position as f32 * l.position
         + w.joint_velocity as f32 * l.joint_velocity
         + w.foot_velocity as f32 * l.foot_velocity
-        + w.joint_acceleration as f32 * l.joint_acceleration;
+        + w.joint_acceleration as f32 * l.joint_acceleration
+        + w.planted_feet as f32 * l.planted_feet;
     assert!((sum - l.total).abs() <= 1e-4 * sum.abs().max(1.0), "{l:?}");
 }
 
@@ -322,6 +323,7 @@ fn full_model_computes_every_term() {
     let mut config = tiny();
     // Off in the presets: switched on here so that the total is checked to carry it.
     config.training.weights.joint_acceleration = 50.0;
+    config.training.weights.planted_feet = 2.0;
     let l = losses_with(&config);
     for (name, v) in [
         ("noise", l.noise),
@@ -335,6 +337,7 @@ fn full_model_computes_every_term() {
         ("joint_velocity", l.joint_velocity),
         ("foot_velocity", l.foot_velocity),
         ("joint_acceleration", l.joint_acceleration),
+        ("planted_feet", l.planted_feet),
     ] {
         assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
     }
@@ -370,6 +373,7 @@ fn ablation_switches_zero_their_terms() {
             && l.joint_velocity == 0.0
             && l.foot_velocity == 0.0
             && l.joint_acceleration == 0.0
+            && l.planted_feet == 0.0
             && l.vel > 0.0,
         "{l:?}"
     );

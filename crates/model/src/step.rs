@@ -108,6 +108,9 @@ pub struct StepLosses {
     /// Joint accelerations through forward kinematics (m² per frame⁴).
     #[serde(default)]
     pub joint_acceleration: f32,
+    /// The foot velocity error's norm under the data's contacts (metres per frame).
+    #[serde(default)]
+    pub planted_feet: f32,
     /// The weighted sum the generator minimised.
     pub total: f32,
 }
@@ -425,6 +428,7 @@ impl StepContext<'_> {
                 (Term::JointVelocity, g.velocity, w.joint_velocity),
                 (Term::FootVelocity, g.foot, w.foot_velocity),
                 (Term::JointAcceleration, g.acceleration, w.joint_acceleration),
+                (Term::PlantedFeet, g.planted, w.planted_feet),
             ] {
                 let l = physical.reduce(per_sample);
                 logged.push((term, l.clone()));
@@ -458,6 +462,7 @@ impl StepLosses {
                 Term::JointVelocity => &mut losses.joint_velocity,
                 Term::FootVelocity => &mut losses.foot_velocity,
                 Term::JointAcceleration => &mut losses.joint_acceleration,
+                Term::PlantedFeet => &mut losses.planted_feet,
                 Term::Total => &mut losses.total,
             } = value;
         }
@@ -478,6 +483,7 @@ pub(crate) enum Term {
     JointVelocity,
     FootVelocity,
     JointAcceleration,
+    PlantedFeet,
     Total,
 }
 

@@ -40,15 +40,15 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
     let (a, b) = (losses(&root.join("full")), losses(&root.join("split")));
     assert_eq!(a.len(), 8);
     assert_eq!(a, b, "resumed losses differ from the uninterrupted run's");
-    // The terms are live: every full-model term is non-zero and the steps differ. The foot
-    // velocity term is 0 in a batch whose synthetic windows have no foot contact, so it need only
-    // be live in some step (index 9 of `metrics::terms`).
-    let foot_velocity = 9;
+    // The terms are live: every full-model term is non-zero and the steps differ. The two foot
+    // terms are 0 in a batch whose synthetic windows have no foot contact, so they need only be
+    // live in some step (indices 9 and 11 of `metrics::terms`).
+    let feet = [9, 11];
     assert!(
-        a.iter().all(|(_, t)| t.iter().enumerate().all(|(i, v)| (*v != 0.0 || i == foot_velocity) && v.is_finite())),
+        a.iter().all(|(_, t)| t.iter().enumerate().all(|(i, v)| (*v != 0.0 || feet.contains(&i)) && v.is_finite())),
         "{a:?}"
     );
-    assert!(a.iter().any(|(_, t)| t[foot_velocity] > 0.0), "{a:?}");
+    assert!(feet.iter().all(|&k| a.iter().any(|(_, t)| t[k] > 0.0)), "{a:?}");
     assert_ne!(a[0].1, a[1].1);
 
     // Both runs end in the same state.
