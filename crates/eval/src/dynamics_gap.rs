@@ -60,7 +60,6 @@ pub struct ContentDynamics {
     pub feet: [f64; 3],
     /// The same of the pelvis, which carries the body's path: where the feet move with it, the
     /// path drifts; where they move alone, the legs do.
-    #[serde(default)]
     pub pelvis: [f64; 3],
     /// The joint farthest from real within the content.
     pub farthest: JointDynamics,
