@@ -42,8 +42,12 @@ fn stopped_and_resumed_run_matches_an_uninterrupted_one() {
     assert_eq!(a, b, "resumed losses differ from the uninterrupted run's");
     // The terms are live: every full-model term is non-zero and the steps differ. The two foot
     // terms are 0 in a batch whose synthetic windows have no foot contact, so they need only be
-    // live in some step (indices 9 and 11 of `metrics::terms`).
-    let feet = [9, 11];
+    // live in some step.
+    let names = stylemotion_train::metrics::terms(&Default::default()).map(|(name, _)| name);
+    let feet: Vec<usize> = ["foot_velocity", "planted_feet"]
+        .iter()
+        .map(|foot| names.iter().position(|name| name == foot).expect("a logged term"))
+        .collect();
     assert!(
         a.iter().all(|(_, t)| t.iter().enumerate().all(|(i, v)| (*v != 0.0 || feet.contains(&i)) && v.is_finite())),
         "{a:?}"
