@@ -8,7 +8,7 @@ use anyhow::{bail, Result};
 use burn::prelude::*;
 use clap::{Args, ValueEnum};
 use stylemotion_data::sizes::BANDAI_NAMCO;
-use stylemotion_generate::{denoise, Conditions, Method, Noise, SamplerSettings};
+use stylemotion_generate::{denoise, Conditions, Method, Noise, RootFrom, SamplerSettings};
 use stylemotion_model::conv::{set_conv_path, ConvPath};
 use stylemotion_model::{backend, seeded_module, Diffusion, Model, ModelConfig};
 use stylemotion_preview::table::Table;
@@ -86,8 +86,14 @@ pub fn run(args: &SampleBench) -> Result<()> {
         // One untimed DDIM-2 run allocates the buffers for this batch size.
         warm(&model, &diffusion, &cond, c, t, &device);
         for &method in &methods {
-            let settings =
-                SamplerSettings { method, guidance: args.guidance, style_guidance: None, clamp_x0: None, eta: 0.0 };
+            let settings = SamplerSettings {
+                method,
+                guidance: args.guidance,
+                style_guidance: None,
+                clamp_x0: None,
+                eta: 0.0,
+                root_from: RootFrom::default(),
+            };
             let mut seconds = vec![Vec::new(); args.conv.len()];
             for _ in 0..args.rounds {
                 for (path, times) in args.conv.iter().zip(&mut seconds) {

@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Result};
 use clap::ValueEnum;
-use stylemotion_generate::{Method, RootPath, Stitching, TransferMethod};
+use stylemotion_generate::{Method, RootFrom, RootPath, Stitching, TransferMethod};
 use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
 use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
 use stylemotion_train::Ablation;
@@ -33,6 +33,29 @@ pub struct SamplerArgs {
     /// posterior's variance, as DDPM). ddim only.
     #[arg(long, default_value_t = 0.0, value_parser = unit_interval)]
     pub eta: f64,
+    /// Where the pelvis's path over the floor comes from: stance (the default: it moves so that
+    /// the feet predicted on the ground stay put) or head (the root head's prediction, as the
+    /// paper).
+    #[arg(long, value_enum, default_value_t = Root::Stance)]
+    pub root_from: Root,
+}
+
+/// Where a generated clip's planar root velocity comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Root {
+    /// The feet in contact stay put; the root head's prediction elsewhere.
+    Stance,
+    /// The root head's prediction (the paper's).
+    Head,
+}
+
+impl From<Root> for RootFrom {
+    fn from(r: Root) -> Self {
+        match r {
+            Root::Stance => RootFrom::Stance,
+            Root::Head => RootFrom::Head,
+        }
+    }
 }
 
 impl SamplerArgs {
@@ -362,12 +385,12 @@ mod tests {
 
     #[test]
     fn the_sampler_group_gives_the_method() {
-        let args = |sampler, steps| SamplerArgs { sampler, steps, eta: 0.0 };
+        let args = |sampler, steps| SamplerArgs { sampler, steps, eta: 0.0, root_from: Root::Stance };
         assert_eq!(args(Sampler::Ddim, None).method(20).unwrap(), Method::Ddim { steps: 20 });
         assert_eq!(args(Sampler::Ddim, Some(7)).method(20).unwrap(), Method::Ddim { steps: 7 });
         assert_eq!(args(Sampler::Ddpm, None).method(20).unwrap(), Method::Ddpm);
         assert!(args(Sampler::Ddpm, Some(7)).method(20).unwrap_err().to_string().contains("--steps applies to ddim"));
-        let stochastic = SamplerArgs { sampler: Sampler::Ddpm, steps: None, eta: 0.5 };
+        let stochastic = SamplerArgs { sampler: Sampler::Ddpm, steps: None, eta: 0.5, root_from: Root::Stance };
         assert!(stochastic.method(20).unwrap_err().to_string().contains("--eta applies to ddim"));
         assert!(at_least_one("0").is_err() && at_least_one("x").is_err() && at_least_one("3") == Ok(3));
         assert!(unit_interval("1.5").unwrap_err().contains("between 0 and 1") && unit_interval("0.5") == Ok(0.5));

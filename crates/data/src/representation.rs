@@ -173,3 +173,52 @@ pub fn decode(values: &[f64], rig: &Rig, start: Start, fps: f64) -> Motion {
 pub fn frame_contacts(layout: &FrameLayout, row: &[f64]) -> [bool; CONTACT_CHANNELS] {
     std::array::from_fn(|k| row[layout.contact_start() + k] > 0.5)
 }
+
+/// Replaces the planar root velocity of `values` (`frames × width` rows, contacts as
+/// probabilities) by the one that keeps the feet in contact where they are: from frame `f` to
+/// `f + 1` the pelvis moves by the contact feet's mean displacement relative to it, reversed.
+/// Each foot joint counts with weight `min(c_f, c_{f+1})`, and the result is blended with the
+/// rows' own velocity by the largest of those weights, so frames with no contact keep it. The
+/// change is smoothed over time with a Gaussian of `sigma` frames (0: none), so that a leg's
+/// one-frame glitch does not shake the whole body. Heading, height and rotations are kept.
+pub fn root_from_stance(values: &mut [f64], rig: &Rig, fps: f64, sigma: f64) {
+    let layout = FrameLayout::of(rig);
+    let w = layout.width();
+    let frames = values.len() / w;
+    if frames < 2 {
+        return;
+    }
+    let (rs, cs) = (layout.root_start(), layout.contact_start());
+    let mut still = values.to_vec();
+    for f in 0..frames {
+        still[f * w + rs] = 0.0;
+        still[f * w + rs + 1] = 0.0;
+    }
+    // With no planar motion the pelvis stays over the origin: positions are offsets from it.
+    let (_, pos) = world_transforms(&decode(&still, rig, Start::default(), fps));
+    let n = rig.skeleton.len();
+    let mut heading = 0.0;
+    let mut change = vec![Vec3::ZERO; frames];
+    for f in 0..frames - 1 {
+        let (row, next) = (f * w, (f + 1) * w);
+        let (mut sum, mut weight, mut most) = (Vec3::ZERO, 0.0, 0.0f64);
+        for (k, &j) in rig.keys.feet.iter().enumerate() {
+            let c = values[row + cs + k].min(values[next + cs + k]).clamp(0.0, 1.0);
+            if c > 0.0 {
+                sum = sum + (pos[f * n + j] - pos[(f + 1) * n + j]) * c;
+                weight += c;
+                most = most.max(c);
+            }
+        }
+        if weight > 0.0 {
+            let stance = Quat::from_axis_angle(Vec3::Y, heading).conjugate().rotate(sum * (1.0 / weight));
+            let own = Vec3::new(values[row + rs], 0.0, values[row + rs + 1]);
+            change[f] = (Vec3::new(stance.x(), 0.0, stance.z()) - own) * most;
+        }
+        heading += values[row + rs + 2];
+    }
+    for (f, c) in smooth_vec3(&change, sigma).into_iter().enumerate() {
+        values[f * w + rs] += c.x();
+        values[f * w + rs + 1] += c.z();
+    }
+}

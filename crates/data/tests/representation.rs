@@ -2,7 +2,7 @@
 //! position, and decoding of non-rotation inputs.
 
 use stylemotion_data::check::round_trip;
-use stylemotion_data::representation::{decode, encode, EncodeSettings, Start};
+use stylemotion_data::representation::{decode, encode, root_from_stance, EncodeSettings, Start};
 use stylemotion_data::rig::Rig;
 use stylemotion_data::DataError;
 use stylemotion_motion::geom::Axis;
@@ -97,4 +97,54 @@ fn other_skeletons_are_refused() {
     other.skeleton.joints[3].name = "Renamed".into();
     let e = encode(&other, &rig, &EncodeSettings::default()).unwrap_err();
     assert!(matches!(&e, DataError::Clip(m) if m.contains("skeleton differs")), "{e}");
+}
+
+/// `values` with every frame's contact channels set to `contacts`.
+fn with_contacts(values: &[f64], width: usize, contact_start: usize, contacts: [f64; 4]) -> Vec<f64> {
+    let mut out = values.to_vec();
+    for row in out.chunks_exact_mut(width) {
+        row[contact_start..contact_start + 4].copy_from_slice(&contacts);
+    }
+    out
+}
+
+#[test]
+fn the_stance_root_keeps_a_planted_foot_where_it_is_and_leaves_the_rest() {
+    let m = clip();
+    let rig = Rig::from_motion(&m, Some(100.0)).unwrap();
+    let enc = encode(&m, &rig, &EncodeSettings::default()).unwrap();
+    let (w, rs, cs) = (enc.layout.width(), enc.layout.root_start(), enc.layout.contact_start());
+    let n = rig.skeleton.len();
+    let ankle = rig.keys.feet[0];
+    let planar = |values: &[f64]| -> Vec<(f64, f64)> {
+        let p = world_positions(&decode(values, &rig, enc.start, 30.0));
+        (0..enc.frames).map(|f| (p[f * n + ankle].x(), p[f * n + ankle].z())).collect()
+    };
+    let spread =
+        |path: &[(f64, f64)]| path.iter().map(|&(x, z)| (x - path[0].0).hypot(z - path[0].1)).fold(0.0, f64::max);
+    // The wavy clip's left ankle wanders; planted all along, it stays on one spot.
+    let planted = with_contacts(&enc.values, w, cs, [1.0, 0.0, 0.0, 0.0]);
+    assert!(spread(&planar(&planted)) > 1.0, "the test clip's foot should move");
+    let mut fixed = planted.clone();
+    root_from_stance(&mut fixed, &rig, 30.0, 0.0);
+    assert!(spread(&planar(&fixed)) < 1e-9, "{}", spread(&planar(&fixed)));
+    // Only the planar velocity changed.
+    for (f, (a, b)) in planted.chunks_exact(w).zip(fixed.chunks_exact(w)).enumerate() {
+        for ch in (0..w).filter(|&ch| ch != rs && ch != rs + 1) {
+            assert_eq!(a[ch], b[ch], "frame {f}, channel {ch}");
+        }
+    }
+    // No contact: nothing changes; a half-certain contact moves the velocity halfway.
+    let mut free = with_contacts(&enc.values, w, cs, [0.0; 4]);
+    let before = free.clone();
+    root_from_stance(&mut free, &rig, 30.0, 0.0);
+    assert_eq!(free, before);
+    let mut half = with_contacts(&enc.values, w, cs, [0.5, 0.0, 0.0, 0.0]);
+    root_from_stance(&mut half, &rig, 30.0, 0.0);
+    for f in 0..enc.frames {
+        for ch in [rs, rs + 1] {
+            let want = 0.5 * (planted[f * w + ch] + fixed[f * w + ch]);
+            assert!((half[f * w + ch] - want).abs() < 1e-12, "frame {f}, channel {ch}");
+        }
+    }
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
-use stylemotion_generate::{Loaded, Method};
+use stylemotion_generate::{Loaded, Method, RootFrom};
 use stylemotion_motion::postprocess::{Kept, PostProcess, SmoothScope};
 
 use crate::dynamics_gap::DynamicsGap;
@@ -209,6 +209,14 @@ pub struct ReportedSettings {
     /// choice: the paper's filter on every joint, σ 1.5).
     #[serde(default = "paper_post_processing")]
     pub post_processing: String,
+    /// Where the generated clips' planar root velocity came from: `stance` or `head` (reports
+    /// before it was a choice: the root head's).
+    #[serde(default = "head")]
+    pub root_from: String,
+}
+
+fn head() -> String {
+    "head".into()
 }
 
 fn is_zero(v: &f32) -> bool {
@@ -375,6 +383,10 @@ impl Report {
                 multimodality_pairs_per_class: crate::metrics::MULTIMODALITY_PAIRS,
                 feature_dim: m.content.config.features,
                 post_processing: describe_post(&settings.post),
+                root_from: match settings.sampler.root_from {
+                    RootFrom::Stance => "stance".into(),
+                    RootFrom::Head => "head".into(),
+                },
             },
             generated,
             real,
@@ -396,7 +408,7 @@ impl Report {
             "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers {} \
              (test accuracy: content {:.1} %, style {:.1} %).\n\n\
              N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, \
-             guidance {}{}, seed {}. \
+             guidance {}{}, seed {}, root from the {}. \
              Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
              multimodality over {} pairs per (content, style) class. Post-processing: {}.\n\n",
             self.model,
@@ -412,6 +424,7 @@ impl Report {
             s.guidance,
             s.style_guidance.map(|w| format!(" (style {w})")).unwrap_or_default(),
             s.seed,
+            if s.root_from == "stance" { "stance feet" } else { "root head" },
             s.feature_dim,
             s.diversity_pairs,
             s.multimodality_pairs_per_class,

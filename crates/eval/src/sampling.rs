@@ -37,7 +37,7 @@ pub fn sample_labelled(
         let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
             (noise.next(c, window, &device), last)
         });
-        clips.extend(to_clips(loaded, out.x0, out.root, out.contacts));
+        clips.extend(to_clips(loaded, out.x0, out.root, out.contacts, settings.root_from));
     }
     Ok(clips)
 }

@@ -1,6 +1,6 @@
 //! What an evaluation measures and how much: the settings `stylemotion eval` fills from its flags.
 
-use stylemotion_generate::{Method, RootPath, SamplerSettings, TransferMethod};
+use stylemotion_generate::{Method, RootFrom, RootPath, SamplerSettings, TransferMethod};
 use stylemotion_motion::postprocess::PostProcess;
 
 /// The style weight of `transfer`'s separated guidance by default (content weight 1), chosen
@@ -52,6 +52,7 @@ impl Default for EvalSettings {
                 style_guidance: None,
                 clamp_x0: None,
                 eta: 0.0,
+                root_from: RootFrom::default(),
             },
             seed: 0,
             transfer_pairs: 100,

@@ -7,11 +7,14 @@
 
 use crate::error::{GenerateError, Result};
 use burn::prelude::*;
-use stylemotion_data::representation::{decode, encode, FrameLayout, Start, CONTACT_CHANNELS, ROOT_CHANNELS};
+use stylemotion_data::representation::{
+    decode, encode, root_from_stance, FrameLayout, Start, CONTACT_CHANNELS, ROOT_CHANNELS,
+};
 use stylemotion_motion::resample::resample;
 use stylemotion_motion::Motion;
 
 use crate::model_file::Loaded;
+use crate::sampler::RootFrom;
 
 /// One generated or edited clip in the representation.
 #[derive(Clone, Debug, PartialEq)]
@@ -47,9 +50,20 @@ fn host(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
     (t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 tensor"), dims)
 }
 
+/// Frames of the Gaussian that smooths the stance root's change to the head's velocity
+/// ([`root_from_stance`]). Chosen by `stylemotion eval` and the long walks (docs/generation.md).
+pub const STANCE_ROOT_SIGMA: f64 = 0.5;
+
 /// Splits a batch of sampler outputs into clips: x0 `[B, diffused, T]`, and the heads' root
-/// `[B, 4, T]` and contacts `[B, 4, T]` for the full model.
-pub fn to_clips(loaded: &Loaded, x0: Tensor<3>, root: Option<Tensor<3>>, contacts: Option<Tensor<3>>) -> Vec<Clip> {
+/// `[B, 4, T]` and contacts `[B, 4, T]` for the full model, the planar root velocity taken from
+/// `root_from`.
+pub fn to_clips(
+    loaded: &Loaded,
+    x0: Tensor<3>,
+    root: Option<Tensor<3>>,
+    contacts: Option<Tensor<3>>,
+    root_from: RootFrom,
+) -> Vec<Clip> {
     let n_rot = loaded.config.network.n_rot;
     let (x, [b, c, t]) = host(x0);
     let root = root.map(host);
@@ -78,6 +92,11 @@ pub fn to_clips(loaded: &Loaded, x0: Tensor<3>, root: Option<Tensor<3>>, contact
                         None => ((at(&x, n_rot + ROOT_CHANNELS + ch, c, f) + 1.0) / 2.0).clamp(0.0, 1.0),
                     };
                 }
+            }
+            if root_from == RootFrom::Stance {
+                let mut values: Vec<f64> = rows.iter().map(|&v| v as f64).collect();
+                root_from_stance(&mut values, &loaded.rig, loaded.info.prepare.fps, STANCE_ROOT_SIGMA);
+                rows = values.iter().map(|&v| v as f32).collect();
             }
             Clip { frames: t, rows, start: Start::default() }
         })

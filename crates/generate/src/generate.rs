@@ -65,5 +65,8 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
             })
         }
     };
-    Ok(Samples { clips: to_clips(loaded, out.x0, out.root, out.contacts), borders: out.borders })
+    Ok(Samples {
+        clips: to_clips(loaded, out.x0, out.root, out.contacts, req.settings.root_from),
+        borders: out.borders,
+    })
 }

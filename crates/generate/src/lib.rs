@@ -37,6 +37,6 @@ pub use error::GenerateError;
 pub use generate::{sample, Request, Samples, Stitching};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;
-pub use sampler::{denoise, Method, SamplerSettings};
+pub use sampler::{denoise, Method, RootFrom, SamplerSettings};
 pub use transfer::{transfer, RootPath, TransferMethod, TransferRequest};
 pub use user_rig::UserRig;

@@ -67,11 +67,35 @@ pub struct SamplerSettings {
     /// DDIM's stochasticity η ([`Diffusion::ddim_step_eta`]): 0 is deterministic DDIM, 1 gives
     /// each jump the posterior's variance. Ignored by DDPM and by DDIM inversion.
     pub eta: f32,
+    /// Where the clip's planar root velocity comes from once the sampler is done.
+    pub root_from: RootFrom,
+}
+
+/// Where a generated clip's planar root velocity (the pelvis's path over the floor) comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RootFrom {
+    /// The root head's r̂ (the diffused root channels for the baselines), as in the paper.
+    Head,
+    /// The legs, wherever a foot is predicted on the ground: the pelvis moves so that the feet in
+    /// contact stay where they are ([`root_from_stance`]); the head's r̂ elsewhere. The head
+    /// regresses to the mean of the small sway of a standing body, so under its r̂ the legs
+    /// drift (docs/generation.md, "The root from the stance feet").
+    ///
+    /// [`root_from_stance`]: stylemotion_data::representation::root_from_stance
+    #[default]
+    Stance,
 }
 
 impl Default for SamplerSettings {
     fn default() -> Self {
-        Self { method: Method::Ddpm, guidance: 1.0, style_guidance: None, clamp_x0: None, eta: 0.0 }
+        Self {
+            method: Method::Ddpm,
+            guidance: 1.0,
+            style_guidance: None,
+            clamp_x0: None,
+            eta: 0.0,
+            root_from: RootFrom::default(),
+        }
     }
 }
 

@@ -154,7 +154,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
             steer,
         ),
     };
-    let made = to_clips(loaded, out.x0, out.root, out.contacts).remove(0);
+    let made = to_clips(loaded, out.x0, out.root, out.contacts, settings.root_from).remove(0);
     if req.root == RootPath::Free {
         return Ok(Clip { start: input.start, ..made });
     }

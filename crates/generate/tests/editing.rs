@@ -10,7 +10,7 @@ use stylemotion_generate::sampler::Known;
 use stylemotion_generate::{
     denoise, sample, transfer, Conditions, Input, Method, Noise, Request, SamplerSettings, Stitching,
 };
-use stylemotion_generate::{RootPath, TransferMethod, TransferRequest};
+use stylemotion_generate::{RootFrom, RootPath, TransferMethod, TransferRequest};
 use stylemotion_motion::geom::Axis;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::synthetic::{humanoid, wavy_motion};
@@ -49,7 +49,14 @@ fn joint_stitching_of_one_window_is_the_plain_sampler() {
             frames: 32,
             overlap: 8,
             stitching,
-            settings: SamplerSettings { method, guidance: 1.5, style_guidance: None, clamp_x0: None, eta: 0.0 },
+            settings: SamplerSettings {
+                method,
+                guidance: 1.5,
+                style_guidance: None,
+                clamp_x0: None,
+                eta: 0.0,
+                root_from: RootFrom::default(),
+            },
             seed: 3,
         };
         let joint = sample(&loaded, &req(Stitching::Joint)).unwrap();
@@ -79,6 +86,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
             style_guidance: None,
             clamp_x0: None,
             eta: 0.0,
+            root_from: RootFrom::default(),
         },
         seed: 7,
     };

@@ -5,7 +5,7 @@ mod common;
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert, INVERSION_REFINEMENTS};
-use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, SamplerSettings};
+use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, RootFrom, SamplerSettings};
 use stylemotion_model::config::DiffusionConfig;
 use stylemotion_model::{Diffusion, Heads};
 
@@ -204,7 +204,14 @@ fn same_seed_same_samples_other_seed_other_samples() {
     let loaded = tiny_loaded(&dir);
     let run = |method: Method, seed: u64| {
         let cond = Conditions::repeat(0, vec![0.0, 1.0, 0.0], 2);
-        let settings = SamplerSettings { method, guidance: 2.0, style_guidance: None, clamp_x0: None, eta: 0.0 };
+        let settings = SamplerSettings {
+            method,
+            guidance: 2.0,
+            style_guidance: None,
+            clamp_x0: None,
+            eta: 0.0,
+            root_from: RootFrom::default(),
+        };
         let x = Noise::new(seed, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
         let out =
             denoise(&loaded.model, &loaded.diffusion, x, 999, &cond, &settings, &mut Noise::new(seed + 1, 2), None);

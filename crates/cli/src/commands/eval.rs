@@ -98,6 +98,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 style_guidance: args.style_guidance,
                 clamp_x0: None,
                 eta: args.sampler.eta as f32,
+                root_from: args.sampler.root_from.into(),
             },
             transfer_method: TransferMethod::from(args.transfer_method),
             seed: args.seed,

@@ -8,7 +8,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use stylemotion_eval::transfer_curve::transfer_curve;
 use stylemotion_eval::transfer_set::TransferSettings;
-use stylemotion_generate::{Method, SamplerSettings, TransferMethod};
+use stylemotion_generate::{Method, RootFrom, SamplerSettings, TransferMethod};
 
 use crate::commands::model_source::{ModelArgs, ScoringArgs};
 
@@ -122,6 +122,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                                 style_guidance: ws,
                                 clamp_x0: None,
                                 eta: 0.0,
+                                root_from: RootFrom::default(),
                             },
                             min_target_clips: args.min_target_clips,
                             post: args.smoothing.post_process(),

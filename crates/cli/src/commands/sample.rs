@@ -90,6 +90,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
             style_guidance: args.flags.style_guidance,
             clamp_x0: None,
             eta: args.sampler.eta as f32,
+            root_from: args.sampler.root_from.into(),
         },
         seed: args.flags.seed,
     };
