@@ -104,6 +104,10 @@ pub struct SmoothingArgs {
     /// before one).
     #[arg(long, default_value_t = PostProcess::default().blend_frames)]
     pub foot_blend: usize,
+    /// A pinned foot keeps its own movements faster than a Gaussian of this σ in frames (0: held
+    /// still at the pin).
+    #[arg(long, default_value_t = PostProcess::default().pin_detail_sigma, value_parser = non_negative)]
+    pub pin_detail: f64,
 }
 
 impl SmoothingArgs {
@@ -113,6 +117,7 @@ impl SmoothingArgs {
             sigma: self.smooth_sigma,
             scope: self.smooth.into(),
             blend_frames: self.foot_blend,
+            pin_detail_sigma: self.pin_detail,
             ..PostProcess::default()
         }
     }

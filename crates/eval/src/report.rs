@@ -224,7 +224,7 @@ fn is_zero(v: &f32) -> bool {
 }
 
 fn paper_post_processing() -> String {
-    describe_post(&PostProcess { sigma: 1.5, scope: SmoothScope::All, ..PostProcess::default() })
+    describe_post(&PostProcess { sigma: 1.5, scope: SmoothScope::All, pin_detail_sigma: 0.0, ..PostProcess::default() })
 }
 
 /// How a post-processing is named in reports: its filter and what it smooths.
@@ -235,7 +235,12 @@ pub fn describe_post(p: &PostProcess) -> String {
     };
     let filter =
         if p.sigma > 0.0 { format!("Gaussian σ {} frames on {scope}", p.sigma) } else { "no smoothing".into() };
-    if p.foot_cleanup {
+    if p.foot_cleanup && p.pin_detail_sigma > 0.0 {
+        format!(
+            "{filter}, then foot clean-up (pins keep the feet's movements faster than σ {} frames)",
+            p.pin_detail_sigma
+        )
+    } else if p.foot_cleanup {
         format!("{filter}, then foot clean-up")
     } else {
         filter

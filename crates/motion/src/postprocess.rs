@@ -3,7 +3,7 @@
 //! in and out over a few frames at the ends of every contact.
 
 use crate::contacts::{floor_levels, foot_skating_ratio_on_floors, ContactThresholds};
-use crate::filter::gaussian_kernel;
+use crate::filter::{gaussian_kernel, smooth_vec3};
 use crate::geom::{Mat3, Quat, Vec3};
 use crate::kinematics::world_transforms;
 use crate::motion::Motion;
@@ -33,11 +33,24 @@ pub struct PostProcess {
     pub foot_cleanup: bool,
     /// Frames over which a pinned foot blends back to its own path after (and before) a contact.
     pub blend_frames: usize,
+    /// A pinned foot keeps its own motion faster than a Gaussian of this σ (frames): the pin
+    /// takes out the drift over the contact, not the small movements of a planted foot. 0 holds
+    /// it still at the pin. Default 1, chosen by `stylemotion eval` on the default model: a still
+    /// foot is stiller than any captured one, and held still the dynamics FID after
+    /// post-processing was 20 against the network's own 3.2; with σ 1 it is 3.1, for the same
+    /// skating (docs/generation.md).
+    pub pin_detail_sigma: f64,
 }
 
 impl Default for PostProcess {
     fn default() -> Self {
-        PostProcess { sigma: 0.0, scope: SmoothScope::KeepFeet, foot_cleanup: true, blend_frames: 5 }
+        PostProcess {
+            sigma: 0.0,
+            scope: SmoothScope::KeepFeet,
+            foot_cleanup: true,
+            blend_frames: 5,
+            pin_detail_sigma: 1.0,
+        }
     }
 }
 
@@ -60,7 +73,7 @@ pub fn postprocess(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], set
         motion.clone()
     };
     if settings.foot_cleanup {
-        out = clean_feet(&out, keys, contacts, settings.blend_frames);
+        out = clean_feet(&out, keys, contacts, settings.blend_frames, settings.pin_detail_sigma);
     }
     out
 }
@@ -111,7 +124,7 @@ pub fn postprocess_no_worse(
         return (full, Kept::Full, before, after);
     }
     if settings.foot_cleanup {
-        let feet = clean_feet(motion, keys, contacts, settings.blend_frames);
+        let feet = clean_feet(motion, keys, contacts, settings.blend_frames, settings.pin_detail_sigma);
         let after = skating(&feet);
         if after <= before {
             return (feet, Kept::FeetOnly, before, after);
@@ -220,7 +233,8 @@ fn merge_flicker(runs: &[(usize, usize)]) -> Vec<(usize, usize)> {
     out
 }
 
-/// Where each foot joint should be in each frame: during a contact run, the run's mean position;
+/// Where each foot joint should be in each frame: during a contact run, the run's mean position
+/// plus the joint's own motion faster than a Gaussian of `detail` frames (none at 0);
 /// within `blend` frames of a run, a cubic blend (2t³ − 3t² + 1) from the pinned position back to
 /// the joint's own path; elsewhere `None` (leave it alone). Where the blends of two runs overlap
 /// in a gap, the target is the weighted mean of both pulls, so it does not jump from one pin to
@@ -230,7 +244,7 @@ fn merge_flicker(runs: &[(usize, usize)]) -> Vec<(usize, usize)> {
 /// offset at the contact's edge: the foot lifts off and comes down as its own path does. Pulling
 /// the height towards the pin as well flattened the first and last frames of every swing onto
 /// the floor while the foot moved on, which counted as skating (docs/generation.md).
-fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Option<Vec3>> {
+fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize, detail: f64) -> Vec<Option<Vec3>> {
     let frames = path.len();
     let mut pinned: Vec<Option<Vec3>> = vec![None; frames];
     // Per gap frame: the summed weight and the summed weighted pull towards the pins.
@@ -238,7 +252,10 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Opt
     let mut pull = vec![Vec3::ZERO; frames];
     for (s, e) in merge_flicker(runs) {
         let pin = path[s..e].iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / (e - s) as f64);
-        pinned[s..e].iter_mut().for_each(|p| *p = Some(pin));
+        let slow = smooth_vec3(&path[s..e], detail);
+        for ((slot, own), slow) in pinned[s..e].iter_mut().zip(&path[s..e]).zip(&slow) {
+            *slot = Some(pin + (*own - *slow));
+        }
         let mut add = |f: usize, edge: usize, w: f64| {
             let across = pin - path[f];
             weight[f] += w;
@@ -262,14 +279,16 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize) -> Vec<Opt
 
 /// Pins the feet: the ankles by two-bone IK on hip, knee and ankle; the toes by turning the ankle
 /// so that the toe lands on its target. The ankle keeps its world orientation otherwise, so the
-/// foot does not tilt with the leg.
-pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blend: usize) -> Motion {
+/// foot does not tilt with the leg. `blend` and `detail` are [`PostProcess`]'s `blend_frames`
+/// and `pin_detail_sigma`.
+pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blend: usize, detail: f64) -> Motion {
     let frames = motion.frames().min(contacts.len());
     let n = motion.skeleton.len();
     let (_, world_pos) = world_transforms(motion);
     let path = |j: usize| -> Vec<Vec3> { (0..frames).map(|f| world_pos[f * n + j]).collect() };
-    let targets: Vec<Vec<Option<Vec3>>> =
-        (0..4).map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend)).collect();
+    let targets: Vec<Vec<Option<Vec3>>> = (0..4)
+        .map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend, detail))
+        .collect();
     pin_feet(motion, keys, &targets)
 }
 
@@ -531,7 +550,7 @@ mod tests {
         let ankle = keys.feet[0];
         let before = world_positions(&m);
         let skate_before = foot_skating_ratio(&before, n, &[ankle], 30.0, 100.0, th);
-        let cleaned = clean_feet(&m, &keys, &contacts, 5);
+        let cleaned = clean_feet(&m, &keys, &contacts, 5, 0.0);
         let after = world_positions(&cleaned);
         let skate_after = foot_skating_ratio(&after, n, &[ankle], 30.0, 100.0, th);
         assert!(skate_before > 0.3, "{skate_before}");
@@ -582,13 +601,33 @@ mod tests {
         // gap: the target moves from one pin to the other without a step larger than the pins'
         // distance over the gap's frames.
         let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(if f < 10 { 0.0 } else { 10.0 }, 0.0, 0.0)).collect();
-        let t = foot_targets(&path, &[(0, 7), (13, 20)], 5);
+        let t = foot_targets(&path, &[(0, 7), (13, 20)], 5, 0.0);
         assert!(t.iter().all(Option::is_some));
         assert!(t[..7].iter().all(|p| *p == Some(Vec3::new(0.0, 0.0, 0.0))));
         assert!(t[13..].iter().all(|p| *p == Some(Vec3::new(10.0, 0.0, 0.0))));
         let steps: Vec<f64> = (1..20).map(|f| (t[f].unwrap() - t[f - 1].unwrap()).norm()).collect();
         let largest = steps.iter().cloned().fold(0.0, f64::max);
         assert!(largest < 5.0, "{steps:?}");
+    }
+
+    #[test]
+    fn a_pin_with_detail_takes_out_the_drift_and_keeps_the_feet_s_own_quick_movements() {
+        // A foot labelled planted for 20 frames that drifts 0.5 per frame and shakes by ±0.3.
+        let shake = |f: usize| if f.is_multiple_of(2) { 0.3 } else { -0.3 };
+        let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(0.5 * f as f64 + shake(f), 0.0, 0.0)).collect();
+        let pin = path.iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / 20.0);
+        let held = foot_targets(&path, &[(0, 20)], 5, 0.0);
+        assert!(held.iter().all(|t| *t == Some(pin)));
+        let kept = foot_targets(&path, &[(0, 20)], 5, 1.0);
+        // Away from the run's ends (where the slow path is held at the edge), the target is the
+        // pin plus the shake (a Gaussian of σ 1 passes 0.7 % of a two-frame period).
+        for (f, target) in kept.iter().enumerate().take(16).skip(4) {
+            let off = target.unwrap() - pin;
+            assert!((off.x() - shake(f)).abs() < 0.01 && off.y() == 0.0, "frame {f}: {off:?}");
+        }
+        // Over the whole run the foot stays near its pin, where its path moved 9.5.
+        let far = kept.iter().map(|t| (t.unwrap() - pin).norm()).fold(0.0, f64::max);
+        assert!(far < 1.0, "{far}");
     }
 
     #[test]
@@ -600,7 +639,7 @@ mod tests {
                 Vec3::new(3.0 * up, 2.0 * up, 0.0)
             })
             .collect();
-        let t = foot_targets(&path, &[(0, 4)], 5);
+        let t = foot_targets(&path, &[(0, 4)], 5, 0.0);
         for f in 4..=8 {
             let goal = t[f].unwrap();
             assert!((goal.y() - path[f].y()).abs() < 1e-12, "frame {f}: height {} against {}", goal.y(), path[f].y());
@@ -611,7 +650,7 @@ mod tests {
         // eases back from that offset to the path's own.
         let mut raised = path.clone();
         raised[..3].iter_mut().for_each(|p| *p = Vec3::new(0.0, 1.0, 0.0));
-        let t = foot_targets(&raised, &[(0, 4)], 5);
+        let t = foot_targets(&raised, &[(0, 4)], 5, 0.0);
         let lifts: Vec<f64> = (4..=8).map(|f| t[f].unwrap().y() - raised[f].y()).collect();
         assert!(lifts[0] > 0.6 && lifts[0] < 0.75, "{lifts:?}");
         assert!(lifts.windows(2).all(|w| w[1] < w[0] && w[1] > 0.0), "{lifts:?}");
@@ -622,7 +661,7 @@ mod tests {
         let c: Vec<[f64; 4]> = [0.0, 0.9, 0.8, 0.1, 0.7].iter().map(|&v| [v, 0.0, 0.0, 0.0]).collect();
         assert_eq!(contact_runs(&c, 0), vec![(1, 3), (4, 5)]);
         let path: Vec<Vec3> = (0..5).map(|f| Vec3::new(f as f64, 0.0, 0.0)).collect();
-        let t = foot_targets(&path, &[(1, 3)], 1);
+        let t = foot_targets(&path, &[(1, 3)], 1, 0.0);
         assert_eq!(t[1], Some(Vec3::new(1.5, 0.0, 0.0)));
         assert_eq!(t[2], Some(Vec3::new(1.5, 0.0, 0.0)));
         assert!(t[0].is_some() && t[3].is_some() && t[4].is_none());
