@@ -51,7 +51,7 @@ fn host(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
 }
 
 /// Frames of the Gaussian that smooths the stance root's change to the head's velocity
-/// ([`root_from_stance`]). Chosen by `stylemotion eval` and the long walks (docs/generation.md).
+/// ([`root_from_stance`]). Chosen by `stylemotion eval` and the long walks (docs/sampling.md).
 pub const STANCE_ROOT_SIGMA: f64 = 0.5;
 
 /// Splits a batch of sampler outputs into clips: x0 `[B, diffused, T]`, and the heads' root

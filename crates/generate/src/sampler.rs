@@ -79,7 +79,7 @@ pub enum RootFrom {
     /// The legs, wherever a foot is predicted on the ground: the pelvis moves so that the feet in
     /// contact stay where they are ([`root_from_stance`]); the head's r̂ elsewhere. The head
     /// regresses to the mean of the small sway of a standing body, so under its r̂ the legs
-    /// drift (docs/generation.md, "The root from the stance feet").
+    /// drift (docs/sampling.md, "The root from the stance feet").
     ///
     /// [`root_from_stance`]: stylemotion_data::representation::root_from_stance
     #[default]
