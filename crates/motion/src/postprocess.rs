@@ -3,7 +3,7 @@
 //! in and out over a few frames at the ends of every contact.
 
 use crate::contacts::{floor_levels, foot_skating_ratio_on_floors, ContactThresholds};
-use crate::filter::{gaussian_kernel, smooth_vec3};
+use crate::filter::gaussian_kernel;
 use crate::geom::{Mat3, Quat, Vec3};
 use crate::kinematics::world_transforms;
 use crate::motion::Motion;
@@ -252,7 +252,7 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize, detail: f6
     let mut pull = vec![Vec3::ZERO; frames];
     for (s, e) in merge_flicker(runs) {
         let pin = path[s..e].iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / (e - s) as f64);
-        let slow = smooth_vec3(&path[s..e], detail);
+        let slow = slow_part(&path[s..e], detail);
         for ((slot, own), slow) in pinned[s..e].iter_mut().zip(&path[s..e]).zip(&slow) {
             *slot = Some(pin + (*own - *slow));
         }
@@ -274,6 +274,27 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize, detail: f6
     }
     (0..frames)
         .map(|f| pinned[f].or_else(|| (weight[f] > 0.0).then(|| path[f] + pull[f] * (1.0 / weight[f].max(1.0)))))
+        .collect()
+}
+
+/// `path` smoothed by a Gaussian of `sigma` frames, its ends extended by point reflection
+/// (2 p_end − p_mirrored), so that a steady slide is all slow part: what is left over is the
+/// foot's quick movement, not the run's ends cut off a drift.
+fn slow_part(path: &[Vec3], sigma: f64) -> Vec<Vec3> {
+    let kernel = gaussian_kernel(sigma);
+    let (r, last) = ((kernel.len() / 2) as i64, path.len() as i64 - 1);
+    let at = |i: i64| -> Vec3 {
+        let mirrored = |edge: i64, j: i64| path[edge as usize] * 2.0 - path[j.clamp(0, last) as usize];
+        if i < 0 {
+            mirrored(0, -i)
+        } else if i > last {
+            mirrored(last, 2 * last - i)
+        } else {
+            path[i as usize]
+        }
+    };
+    (0..=last)
+        .map(|f| kernel.iter().enumerate().fold(Vec3::ZERO, |acc, (o, w)| acc + at(f + o as i64 - r) * *w))
         .collect()
 }
 
@@ -619,11 +640,19 @@ mod tests {
         let held = foot_targets(&path, &[(0, 20)], 5, 0.0);
         assert!(held.iter().all(|t| *t == Some(pin)));
         let kept = foot_targets(&path, &[(0, 20)], 5, 1.0);
-        // Away from the run's ends (where the slow path is held at the edge), the target is the
-        // pin plus the shake (a Gaussian of σ 1 passes 0.7 % of a two-frame period).
-        for (f, target) in kept.iter().enumerate().take(16).skip(4) {
+        // Away from the run's ends the target is the pin plus the shake (a Gaussian of σ 1
+        // passes 0.7 % of a two-frame period); at the ends it is off by at most the shake.
+        for (f, target) in kept.iter().enumerate() {
             let off = target.unwrap() - pin;
-            assert!((off.x() - shake(f)).abs() < 0.01 && off.y() == 0.0, "frame {f}: {off:?}");
+            let tolerance = if (3..17).contains(&f) { 0.01 } else { 0.3 + 1e-9 };
+            assert!((off.x() - shake(f)).abs() <= tolerance && off.y() == 0.0, "frame {f}: {off:?}");
+        }
+        // A steady slide is all drift: reflected at the run's ends, it leaves the pin exact
+        // there too, where a clamped edge would let part of the slide through.
+        let slide: Vec<Vec3> = (0..20).map(|f| Vec3::new(0.5 * f as f64, 0.0, 0.0)).collect();
+        let slide_pin = Vec3::new(0.5 * 9.5, 0.0, 0.0);
+        for (f, target) in foot_targets(&slide, &[(0, 20)], 5, 1.0).iter().enumerate() {
+            assert!((target.unwrap() - slide_pin).norm() < 1e-9, "frame {f}: {target:?}");
         }
         // Over the whole run the foot stays near its pin, where its path moved 9.5.
         let far = kept.iter().map(|t| (t.unwrap() - pin).norm()).fold(0.0, f64::max);
