@@ -219,6 +219,12 @@ pub struct OptimConfig {
     /// γ of [`DenoiseWeighting::MinSnr`].
     #[serde(default = "default_min_snr_gamma")]
     pub min_snr_gamma: f64,
+    /// Draws each training window with probability ∝ (its style's window count)^−p, so that the
+    /// styles with few clips (dataset 1's, about 1 % of the windows each) are seen more often: 0
+    /// (the default, and files written before it) visits every window once per epoch; 1 draws
+    /// every style equally often. An extension of the paper.
+    #[serde(default)]
+    pub style_balance: f64,
     /// Both learning rates fall linearly to zero over these steps (`None`: constant, as in the
     /// paper and in files written before it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -445,6 +451,7 @@ impl ModelConfig {
                 alpha_bar_weighting: true,
                 denoise_weighting: DenoiseWeighting::MinSnr,
                 min_snr_gamma: default_min_snr_gamma(),
+                style_balance: 0.0,
                 lr_decay: None,
             },
         };
@@ -547,6 +554,9 @@ impl ModelConfig {
         }
         if !(0.0..1.0).contains(&self.training.train.cond_dropout) {
             return bad(format!("cond_dropout must be in [0, 1), got {}", self.training.train.cond_dropout));
+        }
+        if !(0.0..=1.0).contains(&self.training.train.style_balance) {
+            return bad(format!("style_balance must be in [0, 1], got {}", self.training.train.style_balance));
         }
         if !(0.0..1.0).contains(&self.training.train.both_dropout) {
             return bad(format!("both_dropout must be in [0, 1), got {}", self.training.train.both_dropout));
@@ -731,6 +741,9 @@ mod tests {
         let mut c = ModelConfig::tiny(12, 3, 4);
         c.network.window = 30;
         assert!(c.validate().unwrap_err().to_string().contains("window 30"));
+        let mut c = ModelConfig::tiny(12, 3, 4);
+        c.training.train.style_balance = 1.5;
+        assert!(c.validate().unwrap_err().to_string().contains("style_balance must be in [0, 1], got 1.5"));
         let text = ModelConfig::tiny(12, 3, 4).to_toml().replace("groups = 4", "groups = 3");
         assert!(ModelConfig::from_toml(&text).is_err());
     }
@@ -753,7 +766,9 @@ mod tests {
         let t = old["train"].as_object_mut().unwrap();
         t.remove("denoise_weighting");
         t.remove("min_snr_gamma");
+        t.remove("style_balance");
         let back = ModelConfig::from_value(old).unwrap();
+        assert_eq!(back.training.train.style_balance, 0.0);
         assert_eq!(back.network.diffusion.prediction, PredictionTarget::Eps);
         assert!(back.network.diffusion.noise_skip);
         assert!(!back.network.net.linear_output);

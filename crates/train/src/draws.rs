@@ -14,6 +14,7 @@ enum Stream {
     Timesteps = 2,
     Noise = 3,
     Dropout = 4,
+    Balanced = 5,
 }
 
 /// A generator for `stream` at `index` (a step or an epoch) of the run seeded `seed`.
@@ -34,25 +35,55 @@ pub fn epoch_permutation(seed: u64, epoch: u64, n: usize) -> Vec<usize> {
     order
 }
 
-/// Picks the windows of each step: step `k` takes positions `k·B .. (k+1)·B` of the endless
-/// sequence of epoch permutations, so every window is seen once per epoch.
+/// Picks the windows of each step. Unweighted, step `k` takes positions `k·B .. (k+1)·B` of the
+/// endless sequence of epoch permutations, so every window is seen once per epoch; weighted
+/// ([`BatchPicker::weighted`]), each step draws its `B` windows independently from the weights.
 #[derive(Debug)]
 pub struct BatchPicker {
     seed: u64,
     n: usize,
     batch: usize,
     cached: Option<(u64, Vec<usize>)>,
+    /// Running sums of the weights, for the weighted draws.
+    cumulative: Option<Vec<f64>>,
 }
 
 impl BatchPicker {
     /// `n` training windows (> 0), `batch` windows per step (> 0).
     pub fn new(seed: u64, n: usize, batch: usize) -> Self {
         assert!(n > 0 && batch > 0, "BatchPicker needs windows and a positive batch size");
-        Self { seed, n, batch, cached: None }
+        Self { seed, n, batch, cached: None, cumulative: None }
+    }
+
+    /// Draws window `i` with probability ∝ `weights[i]` (finite, ≥ 0, not all 0), with
+    /// replacement, from a generator of (seed, step) alone, so a resumed run draws the same.
+    pub fn weighted(seed: u64, weights: &[f64], batch: usize) -> Self {
+        assert!(
+            weights.iter().all(|w| w.is_finite() && *w >= 0.0) && weights.iter().any(|w| *w > 0.0),
+            "BatchPicker needs finite, non-negative weights, not all zero"
+        );
+        let cumulative = weights
+            .iter()
+            .scan(0.0, |sum, w| {
+                *sum += w;
+                Some(*sum)
+            })
+            .collect();
+        Self { cumulative: Some(cumulative), ..Self::new(seed, weights.len(), batch) }
     }
 
     /// Indices into the training windows for step `step` (0-based).
     pub fn pick(&mut self, step: u64) -> Vec<usize> {
+        if let Some(cumulative) = &self.cumulative {
+            let mut rng = generator(self.seed, Stream::Balanced, step);
+            let total = cumulative[self.n - 1];
+            return (0..self.batch)
+                .map(|_| {
+                    let u = rng.uniform() * total;
+                    cumulative.partition_point(|&c| c <= u).min(self.n - 1)
+                })
+                .collect();
+        }
         let first = step as u128 * self.batch as u128;
         (0..self.batch as u128)
             .map(|j| {
@@ -66,6 +97,16 @@ impl BatchPicker {
             })
             .collect()
     }
+}
+
+/// Each window's weight for a style balance of `p` (`OptimConfig::style_balance`): its style's
+/// window count to the power −p, so that every style's share of the draws is ∝ count^(1−p).
+pub fn style_weights(styles: &[usize], p: f64) -> Vec<f64> {
+    let mut counts = std::collections::HashMap::new();
+    for s in styles {
+        *counts.entry(*s).or_insert(0usize) += 1;
+    }
+    styles.iter().map(|s| (counts[s] as f64).powf(-p)).collect()
 }
 
 /// Diffusion steps `t` of step `step`, uniform in `0..steps`, one per window.
@@ -121,6 +162,35 @@ mod tests {
         assert_eq!(BatchPicker::new(9, 10, 4).pick(3), seen[12..16].to_vec());
         // A batch larger than the data spans epochs.
         assert_eq!(BatchPicker::new(9, 3, 7).pick(0).len(), 7);
+    }
+
+    #[test]
+    fn style_weights_give_every_style_a_share_by_its_count_to_the_power_one_minus_p() {
+        // 90 windows of style 0, 10 of style 1.
+        let styles: Vec<usize> = (0..100).map(|i| usize::from(i >= 90)).collect();
+        let share = |w: &[f64]| w[90..].iter().sum::<f64>() / w.iter().sum::<f64>();
+        assert!((share(&style_weights(&styles, 0.0)) - 0.1).abs() < 1e-12);
+        assert!((share(&style_weights(&styles, 1.0)) - 0.5).abs() < 1e-12);
+        assert!((share(&style_weights(&styles, 0.5)) - 0.25).abs() < 1e-12, "√10 / (√90 + √10)");
+    }
+
+    #[test]
+    fn weighted_draws_follow_the_weights_and_do_not_depend_on_history() {
+        let styles: Vec<usize> = (0..100).map(|i| usize::from(i >= 90)).collect();
+        let mut picker = BatchPicker::weighted(4, &style_weights(&styles, 1.0), 64);
+        let drawn: Vec<usize> = (0..200).flat_map(|k| picker.pick(k)).collect();
+        let rare = drawn.iter().filter(|&&i| i >= 90).count() as f64 / drawn.len() as f64;
+        assert!((rare - 0.5).abs() < 0.02, "rare style drawn {rare}");
+        assert!(drawn.iter().all(|&i| i < 100));
+        // Every window of the rare style is drawn, not just a few of them.
+        assert!((90..100).all(|i| drawn.contains(&i)));
+        // A fresh picker asked for step 7 directly (as after a resume) gives the same windows.
+        assert_eq!(BatchPicker::weighted(4, &style_weights(&styles, 1.0), 64).pick(7), drawn[7 * 64..8 * 64].to_vec());
+        // A window of weight 0 is never drawn.
+        let mut zero_first = vec![1.0; 10];
+        zero_first[0] = 0.0;
+        let mut picker = BatchPicker::weighted(1, &zero_first, 50);
+        assert!((0..20).flat_map(|k| picker.pick(k)).all(|i| i != 0));
     }
 
     #[test]

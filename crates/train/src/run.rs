@@ -10,12 +10,12 @@ use crate::error::{Result, RunError};
 use burn::prelude::*;
 use stylemotion_data::RunInfo;
 use stylemotion_data::{load_or_prepare, PreparedDataset, Window};
-use stylemotion_model::{backend, io, Batch, RunPaths, StepLosses, Trainer};
+use stylemotion_model::{backend, io, Batch, ModelConfig, RunPaths, StepLosses, Trainer};
 
 use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
-use crate::draws::{dropout_rng, noise, timesteps, BatchPicker};
+use crate::draws::{dropout_rng, noise, style_weights, timesteps, BatchPicker};
 use crate::metrics::{terms, Log, Record};
 use crate::options::RunOptions;
 use crate::plot::plot_losses;
@@ -65,7 +65,7 @@ pub fn train(opts: &RunOptions) -> Result<Summary> {
 
     let mut log = Log::open(&paths.metrics, started_at)?;
     let windows = ds.train_windows();
-    let mut picker = BatchPicker::new(seed, windows.len(), trainer.config.training.train.batch_size);
+    let mut picker = batch_picker(&trainer.config, &ds, &windows, seed);
     let progress = Progress::new(started_at, opts.steps, opts.progress);
     let mut last_saved = (started_at > 0).then_some(started_at);
     let clock = Instant::now();
@@ -147,6 +147,36 @@ fn start(
         ckpt.restore(&expected, device).map_err(|e| RunError::Checkpoint(format!("resuming {dir}: {e}")))?;
     trainer.body = Some(body_of(info)?);
     Ok((trainer, h.seed))
+}
+
+/// The run's batch picker: every window once per epoch, or drawn by the config's style balance,
+/// which it reports with the rarest and commonest styles' shares before and after.
+fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], seed: u64) -> BatchPicker {
+    let (p, batch) = (config.training.train.style_balance, config.training.train.batch_size);
+    if p == 0.0 {
+        return BatchPicker::new(seed, windows.len(), batch);
+    }
+    let styles: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].style).collect();
+    let weights = style_weights(&styles, p);
+    let (mut before, mut after) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
+    for (s, w) in styles.iter().zip(&weights) {
+        *before.entry(*s).or_insert(0.0) += 1.0 / styles.len() as f64;
+        *after.entry(*s).or_insert(0.0) += w;
+    }
+    let total: f64 = weights.iter().sum();
+    let rarest = before.iter().min_by(|a, b| a.1.total_cmp(b.1)).map(|(s, v)| (*s, *v)).unwrap_or_default();
+    let commonest = before.iter().max_by(|a, b| a.1.total_cmp(b.1)).map(|(s, v)| (*s, *v)).unwrap_or_default();
+    let name = |s: usize| ds.styles.get(s).cloned().unwrap_or_else(|| s.to_string());
+    eprintln!(
+        "style balance {p}: {} from {:.1} % of the draws to {:.1} %, {} from {:.1} % to {:.1} %",
+        name(rarest.0),
+        100.0 * rarest.1,
+        100.0 * after[&rarest.0] / total,
+        name(commonest.0),
+        100.0 * commonest.1,
+        100.0 * after[&commonest.0] / total
+    );
+    BatchPicker::weighted(seed, &weights, batch)
 }
 
 /// The batch of step `k`: its windows, t and ε, all from (seed, k).

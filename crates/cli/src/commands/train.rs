@@ -59,6 +59,11 @@ pub struct TrainArgs {
     /// target's; min-snr with γ = 5 for x0 and v, uniform for eps).
     #[arg(long, value_enum)]
     denoise_weighting: Option<Weighting>,
+    /// Draw each window with probability ∝ (its style's window count)^−P, P in 0..=1: 0 visits
+    /// every window once per epoch, 1 draws every style equally often (default: the config's;
+    /// the presets' is 0).
+    #[arg(long)]
+    style_balance: Option<f64>,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
     #[arg(long, value_enum, default_value_t = Device::Flex)]
     device: Device,
@@ -101,6 +106,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         prediction: args.prediction.map(Into::into),
         schedule: args.schedule.map(Into::into),
         denoise_weighting: args.denoise_weighting.map(Into::into),
+        style_balance: args.style_balance,
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,

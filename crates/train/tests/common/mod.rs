@@ -37,6 +37,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> RunOptions {
         prediction: None,
         schedule: None,
         denoise_weighting: None,
+        style_balance: None,
         batch: Some(4),
         init_from: None,
         steps,
