@@ -88,8 +88,13 @@ fn classifiers_and_eval_end_to_end() {
     }
     assert!(report["real"].get("post_processed").is_none());
     // The post-processing scored is named; its outcomes' shares add up to one.
-    // (The default since the stage-9 model: the foot clean-up without the Gaussian filter.)
-    assert_eq!(report["settings"]["post_processing"], "no smoothing, then foot clean-up", "{report}");
+    // (The default since the stage-9 model: the foot clean-up without the Gaussian filter, whose
+    // pins keep the foot's own movements faster than σ 1 frame since stage 15's.)
+    assert_eq!(
+        report["settings"]["post_processing"],
+        "no smoothing, then foot clean-up (pins keep the feet's movements faster than σ 1 frames)",
+        "{report}"
+    );
     let kept = &gen["post_processed"]["kept"];
     let shares: f64 = ["full", "feet_only", "partial", "raw"].iter().map(|k| kept[k].as_f64().unwrap()).sum();
     assert!((shares - 1.0).abs() < 1e-9, "{kept}");
