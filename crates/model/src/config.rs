@@ -115,6 +115,21 @@ pub struct Terms {
     pub geometric: bool,
 }
 
+/// Which root the geometric terms put under x̂0's rotations (its height places the joints, its
+/// planar velocity and turn carry the feet's path).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FkRoot {
+    /// The root head's r̂ where the model has one (the data's otherwise): the foot terms also pull
+    /// r̂ towards what the legs say. Files written before the choice train this way.
+    #[default]
+    Predicted,
+    /// The data's root: the terms judge the rotations alone, so the legs must keep the feet where
+    /// the data's are under the pelvis's real sway, which is what the sampler's stance root reads
+    /// back from them (docs/training.md, "The root under the geometric terms").
+    Data,
+}
+
 /// How β grows over the steps.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -295,6 +310,9 @@ pub struct TrainingConfig {
     pub weights: LossWeights,
     pub terms: Terms,
     pub physical_form: PhysicalForm,
+    /// The root under x̂0 in the geometric terms.
+    #[serde(default)]
+    pub fk_root: FkRoot,
     pub train: OptimConfig,
 }
 
@@ -438,6 +456,7 @@ impl ModelConfig {
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`
             // does not pull generated motion towards standing still.
             physical_form: PhysicalForm::Matched,
+            fk_root: FkRoot::Predicted,
             train: OptimConfig {
                 lr: 2e-4,
                 disc_lr: 1e-4,
@@ -767,8 +786,10 @@ mod tests {
         t.remove("denoise_weighting");
         t.remove("min_snr_gamma");
         t.remove("style_balance");
+        old.as_object_mut().unwrap().remove("fk_root");
         let back = ModelConfig::from_value(old).unwrap();
         assert_eq!(back.training.train.style_balance, 0.0);
+        assert_eq!(back.training.fk_root, FkRoot::Predicted);
         assert_eq!(back.network.diffusion.prediction, PredictionTarget::Eps);
         assert!(back.network.diffusion.noise_skip);
         assert!(!back.network.net.linear_output);

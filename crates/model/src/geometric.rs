@@ -176,9 +176,9 @@ pub struct GeometricLosses {
     pub planted: Tensor<1>,
 }
 
-/// The geometric terms of predicted rotations `rot_hat` against the data's `rot`, with the root
-/// `root_for_feet` (normalised; the predicted root where the model has one) giving the feet's
-/// path, and the data's `contacts [B, 4, T]` in {0, 1}.
+/// The geometric terms of predicted rotations `rot_hat` against the data's `rot`: the root
+/// `root_for_feet` (normalised; the predicted or the data's, as `FkRoot` chooses) sets their
+/// height and carries the feet's path; the data's `contacts [B, 4, T]` are in {0, 1}.
 pub fn geometric_losses(
     body: &Body,
     rot_hat: Tensor<3>,

@@ -102,7 +102,7 @@ mod model_tests;
 mod testutil;
 
 pub use config::{
-    BetaSchedule, DenoiseWeighting, LrDecay, ModelConfig, NetworkConfig, PhysicalForm, PredictionTarget,
+    BetaSchedule, DenoiseWeighting, FkRoot, LrDecay, ModelConfig, NetworkConfig, PhysicalForm, PredictionTarget,
     TrainingConfig, Variant,
 };
 pub use diffusion::Diffusion;

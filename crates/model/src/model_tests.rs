@@ -443,6 +443,24 @@ fn alpha_bar_weighting_changes_only_the_weighted_terms() {
 }
 
 #[test]
+fn the_fk_root_changes_only_the_foot_terms() {
+    let _rng = rng_lock();
+    // The root head's r̂ of an untrained net is not the data's root, so the feet's path differs
+    // between the two choices; nothing else reads the choice.
+    let mut predicted = random_output();
+    predicted.training.weights.planted_feet = 2.0;
+    let mut data = predicted.clone();
+    data.training.fk_root = crate::config::FkRoot::Data;
+    let (a, b) = (losses_with(&predicted), losses_with(&data));
+    let same = |l: &StepLosses| (l.noise, l.foot, l.root, l.vel, l.acc);
+    assert_eq!(same(&a), same(&b));
+    let geometric =
+        |l: &StepLosses| [l.position, l.joint_velocity, l.foot_velocity, l.joint_acceleration, l.planted_feet];
+    assert!(geometric(&a).iter().zip(geometric(&b)).all(|(x, y)| *x != y), "{a:?} {b:?}");
+    assert_total(&b, &data);
+}
+
+#[test]
 fn condition_dropout_rate() {
     let _rng = rng_lock();
     let config = tiny();

@@ -11,7 +11,7 @@
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 
-use crate::config::{DenoiseWeighting, ModelConfig};
+use crate::config::{DenoiseWeighting, FkRoot, ModelConfig};
 use crate::diffusion::Diffusion;
 use crate::discriminator::Discriminator;
 use crate::ema::{init_params, Ema};
@@ -414,13 +414,16 @@ impl StepContext<'_> {
         }
         if cfg.training.terms.geometric {
             let body = self.body.expect("the geometric terms need the skeleton (set Trainer::body)");
-            let root_for_feet = root_hat.unwrap_or_else(|| batch.root.clone());
+            let root_for_fk = match (cfg.training.fk_root, root_hat) {
+                (FkRoot::Predicted, Some(root_hat)) => root_hat,
+                _ => batch.root.clone(),
+            };
             let g = geometric_losses(
                 body,
                 rot_hat.clone(),
                 batch.x0.clone(),
                 batch.root.clone(),
-                root_for_feet,
+                root_for_fk,
                 batch.contacts.clone(),
             );
             for (term, per_sample, weight) in [
