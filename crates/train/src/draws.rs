@@ -109,6 +109,18 @@ pub fn style_weights(styles: &[usize], p: f64) -> Vec<f64> {
     styles.iter().map(|s| (counts[s] as f64).powf(-p)).collect()
 }
 
+/// Each style's share of the draws, uniform and under `weights`: (style, before, after), by style.
+pub fn style_shares(styles: &[usize], weights: &[f64]) -> Vec<(usize, f64, f64)> {
+    let total: f64 = weights.iter().sum();
+    let mut shares = std::collections::BTreeMap::new();
+    for (s, w) in styles.iter().zip(weights) {
+        let share = shares.entry(*s).or_insert((0.0, 0.0));
+        share.0 += 1.0 / styles.len() as f64;
+        share.1 += w / total;
+    }
+    shares.into_iter().map(|(s, (before, after))| (s, before, after)).collect()
+}
+
 /// Diffusion steps `t` of step `step`, uniform in `0..steps`, one per window.
 pub fn timesteps(seed: u64, step: u64, batch: usize, steps: usize) -> Vec<usize> {
     let mut rng = generator(seed, Stream::Timesteps, step);
@@ -172,6 +184,17 @@ mod tests {
         assert!((share(&style_weights(&styles, 0.0)) - 0.1).abs() < 1e-12);
         assert!((share(&style_weights(&styles, 1.0)) - 0.5).abs() < 1e-12);
         assert!((share(&style_weights(&styles, 0.5)) - 0.25).abs() < 1e-12, "√10 / (√90 + √10)");
+    }
+
+    #[test]
+    fn style_shares_report_each_style_before_and_after_the_balance() {
+        // Style 3 (90 windows) before style 1 (10): the report is ordered by style.
+        let styles: Vec<usize> = (0..100).map(|i| if i < 90 { 3 } else { 1 }).collect();
+        let shares = style_shares(&styles, &style_weights(&styles, 1.0));
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert_eq!(shares.iter().map(|s| s.0).collect::<Vec<_>>(), [1, 3]);
+        assert!(close(shares[0].1, 0.1) && close(shares[0].2, 0.5), "{shares:?}");
+        assert!(close(shares[1].1, 0.9) && close(shares[1].2, 0.5), "{shares:?}");
     }
 
     #[test]

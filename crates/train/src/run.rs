@@ -15,7 +15,7 @@ use stylemotion_model::{backend, io, Batch, ModelConfig, RunPaths, StepLosses, T
 use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
-use crate::draws::{dropout_rng, noise, style_weights, timesteps, BatchPicker};
+use crate::draws::{dropout_rng, noise, style_shares, style_weights, timesteps, BatchPicker};
 use crate::metrics::{terms, Log, Record};
 use crate::options::RunOptions;
 use crate::plot::plot_losses;
@@ -158,24 +158,20 @@ fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], 
     }
     let styles: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].style).collect();
     let weights = style_weights(&styles, p);
-    let (mut before, mut after) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
-    for (s, w) in styles.iter().zip(&weights) {
-        *before.entry(*s).or_insert(0.0) += 1.0 / styles.len() as f64;
-        *after.entry(*s).or_insert(0.0) += w;
+    let shares = style_shares(&styles, &weights);
+    let by_before = |a: &&(usize, f64, f64), b: &&(usize, f64, f64)| a.1.total_cmp(&b.1);
+    if let (Some(rarest), Some(commonest)) = (shares.iter().min_by(by_before), shares.iter().max_by(by_before)) {
+        let name = |s: usize| ds.styles.get(s).cloned().unwrap_or_else(|| s.to_string());
+        eprintln!(
+            "style balance {p}: {} from {:.1} % of the draws to {:.1} %, {} from {:.1} % to {:.1} %",
+            name(rarest.0),
+            100.0 * rarest.1,
+            100.0 * rarest.2,
+            name(commonest.0),
+            100.0 * commonest.1,
+            100.0 * commonest.2
+        );
     }
-    let total: f64 = weights.iter().sum();
-    let rarest = before.iter().min_by(|a, b| a.1.total_cmp(b.1)).map(|(s, v)| (*s, *v)).unwrap_or_default();
-    let commonest = before.iter().max_by(|a, b| a.1.total_cmp(b.1)).map(|(s, v)| (*s, *v)).unwrap_or_default();
-    let name = |s: usize| ds.styles.get(s).cloned().unwrap_or_else(|| s.to_string());
-    eprintln!(
-        "style balance {p}: {} from {:.1} % of the draws to {:.1} %, {} from {:.1} % to {:.1} %",
-        name(rarest.0),
-        100.0 * rarest.1,
-        100.0 * after[&rarest.0] / total,
-        name(commonest.0),
-        100.0 * commonest.1,
-        100.0 * after[&commonest.0] / total
-    );
     BatchPicker::weighted(seed, &weights, batch)
 }
 
