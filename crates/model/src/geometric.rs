@@ -177,23 +177,23 @@ pub struct GeometricLosses {
 }
 
 /// The geometric terms of predicted rotations `rot_hat` against the data's `rot`: the root
-/// `root_for_feet` (normalised; the predicted or the data's, as `FkRoot` chooses) sets their
+/// `fk_root` (normalised; the predicted or the data's, as `FkRoot` chooses) sets their
 /// height and carries the feet's path; the data's `contacts [B, 4, T]` are in {0, 1}.
 pub fn geometric_losses(
     body: &Body,
     rot_hat: Tensor<3>,
     rot: Tensor<3>,
     root: Tensor<3>,
-    root_for_feet: Tensor<3>,
+    fk_root: Tensor<3>,
     contacts: Tensor<3>,
 ) -> GeometricLosses {
-    let p_hat = joint_positions(body, rot_hat, root_for_feet.clone());
+    let p_hat = joint_positions(body, rot_hat, fk_root.clone());
     let p = joint_positions(body, rot, root.clone()).detach();
     let position = per_sample_mean4((p_hat.clone() - p.clone()).square());
     let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p.clone()));
     let velocity = per_sample_mean4((v_hat.clone() - v.clone()).square());
     let acceleration = per_sample_mean4((frame_difference(v_hat) - frame_difference(v)).square());
-    let foot_hat = foot_velocities(body, p_hat, root_for_feet);
+    let foot_hat = foot_velocities(body, p_hat, fk_root);
     let on = mask(contacts);
     let foot = per_sample_mean4(foot_hat.clone().square() * on.clone());
     let error = (foot_hat - foot_velocities(body, p, root)).square().sum_dim(3);

@@ -443,10 +443,10 @@ fn alpha_bar_weighting_changes_only_the_weighted_terms() {
 }
 
 #[test]
-fn the_fk_root_changes_only_the_foot_terms() {
+fn the_fk_root_changes_only_the_geometric_terms() {
     let _rng = rng_lock();
-    // The root head's r̂ of an untrained net is not the data's root, so the feet's path differs
-    // between the two choices; nothing else reads the choice.
+    // The root head's r̂ of an untrained net is not the data's root, so the joints' height and
+    // the feet's path differ between the two choices; no other term reads the choice.
     let mut predicted = random_output();
     predicted.training.weights.planted_feet = 2.0;
     let mut data = predicted.clone();
