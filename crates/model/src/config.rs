@@ -240,6 +240,12 @@ pub struct OptimConfig {
     /// every style equally often. An extension of the paper.
     #[serde(default)]
     pub style_balance: f64,
+    /// The same over contents, multiplied into the style balance's weights: (its content's window
+    /// count)^−p, so that a content with few clips (dataset 1's slash, call and punch, two clips
+    /// each and in one style only, which the style balance does not lift) is seen more often. 0
+    /// (the default, and files written before it) leaves the contents' shares as the data's.
+    #[serde(default)]
+    pub content_balance: f64,
     /// Both learning rates fall linearly to zero over these steps (`None`: constant, as in the
     /// paper and in files written before it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -471,6 +477,7 @@ impl ModelConfig {
                 denoise_weighting: DenoiseWeighting::MinSnr,
                 min_snr_gamma: default_min_snr_gamma(),
                 style_balance: 0.0,
+                content_balance: 0.0,
                 lr_decay: None,
             },
         };
@@ -574,8 +581,13 @@ impl ModelConfig {
         if !(0.0..1.0).contains(&self.training.train.cond_dropout) {
             return bad(format!("cond_dropout must be in [0, 1), got {}", self.training.train.cond_dropout));
         }
-        if !(0.0..=1.0).contains(&self.training.train.style_balance) {
-            return bad(format!("style_balance must be in [0, 1], got {}", self.training.train.style_balance));
+        for (name, p) in [
+            ("style_balance", self.training.train.style_balance),
+            ("content_balance", self.training.train.content_balance),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return bad(format!("{name} must be in [0, 1], got {p}"));
+            }
         }
         if !(0.0..1.0).contains(&self.training.train.both_dropout) {
             return bad(format!("both_dropout must be in [0, 1), got {}", self.training.train.both_dropout));
@@ -763,6 +775,9 @@ mod tests {
         let mut c = ModelConfig::tiny(12, 3, 4);
         c.training.train.style_balance = 1.5;
         assert!(c.validate().unwrap_err().to_string().contains("style_balance must be in [0, 1], got 1.5"));
+        let mut c = ModelConfig::tiny(12, 3, 4);
+        c.training.train.content_balance = -0.5;
+        assert!(c.validate().unwrap_err().to_string().contains("content_balance must be in [0, 1], got -0.5"));
         let text = ModelConfig::tiny(12, 3, 4).to_toml().replace("groups = 4", "groups = 3");
         assert!(ModelConfig::from_toml(&text).is_err());
     }
@@ -786,9 +801,11 @@ mod tests {
         t.remove("denoise_weighting");
         t.remove("min_snr_gamma");
         t.remove("style_balance");
+        t.remove("content_balance");
         old.as_object_mut().unwrap().remove("fk_root");
         let back = ModelConfig::from_value(old).unwrap();
         assert_eq!(back.training.train.style_balance, 0.0);
+        assert_eq!(back.training.train.content_balance, 0.0);
         assert_eq!(back.training.fk_root, FkRoot::Predicted);
         assert_eq!(back.network.diffusion.prediction, PredictionTarget::Eps);
         assert!(back.network.diffusion.noise_skip);

@@ -99,23 +99,32 @@ impl BatchPicker {
     }
 }
 
-/// Each window's weight for a style balance of `p` (`OptimConfig::style_balance`): its style's
-/// window count to the power −p, so that every style's share of the draws is ∝ count^(1−p).
-pub fn style_weights(styles: &[usize], p: f64) -> Vec<f64> {
+/// Each window's weight for a balance of `p` over one label (`OptimConfig::style_balance`,
+/// `content_balance`): its label's window count to the power −p, so that every label's share of
+/// the draws is ∝ count^(1−p).
+pub fn balance_weights(labels: &[usize], p: f64) -> Vec<f64> {
     let mut counts = std::collections::HashMap::new();
-    for s in styles {
+    for s in labels {
         *counts.entry(*s).or_insert(0usize) += 1;
     }
-    styles.iter().map(|s| (counts[s] as f64).powf(-p)).collect()
+    labels.iter().map(|s| (counts[s] as f64).powf(-p)).collect()
 }
 
-/// Each style's share of the draws, uniform and under `weights`: (style, before, after), by style.
-pub fn style_shares(styles: &[usize], weights: &[f64]) -> Vec<(usize, f64, f64)> {
+/// Each window's weight under both balances: the product of its style's and its content's
+/// [`balance_weights`], so that either balance alone is the other at p = 0.
+pub fn window_weights(styles: &[usize], contents: &[usize], style_p: f64, content_p: f64) -> Vec<f64> {
+    let by_style = balance_weights(styles, style_p);
+    let by_content = balance_weights(contents, content_p);
+    by_style.iter().zip(&by_content).map(|(s, c)| s * c).collect()
+}
+
+/// Each label's share of the draws, uniform and under `weights`: (label, before, after), by label.
+pub fn label_shares(labels: &[usize], weights: &[f64]) -> Vec<(usize, f64, f64)> {
     let total: f64 = weights.iter().sum();
     let mut shares = std::collections::BTreeMap::new();
-    for (s, w) in styles.iter().zip(weights) {
+    for (s, w) in labels.iter().zip(weights) {
         let share = shares.entry(*s).or_insert((0.0, 0.0));
-        share.0 += 1.0 / styles.len() as f64;
+        share.0 += 1.0 / labels.len() as f64;
         share.1 += w / total;
     }
     shares.into_iter().map(|(s, (before, after))| (s, before, after)).collect()
@@ -177,20 +186,37 @@ mod tests {
     }
 
     #[test]
-    fn style_weights_give_every_style_a_share_by_its_count_to_the_power_one_minus_p() {
+    fn balance_weights_give_every_label_a_share_by_its_count_to_the_power_one_minus_p() {
         // 90 windows of style 0, 10 of style 1.
         let styles: Vec<usize> = (0..100).map(|i| usize::from(i >= 90)).collect();
         let share = |w: &[f64]| w[90..].iter().sum::<f64>() / w.iter().sum::<f64>();
-        assert!((share(&style_weights(&styles, 0.0)) - 0.1).abs() < 1e-12);
-        assert!((share(&style_weights(&styles, 1.0)) - 0.5).abs() < 1e-12);
-        assert!((share(&style_weights(&styles, 0.5)) - 0.25).abs() < 1e-12, "√10 / (√90 + √10)");
+        assert!((share(&balance_weights(&styles, 0.0)) - 0.1).abs() < 1e-12);
+        assert!((share(&balance_weights(&styles, 1.0)) - 0.5).abs() < 1e-12);
+        assert!((share(&balance_weights(&styles, 0.5)) - 0.25).abs() < 1e-12, "√10 / (√90 + √10)");
     }
 
     #[test]
-    fn style_shares_report_each_style_before_and_after_the_balance() {
+    fn both_balances_multiply_and_each_alone_is_the_other_at_zero() {
+        // Styles 0 (windows 0..80) and 1 (80..100); content 1 only on windows 90..100.
+        let styles: Vec<usize> = (0..100).map(|i| usize::from(i >= 80)).collect();
+        let contents: Vec<usize> = (0..100).map(|i| usize::from(i >= 90)).collect();
+        assert_eq!(window_weights(&styles, &contents, 0.5, 0.0), balance_weights(&styles, 0.5));
+        assert_eq!(window_weights(&styles, &contents, 0.0, 1.0), balance_weights(&contents, 1.0));
+        let w = window_weights(&styles, &contents, 1.0, 1.0);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(
+            close(w[95], 1.0 / (20.0 * 10.0)) && close(w[85], 1.0 / (20.0 * 90.0)) && close(w[0], 1.0 / (80.0 * 90.0))
+        );
+        // The rare content's share: 10·(1/200) over 10/200 + 10/1800 + 80/7200.
+        let rare = label_shares(&contents, &w)[1].2;
+        assert!(close(rare, 0.05 / (0.05 + 10.0 / 1800.0 + 80.0 / 7200.0)), "{rare}");
+    }
+
+    #[test]
+    fn label_shares_report_each_label_before_and_after_the_balance() {
         // Style 3 (90 windows) before style 1 (10): the report is ordered by style.
         let styles: Vec<usize> = (0..100).map(|i| if i < 90 { 3 } else { 1 }).collect();
-        let shares = style_shares(&styles, &style_weights(&styles, 1.0));
+        let shares = label_shares(&styles, &balance_weights(&styles, 1.0));
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert_eq!(shares.iter().map(|s| s.0).collect::<Vec<_>>(), [1, 3]);
         assert!(close(shares[0].1, 0.1) && close(shares[0].2, 0.5), "{shares:?}");
@@ -200,7 +226,7 @@ mod tests {
     #[test]
     fn weighted_draws_follow_the_weights_and_do_not_depend_on_history() {
         let styles: Vec<usize> = (0..100).map(|i| usize::from(i >= 90)).collect();
-        let mut picker = BatchPicker::weighted(4, &style_weights(&styles, 1.0), 64);
+        let mut picker = BatchPicker::weighted(4, &balance_weights(&styles, 1.0), 64);
         let drawn: Vec<usize> = (0..200).flat_map(|k| picker.pick(k)).collect();
         let rare = drawn.iter().filter(|&&i| i >= 90).count() as f64 / drawn.len() as f64;
         assert!((rare - 0.5).abs() < 0.02, "rare style drawn {rare}");
@@ -208,7 +234,10 @@ mod tests {
         // Every window of the rare style is drawn, not just a few of them.
         assert!((90..100).all(|i| drawn.contains(&i)));
         // A fresh picker asked for step 7 directly (as after a resume) gives the same windows.
-        assert_eq!(BatchPicker::weighted(4, &style_weights(&styles, 1.0), 64).pick(7), drawn[7 * 64..8 * 64].to_vec());
+        assert_eq!(
+            BatchPicker::weighted(4, &balance_weights(&styles, 1.0), 64).pick(7),
+            drawn[7 * 64..8 * 64].to_vec()
+        );
         // A window of weight 0 is never drawn.
         let mut zero_first = vec![1.0; 10];
         zero_first[0] = 0.0;

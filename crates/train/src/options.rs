@@ -43,6 +43,8 @@ pub struct RunOptions {
     pub denoise_weighting: Option<DenoiseWeighting>,
     /// Overrides the config's style balance of the batches (`OptimConfig::style_balance`).
     pub style_balance: Option<f64>,
+    /// Overrides the config's content balance of the batches (`OptimConfig::content_balance`).
+    pub content_balance: Option<f64>,
     /// Overrides the config's batch size.
     pub batch: Option<usize>,
     /// A new run starts from this model file's averaged weights (same network required).
@@ -86,6 +88,7 @@ impl RunOptions {
             || self.schedule.is_some()
             || self.denoise_weighting.is_some()
             || self.style_balance.is_some()
+            || self.content_balance.is_some()
             || self.batch.is_some()
             || self.lr_decay.is_some()
     }

@@ -15,7 +15,7 @@ use stylemotion_model::{backend, io, Batch, ModelConfig, RunPaths, StepLosses, T
 use crate::atomic::{rename, temp_path, write_atomic};
 use crate::body::body_of;
 use crate::checkpoint;
-use crate::draws::{dropout_rng, noise, style_shares, style_weights, timesteps, BatchPicker};
+use crate::draws::{dropout_rng, label_shares, noise, timesteps, window_weights, BatchPicker};
 use crate::metrics::{terms, Log, Record};
 use crate::options::RunOptions;
 use crate::plot::plot_losses;
@@ -149,21 +149,29 @@ fn start(
     Ok((trainer, h.seed))
 }
 
-/// The run's batch picker: every window once per epoch, or drawn by the config's style balance,
-/// which it reports with the rarest and commonest styles' shares before and after.
+/// The run's batch picker: every window once per epoch, or drawn by the config's style and
+/// content balances, which it reports with the rarest and commonest labels' shares before and after.
 fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], seed: u64) -> BatchPicker {
-    let (p, batch) = (config.training.train.style_balance, config.training.train.batch_size);
-    if p == 0.0 {
+    let train = &config.training.train;
+    let (style_p, content_p, batch) = (train.style_balance, train.content_balance, train.batch_size);
+    if style_p == 0.0 && content_p == 0.0 {
         return BatchPicker::new(seed, windows.len(), batch);
     }
     let styles: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].style).collect();
-    let weights = style_weights(&styles, p);
-    let shares = style_shares(&styles, &weights);
+    let contents: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].content).collect();
+    let weights = window_weights(&styles, &contents, style_p, content_p);
+    report_balance("style", style_p, &label_shares(&styles, &weights), &ds.styles);
+    report_balance("content", content_p, &label_shares(&contents, &weights), &ds.contents);
+    BatchPicker::weighted(seed, &weights, batch)
+}
+
+/// Prints what the balanced draws do to the rarest and commonest labels of one kind.
+fn report_balance(kind: &str, p: f64, shares: &[(usize, f64, f64)], names: &[String]) {
     let by_before = |a: &&(usize, f64, f64), b: &&(usize, f64, f64)| a.1.total_cmp(&b.1);
     if let (Some(rarest), Some(commonest)) = (shares.iter().min_by(by_before), shares.iter().max_by(by_before)) {
-        let name = |s: usize| ds.styles.get(s).cloned().unwrap_or_else(|| s.to_string());
+        let name = |s: usize| names.get(s).cloned().unwrap_or_else(|| s.to_string());
         eprintln!(
-            "style balance {p}: {} from {:.1} % of the draws to {:.1} %, {} from {:.1} % to {:.1} %",
+            "{kind} balance {p}: {} from {:.2} % of the draws to {:.2} %, {} from {:.1} % to {:.1} %",
             name(rarest.0),
             100.0 * rarest.1,
             100.0 * rarest.2,
@@ -172,7 +180,6 @@ fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], 
             100.0 * commonest.2
         );
     }
-    BatchPicker::weighted(seed, &weights, batch)
 }
 
 /// The batch of step `k`: its windows, t and ε, all from (seed, k).

@@ -58,6 +58,9 @@ pub fn build_config(opts: &RunOptions, ds: &PreparedDataset) -> Result<ModelConf
     if let Some(p) = opts.style_balance {
         config.training.train.style_balance = p;
     }
+    if let Some(p) = opts.content_balance {
+        config.training.train.content_balance = p;
+    }
     if let Some(on) = opts.alpha_bar_weighting {
         config.training.train.alpha_bar_weighting = on;
     }

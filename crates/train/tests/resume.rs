@@ -242,19 +242,25 @@ fn a_decaying_learning_rate_is_logged_recorded_and_kept_on_resume() {
 }
 
 #[test]
-fn a_style_balanced_run_is_recorded_and_resumes_exactly() {
+fn a_balanced_run_is_recorded_and_resumes_exactly() {
     use stylemotion_train::RunOptions;
     let root = temp_dir("balance");
     dataset(&root);
-    let balanced = |run: &str, steps: u64| RunOptions { style_balance: Some(1.0), ..options(&root, run, steps, 2) };
+    let balanced = |run: &str, steps: u64| RunOptions {
+        style_balance: Some(1.0),
+        content_balance: Some(0.5),
+        ..options(&root, run, steps, 2)
+    };
     train(&balanced("full", 4)).unwrap();
     train(&balanced("split", 2)).unwrap();
     train(&balanced("split", 4).with_resume()).unwrap();
     assert_eq!(losses(&root.join("full")), losses(&root.join("split")), "a balanced run resumes bit for bit");
     let config = checkpoint::read(&RunPaths::new(&root.join("split")).checkpoint).unwrap().header.config;
     assert_eq!(config.training.train.style_balance, 1.0);
+    assert_eq!(config.training.train.content_balance, 0.5);
     // The balanced draws are not the epoch permutation's: the same seed without balance trains
-    // on other batches.
+    // on other batches. (This folder's labels are evenly spread, so what each balance does to the
+    // shares is the unit tests' part, in draws.rs.)
     train(&options(&root, "plain", 4, 2)).unwrap();
     assert_ne!(losses(&root.join("full")), losses(&root.join("plain")));
     std::fs::remove_dir_all(&root).unwrap();

@@ -64,6 +64,10 @@ pub struct TrainArgs {
     /// the presets' is 0).
     #[arg(long)]
     style_balance: Option<f64>,
+    /// The same over contents, multiplied in: ∝ (its content's window count)^−P, P in 0..=1
+    /// (default: the config's; the presets' is 0).
+    #[arg(long)]
+    content_balance: Option<f64>,
     /// Compute device: flex (CPU), or wgpu / cuda when built with those features.
     #[arg(long, value_enum, default_value_t = Device::Flex)]
     device: Device,
@@ -107,6 +111,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         schedule: args.schedule.map(Into::into),
         denoise_weighting: args.denoise_weighting.map(Into::into),
         style_balance: args.style_balance,
+        content_balance: args.content_balance,
         batch: args.batch,
         init_from: args.init_from.as_ref().map(|p| if p.is_dir() { RunPaths::new(p).model } else { p.clone() }),
         steps: args.steps,

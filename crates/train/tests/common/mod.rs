@@ -38,6 +38,7 @@ pub fn options(root: &Path, run: &str, steps: u64, every: u64) -> RunOptions {
         schedule: None,
         denoise_weighting: None,
         style_balance: None,
+        content_balance: None,
         batch: Some(4),
         init_from: None,
         steps,
