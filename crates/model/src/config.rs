@@ -128,6 +128,11 @@ pub enum FkRoot {
     /// the data's are under the pelvis's real sway, which is what the sampler's stance root reads
     /// back from them (docs/training.md, "The root under the geometric terms").
     Data,
+    /// The root as the sampler's stance root makes it: the data's planar velocity (which the
+    /// stance root recovers from the legs) with the root head's turn and height (which it keeps),
+    /// so the foot terms ask the legs to keep the feet still under the height and heading they
+    /// will be sampled with; the data's root where the model has no head.
+    Stance,
 }
 
 /// How β grows over the steps.

@@ -458,6 +458,20 @@ fn the_fk_root_changes_only_the_geometric_terms() {
         |l: &StepLosses| [l.position, l.joint_velocity, l.foot_velocity, l.joint_acceleration, l.planted_feet];
     assert!(geometric(&a).iter().zip(geometric(&b)).all(|(x, y)| *x != y), "{a:?} {b:?}");
     assert_total(&b, &data);
+    // The stance root mixes the two: the data's planar path, the head's turn and height. The
+    // joints' positions read only the height, so they are the head's; the feet's path is neither.
+    let mut stance = predicted.clone();
+    stance.training.fk_root = crate::config::FkRoot::Stance;
+    let c = losses_with(&stance);
+    assert_eq!(same(&a), same(&c));
+    let positional = |l: &StepLosses| [l.position, l.joint_velocity, l.joint_acceleration];
+    let feet = |l: &StepLosses| [l.foot_velocity, l.planted_feet];
+    assert_eq!(positional(&a), positional(&c));
+    assert!(positional(&b).iter().zip(positional(&c)).all(|(x, y)| *x != y), "{b:?} {c:?}");
+    for other in [&a, &b] {
+        assert!(feet(other).iter().zip(feet(&c)).all(|(x, y)| *x != y), "{other:?} {c:?}");
+    }
+    assert_total(&c, &stance);
 }
 
 #[test]

@@ -416,6 +416,10 @@ impl StepContext<'_> {
             let body = self.body.expect("the geometric terms need the skeleton (set Trainer::body)");
             let root_for_fk = match (cfg.training.fk_root, root_hat) {
                 (FkRoot::Predicted, Some(root_hat)) => root_hat,
+                // (vx, vz) from the data, (ω, height) from the head.
+                (FkRoot::Stance, Some(root_hat)) => {
+                    Tensor::cat(vec![batch.root.clone().narrow(1, 0, 2), root_hat.narrow(1, 2, 2)], 1)
+                }
                 _ => batch.root.clone(),
             };
             let g = geometric_losses(
