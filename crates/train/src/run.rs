@@ -150,7 +150,8 @@ fn start(
 }
 
 /// The run's batch picker: every window once per epoch, or drawn by the config's style and
-/// content balances, which it reports with the rarest and commonest labels' shares before and after.
+/// content balances, each of which (when on) it reports with the rarest and commonest labels'
+/// shares of the draws before and after both.
 fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], seed: u64) -> BatchPicker {
     let train = &config.training.train;
     let (style_p, content_p, batch) = (train.style_balance, train.content_balance, train.batch_size);
@@ -160,8 +161,12 @@ fn batch_picker(config: &ModelConfig, ds: &PreparedDataset, windows: &[Window], 
     let styles: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].style).collect();
     let contents: Vec<usize> = windows.iter().map(|w| ds.clips[w.clip as usize].content).collect();
     let weights = window_weights(&styles, &contents, style_p, content_p);
-    report_balance("style", style_p, &label_shares(&styles, &weights), &ds.styles);
-    report_balance("content", content_p, &label_shares(&contents, &weights), &ds.contents);
+    if style_p > 0.0 {
+        report_balance("style", style_p, &label_shares(&styles, &weights), &ds.styles);
+    }
+    if content_p > 0.0 {
+        report_balance("content", content_p, &label_shares(&contents, &weights), &ds.contents);
+    }
     BatchPicker::weighted(seed, &weights, batch)
 }
 
