@@ -1,5 +1,6 @@
 //! Where a set's dynamics differ from real motion: the dynamics FID split into its mean and
-//! covariance terms, and per joint the ratio of generated to real speed, acceleration and jerk.
+//! covariance terms, and per joint the ratio of generated to real speed, acceleration and jerk,
+//! and of their spread over windows.
 //!
 //! The dynamics FID ([`crate::metrics::dynamics_features`]) is one number over `3 × joints`
 //! features; this says which joints and which order of derivative make it, so that a recipe can
@@ -22,6 +23,13 @@ pub struct JointDynamics {
     pub speed_ratio: f64,
     pub acceleration_ratio: f64,
     pub jerk_ratio: f64,
+    /// Generated / real standard deviation over windows of the same three log features: below 1
+    /// the generated windows are more alike than real ones (what the covariance term holds
+    /// beside correlations). Only for the pooled set, and not for a joint whose features do not
+    /// vary over real windows (the skeleton's root, fixed at the origin); reports written before
+    /// it have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_ratio: Option<[f64; 3]>,
 }
 
 impl JointDynamics {
@@ -92,7 +100,22 @@ fn joint_ratios(name: &str, generated: &[f64], real: &[f64], k: usize) -> JointD
         speed_ratio: ratio(3 * k),
         acceleration_ratio: ratio(3 * k + 1),
         jerk_ratio: ratio(3 * k + 2),
+        spread_ratio: None,
     }
+}
+
+/// Below this variance (of a log feature) a feature does not vary over windows.
+const CONSTANT_FEATURE: f64 = 1e-12;
+
+/// Generated / real standard deviation of joint `k`'s three features (the diagonal of the
+/// covariances); `None` where a real one does not vary, so that there is no ratio to take.
+fn spread_ratios(generated: &Gaussian, real: &Gaussian, k: usize) -> Option<[f64; 3]> {
+    let var = |g: &Gaussian, i: usize| g.cov[i * g.d + i].max(0.0);
+    let features = [0, 1, 2].map(|order| 3 * k + order);
+    features
+        .iter()
+        .all(|&i| var(real, i) > CONSTANT_FEATURE)
+        .then(|| features.map(|i| (var(generated, i) / var(real, i)).sqrt()))
 }
 
 /// [`ContentDynamics`] of every content present in both sets, largest mean shift first.
@@ -140,8 +163,14 @@ impl DynamicsGap {
         assert_eq!(generated.d, real.d, "feature dimensions differ");
         let (mean_term, spread_term) = frechet_terms(generated, real);
         let fid = (mean_term + spread_term).max(0.0);
-        let mut rows: Vec<JointDynamics> =
-            joints.iter().enumerate().map(|(k, name)| joint_ratios(name, &generated.mean, &real.mean, k)).collect();
+        let mut rows: Vec<JointDynamics> = joints
+            .iter()
+            .enumerate()
+            .map(|(k, name)| JointDynamics {
+                spread_ratio: spread_ratios(generated, real, k),
+                ..joint_ratios(name, &generated.mean, &real.mean, k)
+            })
+            .collect();
         rows.sort_by(|a, b| b.worst_log_ratio().total_cmp(&a.worst_log_ratio()));
         DynamicsGap {
             fid,
@@ -163,14 +192,18 @@ impl DynamicsGap {
             "\n## Where the dynamics differ ({what})\n\n\
              Dynamics FID of all repeats' clips pooled: {:.2} = {:.2} from shifted means + {:.2} from \
              spread and correlation. Generated / real, per joint, of the per-window mean speed, \
-             acceleration and jerk (geometric means over windows):\n\n\
-             | joint | speed | acceleration | jerk |\n|---|---|---|---|\n",
+             acceleration and jerk (geometric means over windows), and of their spread (the standard \
+             deviation over windows of the logs; below 1 the generated windows are more alike than \
+             real ones):\n\n\
+             | joint | speed | acceleration | jerk | spread: speed / acceleration / jerk |\n\
+             |---|---|---|---|---|\n",
             self.fid, self.mean_term, self.covariance_term
         );
         for j in &self.joints {
+            let spread = j.spread_ratio.map_or_else(|| "—".to_string(), three);
             md.push_str(&format!(
-                "| {} | {:.2} | {:.2} | {:.2} |\n",
-                j.joint, j.speed_ratio, j.acceleration_ratio, j.jerk_ratio
+                "| {} | {:.2} | {:.2} | {:.2} | {} |\n",
+                j.joint, j.speed_ratio, j.acceleration_ratio, j.jerk_ratio, spread
             ));
         }
         if !self.by_content.is_empty() {
@@ -226,7 +259,33 @@ mod tests {
         assert_eq!(gap.joints[0].joint, "hand");
         assert!((gap.joints[0].jerk_ratio - 2.0).abs() < 1e-12);
         assert!((gap.joints[0].speed_ratio - 1.0).abs() < 1e-12);
-        assert!(gap.markdown("network output").contains("| hand | 1.00 | 1.00 | 2.00 |"));
+        // Variance 4× real's: every feature's spread twice real's.
+        assert_eq!(gap.joints[0].spread_ratio.map(|r| r.map(|x| (x * 1e9).round() / 1e9)), Some([2.0; 3]));
+        assert!(gap.markdown("network output").contains("| hand | 1.00 | 1.00 | 2.00 | 2.00 / 2.00 / 2.00 |"));
+    }
+
+    #[test]
+    fn spread_is_per_feature_and_old_reports_load_without_it() {
+        let names = vec!["hips".to_string(), "hand".to_string(), "root".to_string()];
+        // The root's features do not vary in either set (the skeleton's origin).
+        let mut real = gaussian(vec![0.0; 9], 1.0);
+        let mut generated = gaussian(vec![0.0; 9], 1.0);
+        for i in 6..9 {
+            real.cov[i * 9 + i] = 0.0;
+            generated.cov[i * 9 + i] = 0.0;
+        }
+        // The hand's speed varies half as much over windows as real (variance a quarter).
+        generated.cov[3 * 9 + 3] = 0.25;
+        let gap = DynamicsGap::of(&generated, &real, &names);
+        let spread = |j: &str| gap.joints.iter().find(|r| r.joint == j).unwrap().spread_ratio;
+        assert_eq!(spread("hand"), Some([0.5, 1.0, 1.0]));
+        assert_eq!(spread("hips"), Some([1.0, 1.0, 1.0]));
+        assert_eq!(spread("root"), None, "no ratio where real motion does not vary");
+        assert!(gap.markdown("x").contains("| root | 1.00 | 1.00 | 1.00 | — |"));
+        let old = r#"{"joint": "hand", "speed_ratio": 1.0, "acceleration_ratio": 1.0, "jerk_ratio": 2.0}"#;
+        let row: JointDynamics = serde_json::from_str(old).unwrap();
+        assert_eq!(row.spread_ratio, None);
+        assert!(DynamicsGap { joints: vec![row], ..gap }.markdown("x").contains("| hand | 1.00 | 1.00 | 2.00 | — |"));
     }
 
     #[test]
