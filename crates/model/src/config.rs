@@ -99,6 +99,11 @@ pub struct LossWeights {
     /// squared: it keeps pushing on a standing foot's millimetre drift); 0 in files written before it.
     #[serde(default)]
     pub planted_feet: f64,
+    /// Per window and joint, the log of the mean speed, acceleration and jerk of x̂0's joints
+    /// against the data's, squared (`geometric::GeometricLosses::dynamics`): a magnitude, not a
+    /// path, so an uncertain x̂0 is not pulled towards the smooth mean; 0 in files written before it.
+    #[serde(default)]
+    pub joint_dynamics: f64,
 }
 
 /// Which terms are on (the ablations of paper Table 3). Off means not computed at all.
@@ -462,6 +467,8 @@ impl ModelConfig {
                 joint_acceleration: 0.0,
                 // Off in the presets too; stage 12's config sets it.
                 planted_feet: 0.0,
+                // Off in the presets too; stage 24's config sets it.
+                joint_dynamics: 0.0,
             },
             terms: Terms { foot: true, root: true, physical: true, disc: true, geometric: true },
             // Chosen by docs/results.md: with the ᾱ_t weighting both forms score alike; `matched`

@@ -1,6 +1,7 @@
 //! Geometric losses on x̂0 through differentiable forward kinematics (the MDM/EDGE form): joint
 //! positions, joint velocities, joint accelerations, and foot velocity where the data's contacts
-//! are on, squared and as a norm.
+//! are on, squared and as a norm; and the log of each joint's mean speed, acceleration and jerk
+//! over the window.
 //!
 //! Positions are in metres, in each frame's heading frame: the pelvis stands at (0, h, 0) with
 //! its heading-relative rotation, as the representation stores it (docs/data.md). A foot's
@@ -49,6 +50,8 @@ pub struct Body {
     pub root_std: [f32; 4],
     /// Metres per skeleton unit (root translation and height).
     pub metres_per_unit: f32,
+    /// Frames per second of the prepared clips: the dynamics term's floors are per second.
+    pub frames_per_second: f32,
 }
 
 impl Body {
@@ -72,6 +75,7 @@ impl Body {
             root_mean: [0.0; 4],
             root_std: [1.0; 4],
             metres_per_unit: 0.01,
+            frames_per_second: 30.0,
         }
     }
 }
@@ -146,6 +150,12 @@ fn per_sample_mean4(x: Tensor<4>) -> Tensor<1> {
     x.reshape([b as i64, -1]).mean_dim(1).reshape([b])
 }
 
+/// Per-sample mean over all but the first axis of a `[B, …]` tensor.
+fn per_sample_mean3(x: Tensor<3>) -> Tensor<1> {
+    let b = x.dims()[0];
+    x.reshape([b as i64, -1]).mean_dim(1).reshape([b])
+}
+
 /// First difference over frames of `[B, T, J, 3]`.
 fn frame_difference(p: Tensor<4>) -> Tensor<4> {
     let t = p.dims()[1];
@@ -156,7 +166,37 @@ fn frame_difference(p: Tensor<4>) -> Tensor<4> {
 /// has a gradient at zero.
 const PLANTED_SOFTENING: f32 = 1e-5;
 
-/// The five geometric terms of one batch, each per sample `[B]` (element means).
+/// A window's mean speed, acceleration or jerk counts from this floor (m/s, m/s², m/s³), as
+/// the dynamics FID's features do (`stylemotion_eval::metrics::dynamics_features`): a joint that
+/// stands still is not asked for the log of nothing.
+const DYNAMICS_FLOOR: f32 = 1e-3;
+
+/// Below this (metres per frame, squared) a difference's norm turns quadratic, so that a joint
+/// at rest has a gradient.
+const NORM_SOFTENING: f32 = 1e-12;
+
+/// Per window and joint, the log of the mean norm of the first, second and third differences
+/// over frames (speed, acceleration, jerk, per second), `[B, 3, J]`.
+fn dynamics_logs(p: Tensor<4>, fps: f32) -> Tensor<3> {
+    let [b, _, joints, _] = p.dims();
+    let mut logs = Vec::with_capacity(3);
+    let device = p.device();
+    let mut d = p;
+    for order in 1..=3 {
+        if d.dims()[1] < 2 {
+            // A window too short for this order has none: both sides sit on the floor.
+            logs.push(Tensor::<3>::full([b, 1, joints], DYNAMICS_FLOOR.ln(), &device));
+            continue;
+        }
+        d = frame_difference(d);
+        let norm = (d.clone().square().sum_dim(3) + NORM_SOFTENING).sqrt();
+        let mean = norm.mean_dim(1).reshape([b, 1, joints]) * fps.powi(order);
+        logs.push((mean + DYNAMICS_FLOOR).log());
+    }
+    Tensor::cat(logs, 1)
+}
+
+/// The six geometric terms of one batch, each per sample `[B]` (element means).
 pub struct GeometricLosses {
     /// ‖P̂ − P‖² over joints and frames.
     pub position: Tensor<1>,
@@ -174,6 +214,11 @@ pub struct GeometricLosses {
     /// data's foot velocity rather than zero, so that a walking foot's roll on and off the floor
     /// within a contact is not pushed still.
     pub planted: Tensor<1>,
+    /// (log m̂ − log m)² per joint of each window's mean speed, acceleration and jerk m (per
+    /// second, from [`DYNAMICS_FLOOR`]), the statistics the dynamics FID compares: the squared
+    /// terms above reward a blurred x̂0 where the data is uncertain, which leaves joints' jerk
+    /// below real; a magnitude asks for the data's liveliness without asking where it goes.
+    pub dynamics: Tensor<1>,
 }
 
 /// The geometric terms of predicted rotations `rot_hat` against the data's `rot`: the root
@@ -190,6 +235,8 @@ pub fn geometric_losses(
     let p_hat = joint_positions(body, rot_hat, fk_root.clone());
     let p = joint_positions(body, rot, root.clone()).detach();
     let position = per_sample_mean4((p_hat.clone() - p.clone()).square());
+    let fps = body.frames_per_second;
+    let dynamics = per_sample_mean3((dynamics_logs(p_hat.clone(), fps) - dynamics_logs(p.clone(), fps)).square());
     let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p.clone()));
     let velocity = per_sample_mean4((v_hat.clone() - v.clone()).square());
     let acceleration = per_sample_mean4((frame_difference(v_hat) - frame_difference(v)).square());
@@ -199,7 +246,7 @@ pub fn geometric_losses(
     let error = (foot_hat - foot_velocities(body, p, root)).square().sum_dim(3);
     let softened = (error + PLANTED_SOFTENING * PLANTED_SOFTENING).sqrt() - PLANTED_SOFTENING;
     let planted = per_sample_mean4(softened * on);
-    GeometricLosses { position, velocity, acceleration, foot, planted }
+    GeometricLosses { position, velocity, acceleration, foot, planted, dynamics }
 }
 
 /// Foot velocities `[B, T−1, 4, 3]` (metres per frame, frame t's heading frame) from positions
@@ -254,6 +301,7 @@ mod tests {
             root_mean: [0.0; 4],
             root_std: [1.0; 4],
             metres_per_unit: 0.01,
+            frames_per_second: 30.0,
         }
     }
 
@@ -348,6 +396,29 @@ mod tests {
     }
 
     #[test]
+    fn dynamics_term_of_a_steady_rise_by_hand() {
+        let d = plain();
+        // The predicted pelvis rises 1 unit (1 cm) a frame, the data's stands still: every joint's
+        // mean speed is 0.3 m/s against (nearly) none; neither accelerates nor jerks.
+        let rot = clip(&[(0.1, 0.2); 4], &d);
+        let still = Tensor::<3>::zeros([1, 4, 4], &d);
+        let steady = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 2.0, 3.0]].concat(), [1, 4, 4], &d);
+        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), still.clone(), steady.clone(), still.clone());
+        let log_speed = |per_frame_sq: f32| ((per_frame_sq + NORM_SOFTENING).sqrt() * 30.0 + DYNAMICS_FLOOR).ln();
+        let speed_gap = log_speed(1e-4) - log_speed(0.0);
+        // Mean over (speed, acceleration, jerk) × 3 joints; only the speeds differ.
+        assert_close(&floats(l.dynamics), &[speed_gap * speed_gap / 3.0], 1e-4);
+        // Against itself, nothing; and a window moving at the data's pace but elsewhere costs
+        // nothing either: the term sees magnitudes, not paths.
+        let l = geometric_losses(&chain(), rot.clone(), rot.clone(), steady.clone(), steady.clone(), still.clone());
+        assert_close(&floats(l.dynamics), &[0.0], 1e-10);
+        let sinking = t3(&[[0.0; 12].as_slice(), &[3.0, 2.0, 1.0, 0.0]].concat(), [1, 4, 4], &d);
+        let l = geometric_losses(&chain(), rot.clone(), rot, steady, sinking, still);
+        assert_close(&floats(l.dynamics), &[0.0], 1e-6);
+        assert!(floats(l.position)[0] > 0.0);
+    }
+
+    #[test]
     fn turning_in_place_keeps_a_foot_on_the_axis_still() {
         let d = plain();
         // The root turns by ω = 0.3 rad per frame while the pose (in the heading frame) holds: a
@@ -381,7 +452,13 @@ mod tests {
         let contacts = t3(&[1.0, 1.0, 0.0, 1.0, 0.0].repeat(4), [1, 4, frames], &d);
         let loss = |x: Tensor<3>| {
             let g = geometric_losses(&body, x, data.clone(), root.clone(), root.clone(), contacts.clone());
-            (g.position + g.velocity * 10.0 + g.acceleration * 10.0 + g.foot * 10.0 + g.planted * 0.1).sum()
+            (g.position
+                + g.velocity * 10.0
+                + g.acceleration * 10.0
+                + g.foot * 10.0
+                + g.planted * 0.1
+                + g.dynamics * 0.1)
+                .sum()
         };
         let leaf = t3(&x, [1, 18, frames], &d).require_grad();
         let grads = loss(leaf.clone()).backward();

@@ -313,7 +313,8 @@ fn assert_total(l: &StepLosses, config: &ModelConfig) {
         + w.joint_velocity as f32 * l.joint_velocity
         + w.foot_velocity as f32 * l.foot_velocity
         + w.joint_acceleration as f32 * l.joint_acceleration
-        + w.planted_feet as f32 * l.planted_feet;
+        + w.planted_feet as f32 * l.planted_feet
+        + w.joint_dynamics as f32 * l.joint_dynamics;
     assert!((sum - l.total).abs() <= 1e-4 * sum.abs().max(1.0), "{l:?}");
 }
 
@@ -324,6 +325,7 @@ fn full_model_computes_every_term() {
     // Off in the presets: switched on here so that the total is checked to carry it.
     config.training.weights.joint_acceleration = 50.0;
     config.training.weights.planted_feet = 2.0;
+    config.training.weights.joint_dynamics = 0.5;
     let l = losses_with(&config);
     for (name, v) in [
         ("noise", l.noise),
@@ -338,6 +340,7 @@ fn full_model_computes_every_term() {
         ("foot_velocity", l.foot_velocity),
         ("joint_acceleration", l.joint_acceleration),
         ("planted_feet", l.planted_feet),
+        ("joint_dynamics", l.joint_dynamics),
     ] {
         assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
     }
@@ -374,6 +377,7 @@ fn ablation_switches_zero_their_terms() {
             && l.foot_velocity == 0.0
             && l.joint_acceleration == 0.0
             && l.planted_feet == 0.0
+            && l.joint_dynamics == 0.0
             && l.vel > 0.0,
         "{l:?}"
     );
@@ -454,8 +458,9 @@ fn the_fk_root_changes_only_the_geometric_terms() {
     let (a, b) = (losses_with(&predicted), losses_with(&data));
     let same = |l: &StepLosses| (l.noise, l.foot, l.root, l.vel, l.acc);
     assert_eq!(same(&a), same(&b));
-    let geometric =
-        |l: &StepLosses| [l.position, l.joint_velocity, l.foot_velocity, l.joint_acceleration, l.planted_feet];
+    let geometric = |l: &StepLosses| {
+        [l.position, l.joint_velocity, l.foot_velocity, l.joint_acceleration, l.planted_feet, l.joint_dynamics]
+    };
     assert!(geometric(&a).iter().zip(geometric(&b)).all(|(x, y)| *x != y), "{a:?} {b:?}");
     assert_total(&b, &data);
     // The stance root mixes the two: the data's planar path, the head's turn and height. The
@@ -464,7 +469,7 @@ fn the_fk_root_changes_only_the_geometric_terms() {
     stance.training.fk_root = crate::config::FkRoot::Stance;
     let c = losses_with(&stance);
     assert_eq!(same(&a), same(&c));
-    let positional = |l: &StepLosses| [l.position, l.joint_velocity, l.joint_acceleration];
+    let positional = |l: &StepLosses| [l.position, l.joint_velocity, l.joint_acceleration, l.joint_dynamics];
     let feet = |l: &StepLosses| [l.foot_velocity, l.planted_feet];
     assert_eq!(positional(&a), positional(&c));
     assert!(positional(&b).iter().zip(positional(&c)).all(|(x, y)| *x != y), "{b:?} {c:?}");

@@ -111,6 +111,9 @@ pub struct StepLosses {
     /// The foot velocity error's norm under the data's contacts (metres per frame).
     #[serde(default)]
     pub planted_feet: f32,
+    /// Squared error of the log of each joint's mean speed, acceleration and jerk over the window.
+    #[serde(default)]
+    pub joint_dynamics: f32,
     /// The weighted sum the generator minimised.
     pub total: f32,
 }
@@ -436,6 +439,7 @@ impl StepContext<'_> {
                 (Term::FootVelocity, g.foot, w.foot_velocity),
                 (Term::JointAcceleration, g.acceleration, w.joint_acceleration),
                 (Term::PlantedFeet, g.planted, w.planted_feet),
+                (Term::JointDynamics, g.dynamics, w.joint_dynamics),
             ] {
                 let l = physical.reduce(per_sample);
                 logged.push((term, l.clone()));
@@ -470,6 +474,7 @@ impl StepLosses {
                 Term::FootVelocity => &mut losses.foot_velocity,
                 Term::JointAcceleration => &mut losses.joint_acceleration,
                 Term::PlantedFeet => &mut losses.planted_feet,
+                Term::JointDynamics => &mut losses.joint_dynamics,
                 Term::Total => &mut losses.total,
             } = value;
         }
@@ -491,6 +496,7 @@ pub(crate) enum Term {
     FootVelocity,
     JointAcceleration,
     PlantedFeet,
+    JointDynamics,
     Total,
 }
 

@@ -13,12 +13,12 @@ use stylemotion_model::{Body, BodyJoint, JointRotation};
 pub fn body_of(info: &RunInfo) -> Result<Body> {
     let rig = Rig::from_bvh_text(&info.rig_bvh, info.units_per_metre)
         .map_err(|e| RunError::Mismatch(format!("the run's stored skeleton does not load: {e}")))?;
-    Ok(body_from_rig(&rig, &info.stats))
+    Ok(body_from_rig(&rig, &info.stats, info.prepare.fps))
 }
 
 /// The pelvis and its descendants in skeleton order (parents first), animated joints reading
 /// their 6-D block, the others holding their first-frame rotation.
-pub fn body_from_rig(rig: &Rig, stats: &NormStats) -> Body {
+pub fn body_from_rig(rig: &Rig, stats: &NormStats, fps: f64) -> Body {
     let sk = &rig.skeleton;
     let pelvis = rig.keys.pelvis;
     let members: Vec<usize> = (0..sk.len()).filter(|&j| j == pelvis || sk.ancestors(j).contains(&pelvis)).collect();
@@ -51,6 +51,7 @@ pub fn body_from_rig(rig: &Rig, stats: &NormStats) -> Body {
         root_mean: root(&stats.mean),
         root_std: root(&stats.std),
         metres_per_unit: metres_per_unit as f32,
+        frames_per_second: fps as f32,
     }
 }
 
@@ -74,7 +75,7 @@ mod tests {
         let (w, frames) = (enc.layout.width(), enc.frames);
         let rows: Vec<f32> = enc.values.iter().map(|&v| v as f32).collect();
         let stats = NormStats::from_rows(rows.chunks(w), w, 4);
-        let body = body_from_rig(&rig, &stats);
+        let body = body_from_rig(&rig, &stats, 30.0);
 
         let mut normalised = rows.clone();
         normalised.chunks_mut(w).for_each(|row| stats.normalise(row));

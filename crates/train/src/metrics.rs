@@ -27,7 +27,7 @@ pub struct Record {
 }
 
 /// How many terms [`terms`] lists (the loss plot has a colour for each).
-pub const TERM_COUNT: usize = 13;
+pub const TERM_COUNT: usize = 14;
 
 /// The names and values of every loss term, in log order.
 pub fn terms(l: &StepLosses) -> [(&'static str, f32); TERM_COUNT] {
@@ -44,6 +44,7 @@ pub fn terms(l: &StepLosses) -> [(&'static str, f32); TERM_COUNT] {
         ("foot_velocity", l.foot_velocity),
         ("joint_acceleration", l.joint_acceleration),
         ("planted_feet", l.planted_feet),
+        ("joint_dynamics", l.joint_dynamics),
         ("total", l.total),
     ]
 }
