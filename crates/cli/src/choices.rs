@@ -108,6 +108,11 @@ pub struct SmoothingArgs {
     /// still at the pin).
     #[arg(long, default_value_t = PostProcess::default().pin_detail_sigma, value_parser = non_negative)]
     pub pin_detail: f64,
+    /// How far the blend holds a swinging foot back towards its pin across the floor: 1 by the
+    /// blend's share of all the distance to it, 0 only by the pin's offset at the contact's edge
+    /// (the swing keeps its shape).
+    #[arg(long, default_value_t = PostProcess::default().hold_back, value_parser = unit_interval)]
+    pub foot_hold_back: f64,
 }
 
 impl SmoothingArgs {
@@ -118,6 +123,7 @@ impl SmoothingArgs {
             scope: self.smooth.into(),
             blend_frames: self.foot_blend,
             pin_detail_sigma: self.pin_detail,
+            hold_back: self.foot_hold_back,
             ..PostProcess::default()
         }
     }

@@ -224,7 +224,13 @@ fn is_zero(v: &f32) -> bool {
 }
 
 fn paper_post_processing() -> String {
-    describe_post(&PostProcess { sigma: 1.5, scope: SmoothScope::All, pin_detail_sigma: 0.0, ..PostProcess::default() })
+    describe_post(&PostProcess {
+        sigma: 1.5,
+        scope: SmoothScope::All,
+        pin_detail_sigma: 0.0,
+        hold_back: 1.0,
+        ..PostProcess::default()
+    })
 }
 
 /// How a post-processing is named in reports: its filter and what it smooths.
@@ -235,13 +241,14 @@ pub fn describe_post(p: &PostProcess) -> String {
     };
     let filter =
         if p.sigma > 0.0 { format!("Gaussian σ {} frames on {scope}", p.sigma) } else { "no smoothing".into() };
+    let hold_back = format!("swinging feet held back towards their pins by {}", p.hold_back);
     if p.foot_cleanup && p.pin_detail_sigma > 0.0 {
         format!(
-            "{filter}, then foot clean-up (pins keep the feet's movements faster than σ {} frames)",
+            "{filter}, then foot clean-up (pins keep the feet's movements faster than σ {} frames; {hold_back})",
             p.pin_detail_sigma
         )
     } else if p.foot_cleanup {
-        format!("{filter}, then foot clean-up")
+        format!("{filter}, then foot clean-up ({hold_back})")
     } else {
         filter
     }

@@ -40,6 +40,14 @@ pub struct PostProcess {
     /// post-processing was 20 against the network's own 3.2; with σ 1 it is 3.1, for the same
     /// skating (docs/generation.md).
     pub pin_detail_sigma: f64,
+    /// How far the blend holds a swinging foot back towards its pin across the floor, 0 to 1:
+    /// 1 pulls it by the share of the blend weight of all the distance between it and the pin
+    /// (the foot lands early and waits: up to 8 cm off a walk's swing, and twice its jerk); 0
+    /// moves it only by the pin's offset at the contact's edge (the swing keeps its shape).
+    /// Default 0.5, chosen by `stylemotion eval` on the stage-25 model: at 1 (before) the clean-up
+    /// raised the jitter from 0.99 to 1.15 × real; at 0.5 to 1.07 ×, with the skating still below
+    /// the network's own and real motion's, and on long walks too (docs/generation.md).
+    pub hold_back: f64,
 }
 
 impl Default for PostProcess {
@@ -50,6 +58,7 @@ impl Default for PostProcess {
             foot_cleanup: true,
             blend_frames: 5,
             pin_detail_sigma: 1.0,
+            hold_back: 0.5,
         }
     }
 }
@@ -73,7 +82,7 @@ pub fn postprocess(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], set
         motion.clone()
     };
     if settings.foot_cleanup {
-        out = clean_feet(&out, keys, contacts, settings.blend_frames, settings.pin_detail_sigma);
+        out = clean_feet(&out, keys, contacts, settings);
     }
     out
 }
@@ -124,7 +133,7 @@ pub fn postprocess_no_worse(
         return (full, Kept::Full, before, after);
     }
     if settings.foot_cleanup {
-        let feet = clean_feet(motion, keys, contacts, settings.blend_frames, settings.pin_detail_sigma);
+        let feet = clean_feet(motion, keys, contacts, settings);
         let after = skating(&feet);
         if after <= before {
             return (feet, Kept::FeetOnly, before, after);
@@ -243,8 +252,16 @@ fn merge_flicker(runs: &[(usize, usize)]) -> Vec<(usize, usize)> {
 /// The blend pulls the foot towards the pin across the floor, but in height only by the pin's
 /// offset at the contact's edge: the foot lifts off and comes down as its own path does. Pulling
 /// the height towards the pin as well flattened the first and last frames of every swing onto
-/// the floor while the foot moved on, which counted as skating (docs/generation.md).
-fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize, detail: f64) -> Vec<Option<Vec3>> {
+/// the floor while the foot moved on, which counted as skating (docs/generation.md). Across the
+/// floor it pulls by the pin's offset at the edge plus `hold_back` × the path's distance from
+/// the edge ([`PostProcess::hold_back`]).
+fn foot_targets(
+    path: &[Vec3],
+    runs: &[(usize, usize)],
+    blend: usize,
+    detail: f64,
+    hold_back: f64,
+) -> Vec<Option<Vec3>> {
     let frames = path.len();
     let mut pinned: Vec<Option<Vec3>> = vec![None; frames];
     // Per gap frame: the summed weight and the summed weighted pull towards the pins.
@@ -257,7 +274,7 @@ fn foot_targets(path: &[Vec3], runs: &[(usize, usize)], blend: usize, detail: f6
             *slot = Some(pin + (*own - *slow));
         }
         let mut add = |f: usize, edge: usize, w: f64| {
-            let across = pin - path[f];
+            let across = pin - path[edge] + (path[edge] - path[f]) * hold_back;
             weight[f] += w;
             pull[f] = pull[f] + Vec3::new(across.x(), pin.y() - path[edge].y(), across.z()) * w;
         };
@@ -300,15 +317,24 @@ fn slow_part(path: &[Vec3], sigma: f64) -> Vec<Vec3> {
 
 /// Pins the feet: the ankles by two-bone IK on hip, knee and ankle; the toes by turning the ankle
 /// so that the toe lands on its target. The ankle keeps its world orientation otherwise, so the
-/// foot does not tilt with the leg. `blend` and `detail` are [`PostProcess`]'s `blend_frames`
-/// and `pin_detail_sigma`.
-pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], blend: usize, detail: f64) -> Motion {
+/// foot does not tilt with the leg, as `settings`' `blend_frames`, `pin_detail_sigma` and
+/// `hold_back` ask.
+pub fn clean_feet(motion: &Motion, keys: &KeyJoints, contacts: &[[f64; 4]], settings: &PostProcess) -> Motion {
     let frames = motion.frames().min(contacts.len());
     let n = motion.skeleton.len();
     let (_, world_pos) = world_transforms(motion);
     let path = |j: usize| -> Vec<Vec3> { (0..frames).map(|f| world_pos[f * n + j]).collect() };
     let targets: Vec<Vec<Option<Vec3>>> = (0..4)
-        .map(|k| foot_targets(&path(keys.feet[k]), &contact_runs(&contacts[..frames], k), blend, detail))
+        .map(|k| {
+            let runs = contact_runs(&contacts[..frames], k);
+            foot_targets(
+                &path(keys.feet[k]),
+                &runs,
+                settings.blend_frames,
+                settings.pin_detail_sigma,
+                settings.hold_back,
+            )
+        })
         .collect();
     pin_feet(motion, keys, &targets)
 }
@@ -571,7 +597,8 @@ mod tests {
         let ankle = keys.feet[0];
         let before = world_positions(&m);
         let skate_before = foot_skating_ratio(&before, n, &[ankle], 30.0, 100.0, th);
-        let cleaned = clean_feet(&m, &keys, &contacts, 5, 0.0);
+        let cleaned =
+            clean_feet(&m, &keys, &contacts, &PostProcess { pin_detail_sigma: 0.0, ..PostProcess::default() });
         let after = world_positions(&cleaned);
         let skate_after = foot_skating_ratio(&after, n, &[ankle], 30.0, 100.0, th);
         assert!(skate_before > 0.3, "{skate_before}");
@@ -622,7 +649,7 @@ mod tests {
         // gap: the target moves from one pin to the other without a step larger than the pins'
         // distance over the gap's frames.
         let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(if f < 10 { 0.0 } else { 10.0 }, 0.0, 0.0)).collect();
-        let t = foot_targets(&path, &[(0, 7), (13, 20)], 5, 0.0);
+        let t = foot_targets(&path, &[(0, 7), (13, 20)], 5, 0.0, 1.0);
         assert!(t.iter().all(Option::is_some));
         assert!(t[..7].iter().all(|p| *p == Some(Vec3::new(0.0, 0.0, 0.0))));
         assert!(t[13..].iter().all(|p| *p == Some(Vec3::new(10.0, 0.0, 0.0))));
@@ -637,9 +664,9 @@ mod tests {
         let shake = |f: usize| if f.is_multiple_of(2) { 0.3 } else { -0.3 };
         let path: Vec<Vec3> = (0..20).map(|f| Vec3::new(0.5 * f as f64 + shake(f), 0.0, 0.0)).collect();
         let pin = path.iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / 20.0);
-        let held = foot_targets(&path, &[(0, 20)], 5, 0.0);
+        let held = foot_targets(&path, &[(0, 20)], 5, 0.0, 1.0);
         assert!(held.iter().all(|t| *t == Some(pin)));
-        let kept = foot_targets(&path, &[(0, 20)], 5, 1.0);
+        let kept = foot_targets(&path, &[(0, 20)], 5, 1.0, 1.0);
         // Away from the run's ends the target is the pin plus the shake (a Gaussian of σ 1
         // passes 0.7 % of a two-frame period); at the ends it is off by at most the shake.
         for (f, target) in kept.iter().enumerate() {
@@ -651,7 +678,7 @@ mod tests {
         // there too, where a clamped edge would let part of the slide through.
         let slide: Vec<Vec3> = (0..20).map(|f| Vec3::new(0.5 * f as f64, 0.0, 0.0)).collect();
         let slide_pin = Vec3::new(0.5 * 9.5, 0.0, 0.0);
-        for (f, target) in foot_targets(&slide, &[(0, 20)], 5, 1.0).iter().enumerate() {
+        for (f, target) in foot_targets(&slide, &[(0, 20)], 5, 1.0, 1.0).iter().enumerate() {
             assert!((target.unwrap() - slide_pin).norm() < 1e-9, "frame {f}: {target:?}");
         }
         // Over the whole run the foot stays near its pin, where its path moved 9.5.
@@ -668,7 +695,7 @@ mod tests {
                 Vec3::new(3.0 * up, 2.0 * up, 0.0)
             })
             .collect();
-        let t = foot_targets(&path, &[(0, 4)], 5, 0.0);
+        let t = foot_targets(&path, &[(0, 4)], 5, 0.0, 1.0);
         for f in 4..=8 {
             let goal = t[f].unwrap();
             assert!((goal.y() - path[f].y()).abs() < 1e-12, "frame {f}: height {} against {}", goal.y(), path[f].y());
@@ -679,10 +706,31 @@ mod tests {
         // eases back from that offset to the path's own.
         let mut raised = path.clone();
         raised[..3].iter_mut().for_each(|p| *p = Vec3::new(0.0, 1.0, 0.0));
-        let t = foot_targets(&raised, &[(0, 4)], 5, 0.0);
+        let t = foot_targets(&raised, &[(0, 4)], 5, 0.0, 1.0);
         let lifts: Vec<f64> = (4..=8).map(|f| t[f].unwrap().y() - raised[f].y()).collect();
         assert!(lifts[0] > 0.6 && lifts[0] < 0.75, "{lifts:?}");
         assert!(lifts.windows(2).all(|w| w[1] < w[0] && w[1] > 0.0), "{lifts:?}");
+    }
+
+    #[test]
+    fn hold_back_zero_keeps_the_swing_and_a_half_pulls_half_way() {
+        // Drifting 0.5 cm a frame over the contact of frames 0..4 (pin x 0.75, the run's mean;
+        // 1.5 at its last frame), then moving 3 cm a frame along x.
+        let x_at = |f: usize| if f < 4 { 0.5 * f as f64 } else { 1.5 + 3.0 * (f - 3) as f64 };
+        let path: Vec<Vec3> = (0..12usize).map(|f| Vec3::new(x_at(f), 0.0, 0.0)).collect();
+        let (full, none, half) = [1.0, 0.0, 0.5].map(|h| foot_targets(&path, &[(0, 4)], 5, 0.0, h)).into();
+        let edge_offset = 0.75 - path[3].x();
+        for f in 4..=8 {
+            let t = (f - 3) as f64 / 6.0;
+            let w = 2.0 * t.powi(3) - 3.0 * t.powi(2) + 1.0;
+            let x = |targets: &[Option<Vec3>]| targets[f].unwrap().x();
+            // Hold-back 0: the path shifted by the weighted edge offset, its speed kept.
+            assert!((x(&none) - (path[f].x() + w * edge_offset)).abs() < 1e-12, "frame {f}: {}", x(&none));
+            // Hold-back 1: the weighted pull all the way to the pin; a half is half-way between.
+            assert!((x(&full) - (path[f].x() + w * (0.75 - path[f].x()))).abs() < 1e-12, "frame {f}");
+            assert!((x(&half) - 0.5 * (x(&full) + x(&none))).abs() < 1e-12, "frame {f}");
+        }
+        assert!((none[5].unwrap().x() - none[4].unwrap().x()) > (full[5].unwrap().x() - full[4].unwrap().x()));
     }
 
     #[test]
@@ -690,7 +738,7 @@ mod tests {
         let c: Vec<[f64; 4]> = [0.0, 0.9, 0.8, 0.1, 0.7].iter().map(|&v| [v, 0.0, 0.0, 0.0]).collect();
         assert_eq!(contact_runs(&c, 0), vec![(1, 3), (4, 5)]);
         let path: Vec<Vec3> = (0..5).map(|f| Vec3::new(f as f64, 0.0, 0.0)).collect();
-        let t = foot_targets(&path, &[(1, 3)], 1, 0.0);
+        let t = foot_targets(&path, &[(1, 3)], 1, 0.0, 1.0);
         assert_eq!(t[1], Some(Vec3::new(1.5, 0.0, 0.0)));
         assert_eq!(t[2], Some(Vec3::new(1.5, 0.0, 0.0)));
         assert!(t[0].is_some() && t[3].is_some() && t[4].is_none());

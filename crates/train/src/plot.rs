@@ -9,7 +9,7 @@ use crate::metrics::Record;
 const W: usize = 900;
 const H: usize = 500;
 const LEFT: usize = 70;
-const RIGHT: usize = 215;
+const RIGHT: usize = 260;
 const TOP: usize = 20;
 const BOTTOM: usize = 40;
 
