@@ -305,6 +305,11 @@ mod tests {
         }
     }
 
+    /// Root channels `[1, 4, 4]` that stand still in the plane at these four heights (units).
+    fn heights(h: [f32; 4], d: &Device) -> Tensor<3> {
+        t3(&[[0.0; 12].as_slice(), &h].concat(), [1, 4, 4], d)
+    }
+
     /// 6-D of a rotation by `a` about z: columns (cos, sin, 0) and (−sin, cos, 0).
     fn about_z(a: f32) -> [f32; 6] {
         [a.cos(), a.sin(), 0.0, -a.sin(), a.cos(), 0.0]
@@ -383,13 +388,13 @@ mod tests {
         let rot = clip(&[(0.1, 0.2); 4], &d);
         // Zeros serve as the data's root (standing still) and as its contacts (none).
         let still = Tensor::<3>::zeros([1, 4, 4], &d);
-        let lifted = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 4.0, 9.0]].concat(), [1, 4, 4], &d);
+        let lifted = heights([0.0, 1.0, 4.0, 9.0], &d);
         let l = geometric_losses(&chain(), rot.clone(), rot.clone(), still.clone(), lifted, still.clone());
         let cm2 = 0.01f32 * 0.01;
         assert_close(&floats(l.velocity), &[cm2 * (1.0 + 9.0 + 25.0) / 3.0 / 3.0], 1e-9);
         assert_close(&floats(l.acceleration), &[cm2 * 4.0 / 3.0], 1e-9);
         // A rise at constant speed has no acceleration error.
-        let steady = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 2.0, 3.0]].concat(), [1, 4, 4], &d);
+        let steady = heights([0.0, 1.0, 2.0, 3.0], &d);
         let l = geometric_losses(&chain(), rot.clone(), rot, still.clone(), steady, still);
         assert_close(&floats(l.acceleration), &[0.0], 1e-10);
         assert_close(&floats(l.velocity), &[cm2 / 3.0], 1e-9);
@@ -402,7 +407,7 @@ mod tests {
         // mean speed is 0.3 m/s against (nearly) none; neither accelerates nor jerks.
         let rot = clip(&[(0.1, 0.2); 4], &d);
         let still = Tensor::<3>::zeros([1, 4, 4], &d);
-        let steady = t3(&[[0.0; 12].as_slice(), &[0.0, 1.0, 2.0, 3.0]].concat(), [1, 4, 4], &d);
+        let steady = heights([0.0, 1.0, 2.0, 3.0], &d);
         let l = geometric_losses(&chain(), rot.clone(), rot.clone(), still.clone(), steady.clone(), still.clone());
         let log_speed = |per_frame_sq: f32| ((per_frame_sq + NORM_SOFTENING).sqrt() * 30.0 + DYNAMICS_FLOOR).ln();
         let speed_gap = log_speed(1e-4) - log_speed(0.0);
@@ -412,7 +417,7 @@ mod tests {
         // nothing either: the term sees magnitudes, not paths.
         let l = geometric_losses(&chain(), rot.clone(), rot.clone(), steady.clone(), steady.clone(), still.clone());
         assert_close(&floats(l.dynamics), &[0.0], 1e-10);
-        let sinking = t3(&[[0.0; 12].as_slice(), &[3.0, 2.0, 1.0, 0.0]].concat(), [1, 4, 4], &d);
+        let sinking = heights([3.0, 2.0, 1.0, 0.0], &d);
         let l = geometric_losses(&chain(), rot.clone(), rot, steady, sinking, still);
         assert_close(&floats(l.dynamics), &[0.0], 1e-6);
         assert!(floats(l.position)[0] > 0.0);
