@@ -215,7 +215,7 @@ pub struct GeometricLosses {
     /// within a contact is not pushed still.
     pub planted: Tensor<1>,
     /// (log m̂ − log m)² per joint of each window's mean speed, acceleration and jerk m (per
-    /// second, from [`DYNAMICS_FLOOR`]), the statistics the dynamics FID compares: the squared
+    /// second, from a floor of 1 mm/s^k), the statistics the dynamics FID compares: the squared
     /// terms above reward a blurred x̂0 where the data is uncertain, which leaves joints' jerk
     /// below real; a magnitude asks for the data's liveliness without asking where it goes.
     pub dynamics: Tensor<1>,
