@@ -145,13 +145,7 @@ fn cross(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
 }
 
 /// Per-sample mean over all but the first axis of a `[B, …]` tensor.
-fn per_sample_mean4(x: Tensor<4>) -> Tensor<1> {
-    let b = x.dims()[0];
-    x.reshape([b as i64, -1]).mean_dim(1).reshape([b])
-}
-
-/// Per-sample mean over all but the first axis of a `[B, …]` tensor.
-fn per_sample_mean3(x: Tensor<3>) -> Tensor<1> {
+fn per_sample_mean<const D: usize>(x: Tensor<D>) -> Tensor<1> {
     let b = x.dims()[0];
     x.reshape([b as i64, -1]).mean_dim(1).reshape([b])
 }
@@ -234,18 +228,18 @@ pub fn geometric_losses(
 ) -> GeometricLosses {
     let p_hat = joint_positions(body, rot_hat, fk_root.clone());
     let p = joint_positions(body, rot, root.clone()).detach();
-    let position = per_sample_mean4((p_hat.clone() - p.clone()).square());
+    let position = per_sample_mean((p_hat.clone() - p.clone()).square());
     let fps = body.frames_per_second;
-    let dynamics = per_sample_mean3((dynamics_logs(p_hat.clone(), fps) - dynamics_logs(p.clone(), fps)).square());
+    let dynamics = per_sample_mean((dynamics_logs(p_hat.clone(), fps) - dynamics_logs(p.clone(), fps)).square());
     let (v_hat, v) = (frame_difference(p_hat.clone()), frame_difference(p.clone()));
-    let velocity = per_sample_mean4((v_hat.clone() - v.clone()).square());
-    let acceleration = per_sample_mean4((frame_difference(v_hat) - frame_difference(v)).square());
+    let velocity = per_sample_mean((v_hat.clone() - v.clone()).square());
+    let acceleration = per_sample_mean((frame_difference(v_hat) - frame_difference(v)).square());
     let foot_hat = foot_velocities(body, p_hat, fk_root);
     let on = mask(contacts);
-    let foot = per_sample_mean4(foot_hat.clone().square() * on.clone());
+    let foot = per_sample_mean(foot_hat.clone().square() * on.clone());
     let error = (foot_hat - foot_velocities(body, p, root)).square().sum_dim(3);
     let softened = (error + PLANTED_SOFTENING * PLANTED_SOFTENING).sqrt() - PLANTED_SOFTENING;
-    let planted = per_sample_mean4(softened * on);
+    let planted = per_sample_mean(softened * on);
     GeometricLosses { position, velocity, acceleration, foot, planted, dynamics }
 }
 
