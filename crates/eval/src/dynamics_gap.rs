@@ -186,8 +186,15 @@ impl DynamicsGap {
         DynamicsGap { by_content, ..self }
     }
 
-    /// A markdown table of the joints, farthest from real first.
-    pub fn markdown(&self, what: &str) -> String {
+    /// This content's row, if it has one.
+    fn content(&self, name: &str) -> Option<&ContentDynamics> {
+        self.by_content.iter().find(|c| c.content == name)
+    }
+
+    /// A markdown table of the joints, farthest from real first. `floor`, the same taken of the
+    /// label-matched training windows, adds its pooled terms and each content's shift: the part
+    /// of a shift that the training windows have too.
+    pub fn markdown(&self, what: &str, floor: Option<&DynamicsGap>) -> String {
         let mut md = format!(
             "\n## Where the dynamics differ ({what})\n\n\
              Dynamics FID of all repeats' clips pooled: {:.2} = {:.2} from shifted means + {:.2} from \
@@ -199,6 +206,15 @@ impl DynamicsGap {
              |---|---|---|---|---|\n",
             self.fid, self.mean_term, self.covariance_term
         );
+        if let Some(f) = floor {
+            md.insert_str(
+                md.find("Generated / real").expect("the heading above names the ratios"),
+                &format!(
+                    "The label-matched training windows pooled (the matched floor): {:.2} = {:.2} + {:.2}. ",
+                    f.fid, f.mean_term, f.covariance_term
+                ),
+            );
+        }
         for j in &self.joints {
             let spread = j.spread_ratio.map_or_else(|| "—".to_string(), three);
             md.push_str(&format!(
@@ -209,19 +225,24 @@ impl DynamicsGap {
         if !self.by_content.is_empty() {
             md.push_str(&format!(
                 "\nPer content ({what}), against that content's real test windows, largest mean shift \
-                 first: the shift |μ_generated − μ_real|² within the content, the four foot joints' \
-                 and the pelvis's generated / real speed, acceleration and jerk, and the joint farthest \
-                 from real:\n\n\
-                 | content | samples | mean shift | feet | pelvis | farthest joint |\n\
-                 |---|---|---|---|---|---|\n"
+                 first: the shift |μ_generated − μ_real|² within the content, the same shift of the \
+                 label-matched training windows (the floor's, — where there is none), the four foot \
+                 joints' and the pelvis's generated / real speed, acceleration and jerk, and the joint \
+                 farthest from real:\n\n\
+                 | content | samples | mean shift | floor's shift | feet | pelvis | farthest joint |\n\
+                 |---|---|---|---|---|---|---|\n"
             ));
             for c in &self.by_content {
                 let f = &c.farthest;
+                let floor_shift = floor
+                    .and_then(|g| g.content(&c.content))
+                    .map_or_else(|| "—".to_string(), |r| format!("{:.2}", r.mean_term));
                 md.push_str(&format!(
-                    "| {} | {} | {:.2} | {} | {} | {} ({}) |\n",
+                    "| {} | {} | {:.2} | {} | {} | {} | {} ({}) |\n",
                     c.content,
                     c.samples,
                     c.mean_term,
+                    floor_shift,
                     three(c.feet),
                     three(c.pelvis),
                     f.joint,
@@ -261,7 +282,7 @@ mod tests {
         assert!((gap.joints[0].speed_ratio - 1.0).abs() < 1e-12);
         // Variance 4× real's: every feature's spread twice real's.
         assert_eq!(gap.joints[0].spread_ratio.map(|r| r.map(|x| (x * 1e9).round() / 1e9)), Some([2.0; 3]));
-        assert!(gap.markdown("network output").contains("| hand | 1.00 | 1.00 | 2.00 | 2.00 / 2.00 / 2.00 |"));
+        assert!(gap.markdown("network output", None).contains("| hand | 1.00 | 1.00 | 2.00 | 2.00 / 2.00 / 2.00 |"));
     }
 
     #[test]
@@ -281,11 +302,13 @@ mod tests {
         assert_eq!(spread("hand"), Some([0.5, 1.0, 1.0]));
         assert_eq!(spread("hips"), Some([1.0, 1.0, 1.0]));
         assert_eq!(spread("root"), None, "no ratio where real motion does not vary");
-        assert!(gap.markdown("x").contains("| root | 1.00 | 1.00 | 1.00 | — |"));
+        assert!(gap.markdown("x", None).contains("| root | 1.00 | 1.00 | 1.00 | — |"));
         let old = r#"{"joint": "hand", "speed_ratio": 1.0, "acceleration_ratio": 1.0, "jerk_ratio": 2.0}"#;
         let row: JointDynamics = serde_json::from_str(old).unwrap();
         assert_eq!(row.spread_ratio, None);
-        assert!(DynamicsGap { joints: vec![row], ..gap }.markdown("x").contains("| hand | 1.00 | 1.00 | 2.00 | — |"));
+        assert!(DynamicsGap { joints: vec![row], ..gap }
+            .markdown("x", None)
+            .contains("| hand | 1.00 | 1.00 | 2.00 | — |"));
     }
 
     #[test]
@@ -320,5 +343,18 @@ mod tests {
         assert_eq!(walk.farthest.joint, "hand");
         assert!((walk.farthest.jerk_ratio - 2.0).abs() < 1e-5, "{}", walk.farthest.jerk_ratio);
         assert!((walk.feet[0] - 1.0).abs() < 1e-6);
+
+        // The floor's shifts stand beside the generated ones, content by content; a content the
+        // floor lacks shows a dash.
+        let pooled = DynamicsGap::of(&gaussian(vec![0.0; 18], 1.0), &gaussian(vec![0.0; 18], 1.0), &names);
+        let floor_rows = [row(two, 0.0), row(0.0, 0.0)].concat();
+        let floor_set = LabelledRows { rows: &floor_rows, contents: &[1, 1] };
+        let floor = pooled.clone().with_contents(by_content(&floor_set, &real, &names, (0, [1, 2, 3, 4]), &contents));
+        let md = pooled.with_contents(rows).markdown("x", Some(&floor));
+        // Standing: the floor's feet at 2 × real in one window of two, 4 features × (log 2 / 2)².
+        let stand_floor = 4.0 * (two / 2.0).powi(2);
+        assert!(md.contains(&format!("| stand | 2 | {:.2} | {stand_floor:.2} |", 4.0 * four * four)), "{md}");
+        assert!(md.contains("| walk | 2 | 0.48 | — |"), "{md}");
+        assert!(md.contains("matched floor): 0.00 = 0.00 + 0.00. Generated"), "{md}");
     }
 }

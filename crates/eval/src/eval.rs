@@ -403,8 +403,12 @@ pub fn evaluate(
         let motions_of = |ws: &[Window]| ws.iter().map(|w| window_motion(*w)).collect::<Vec<_>>();
         real.fid_dynamics
             .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded), test_dynamics));
-        real.fid_dynamics_matched
-            .push(frechet_distance(&dynamics_gaussian(&motions_of(&matched_windows), loaded), test_dynamics));
+        let matched_rows = dynamics_rows(&motions_of(&matched_windows), loaded);
+        real.fid_dynamics_matched.push(frechet_distance(&Gaussian::of(&matched_rows, test_dynamics.d), test_dynamics));
+        // Pooled over repeats, the matched floor taken apart as the generated set is: where a
+        // content's shift is the floor's, no model trained on these windows could close it.
+        real.dynamics_rows.extend(matched_rows);
+        real.dynamics_contents.extend(labels.iter().map(|l| l.0));
         let real_fids = (
             frechet_distance(&Gaussian::of(&floor.content_features, d), &test_g),
             frechet_distance(&Gaussian::of(&real_out.content_features, d), &train_g),

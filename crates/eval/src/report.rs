@@ -577,11 +577,12 @@ impl Report {
                 md.push_str(&per_label_rows(&t.per_input_subset));
             }
         }
+        let floor = self.real.dynamics_gap.as_ref();
         if let Some(gap) = &g.dynamics_gap {
-            md.push_str(&gap.markdown("network output"));
+            md.push_str(&gap.markdown("network output", floor));
         }
         if let Some(gap) = g.post_processed.as_ref().and_then(|p| p.dynamics_gap.as_ref()) {
-            md.push_str(&gap.markdown("after post-processing"));
+            md.push_str(&gap.markdown("after post-processing", floor));
         }
         md.push_str("\n## Style accuracy per style (all repeats)\n\n");
         md.push_str("| style | samples | generated | real |\n|---|---|---|---|\n");
