@@ -195,26 +195,23 @@ impl DynamicsGap {
     /// label-matched training windows, adds its pooled terms and each content's shift: the part
     /// of a shift that the training windows have too.
     pub fn markdown(&self, what: &str, floor: Option<&DynamicsGap>) -> String {
+        let floor_terms = floor.map_or_else(String::new, |f| {
+            format!(
+                "The label-matched training windows pooled (the matched floor): {:.2} = {:.2} + {:.2}. ",
+                f.fid, f.mean_term, f.covariance_term
+            )
+        });
         let mut md = format!(
             "\n## Where the dynamics differ ({what})\n\n\
              Dynamics FID of all repeats' clips pooled: {:.2} = {:.2} from shifted means + {:.2} from \
-             spread and correlation. Generated / real, per joint, of the per-window mean speed, \
-             acceleration and jerk (geometric means over windows), and of their spread (the standard \
-             deviation over windows of the logs; below 1 the generated windows are more alike than \
-             real ones):\n\n\
+             spread and correlation. {floor_terms}Generated / real, per joint, of the per-window mean \
+             speed, acceleration and jerk (geometric means over windows), and of their spread (the \
+             standard deviation over windows of the logs; below 1 the generated windows are more alike \
+             than real ones):\n\n\
              | joint | speed | acceleration | jerk | spread: speed / acceleration / jerk |\n\
              |---|---|---|---|---|\n",
             self.fid, self.mean_term, self.covariance_term
         );
-        if let Some(f) = floor {
-            md.insert_str(
-                md.find("Generated / real").expect("the heading above names the ratios"),
-                &format!(
-                    "The label-matched training windows pooled (the matched floor): {:.2} = {:.2} + {:.2}. ",
-                    f.fid, f.mean_term, f.covariance_term
-                ),
-            );
-        }
         for j in &self.joints {
             let spread = j.spread_ratio.map_or_else(|| "—".to_string(), three);
             md.push_str(&format!(
