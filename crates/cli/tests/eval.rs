@@ -99,9 +99,9 @@ fn classifiers_and_eval_end_to_end() {
     let kept = &gen["post_processed"]["kept"];
     let shares: f64 = ["full", "feet_only", "partial", "raw"].iter().map(|k| kept[k].as_f64().unwrap()).sum();
     assert!((shares - 1.0).abs() < 1e-9, "{kept}");
-    // The dynamics FID taken apart for the generated set: a row per joint of the synthetic
-    // skeleton (17), terms adding up.
-    for gap in [&gen["dynamics_gap"], &gen["post_processed"]["dynamics_gap"]] {
+    // The dynamics FID taken apart for the generated set and for the label-matched floor's
+    // training windows: a row per joint of the synthetic skeleton (17), terms adding up.
+    for gap in [&gen["dynamics_gap"], &gen["post_processed"]["dynamics_gap"], &report["real"]["dynamics_gap"]] {
         let joints = gap["joints"].as_array().unwrap();
         assert_eq!(joints.len(), 17, "{gap}");
         let (fid, mean, cov) = (
@@ -112,7 +112,8 @@ fn classifiers_and_eval_end_to_end() {
         assert!(mean >= 0.0 && (fid - mean - cov).abs() < 1e-6 * fid.max(1.0), "{gap}");
         assert!(joints.iter().all(|j| j["jerk_ratio"].as_f64().unwrap() > 0.0), "{gap}");
     }
-    assert!(report["real"].get("dynamics_gap").is_none());
+    // Only the generated set is post-processed.
+    assert!(report["real"].get("post_processed").and_then(|p| p.get("dynamics_gap")).is_none(), "{report}");
     // The label-matched FID floor is a real-set figure, one value per repeat.
     assert_eq!(report["real"]["fid_floor_label_matched"]["values"].as_array().unwrap().len(), 2);
     assert!(gen.get("fid_floor_label_matched").is_none());
@@ -122,6 +123,7 @@ fn classifiers_and_eval_end_to_end() {
     let md = std::fs::read_to_string(d.join("e1/report.md")).unwrap();
     assert!(md.contains("| FID vs test") && md.contains("## Style transfer"), "{md}");
     assert!(md.contains("jitter after post-processing"), "{md}");
+    assert!(md.contains("(the matched floor): ") && md.contains("| floor's shift |"), "{md}");
     // Foot sliding for real, generated and post-processed clips, and what transfer keeps beside
     // its "another clip of the same content" reference, one value per repeat.
     let transfer = &report["transfer"];
