@@ -169,7 +169,8 @@ struct RepeatFigures {
     fid_dynamics: Vec<f64>,
     fid_dynamics_matched: Vec<f64>,
     post_fid_dynamics: Vec<f64>,
-    /// Every repeat's dynamics features, pooled for [`DynamicsGap`] (raw and post-processed).
+    /// Every repeat's dynamics features, pooled for [`DynamicsGap`] (raw and post-processed);
+    /// for the real set, those of the label-matched floor's training windows.
     dynamics_rows: Vec<f32>,
     post_dynamics_rows: Vec<f32>,
     /// The content of each of those rows (the same for both).
