@@ -44,7 +44,9 @@ pub struct SetMetrics {
     /// Real set only: the dynamics FID floor with the test label mix.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fid_dynamics_label_matched: Option<MeanCi>,
-    /// Generated set only: the dynamics FID of all repeats' clips taken apart, per joint.
+    /// The dynamics FID of all repeats' clips taken apart, per joint and per content; for the
+    /// real set, that of the label-matched floor's training windows (reports written before it
+    /// have none there).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamics_gap: Option<DynamicsGap>,
     /// Foot sliding, penetration and float ([`crate::feet`]): contacts from the data's rule for
