@@ -2,8 +2,9 @@
 //! model's statistics), predicted contacts, and decoding onto the training skeleton; and the
 //! other way for an input clip.
 //!
-//! The diffused tensor holds the rotations for the full model; for the baselines it also holds
-//! the normalised root and the contacts mapped to ±1 (see `ModelConfig::diffused_channels`).
+//! The diffused tensor holds the rotations for the full model, then the normalised root under
+//! `diffuse_root`; for the baselines it also holds the normalised root and the contacts mapped to
+//! ±1 (see `ModelConfig::diffused_channels`).
 
 use crate::error::{GenerateError, Result};
 use burn::prelude::*;
@@ -79,10 +80,11 @@ pub fn to_clips(
                 for (ch, v) in row[..n_rot].iter_mut().enumerate() {
                     *v = at(&x, ch, c, f);
                 }
+                // The diffused root where x carries it (baselines, `diffuse_root`), else the head's.
                 for ch in 0..ROOT_CHANNELS {
                     row[n_rot + ch] = match &root {
-                        Some((r, _)) => at(r, ch, ROOT_CHANNELS, f),
-                        None => at(&x, n_rot + ch, c, f),
+                        Some((r, _)) if c < n_rot + ROOT_CHANNELS => at(r, ch, ROOT_CHANNELS, f),
+                        _ => at(&x, n_rot + ch, c, f),
                     };
                 }
                 loaded.info.stats.denormalise(&mut row[..n_rot + ROOT_CHANNELS]);

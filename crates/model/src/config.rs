@@ -291,7 +291,7 @@ fn default_min_snr_gamma() -> f64 {
 /// network and the diffusion process it was trained in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NetworkConfig {
-    /// Joint-rotation channels (6 × animated joints); the only diffused channels.
+    /// Joint-rotation channels (6 × animated joints); the diffused channels of the full model.
     pub n_rot: usize,
     /// Root channels: planar velocity (2), heading angular velocity, height.
     pub n_root: usize,
@@ -308,6 +308,12 @@ pub struct NetworkConfig {
     /// version ([`barebone`]).
     pub net: NetConfig,
     pub diffusion: DiffusionConfig,
+    /// The full model diffuses the root channels with the rotations, its root head predicting
+    /// their x̂0 from the same decoder features, so that the denoiser sees the noisy pelvis path
+    /// beside the legs at every step instead of a head regressing it once (docs/training.md
+    /// "The root diffused with the rotations"). Needs x0-prediction without the noise skip.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub diffuse_root: bool,
 }
 
 impl NetworkConfig {
@@ -445,6 +451,7 @@ impl ModelConfig {
             n_styles,
             window: 32,
             variant: Variant::Full,
+            diffuse_root: false,
             net,
             // x0-prediction with Min-SNR-5 (docs/training.md "What the network predicts": at equal compute it removes
             // 97 % of the ε + noise-skip model's jitter and improves FID and both accuracies);
@@ -526,12 +533,12 @@ impl ModelConfig {
         self.network.variant == Variant::Full
     }
 
-    /// Channels of the diffused tensor x: the rotations for the full model (as in the paper);
-    /// rotations, root and contacts (mapped to ±1) for the baselines, which have no heads and
-    /// would otherwise generate no trajectory.
+    /// Channels of the diffused tensor x: the rotations for the full model (as in the paper),
+    /// followed by the root channels under `diffuse_root`; rotations, root and contacts (mapped
+    /// to ±1) for the baselines, which have no heads and would otherwise generate no trajectory.
     pub fn diffused_channels(&self) -> usize {
         if self.has_heads() {
-            self.network.n_rot
+            self.network.n_rot + if self.network.diffuse_root { self.network.n_root } else { 0 }
         } else {
             self.network.n_rot + self.network.n_root + self.network.n_contact
         }
@@ -576,6 +583,12 @@ impl ModelConfig {
         }
         if self.has_heads() && net.head_channels == 0 {
             return bad("the full model needs head_channels > 0".into());
+        }
+        let d = &self.network.diffusion;
+        if self.network.diffuse_root && (!self.has_heads() || d.prediction != PredictionTarget::X0 || d.noise_skip) {
+            return bad("diffuse_root needs the full model, prediction = \"x0\" and no noise skip: its root \
+                        head's output is read as the root's x̂0"
+                .into());
         }
         if !self.network.window.is_multiple_of(self.frame_multiple()) {
             return bad(format!("window {} not divisible by {}", self.network.window, self.frame_multiple()));

@@ -97,6 +97,8 @@ pub mod step;
 pub mod unet;
 
 #[cfg(test)]
+mod diffused_root_tests;
+#[cfg(test)]
 mod model_tests;
 #[cfg(test)]
 mod testutil;

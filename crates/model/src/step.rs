@@ -268,7 +268,9 @@ pub(crate) fn predict(
         let v: Vec<i64> = v.iter().map(|&x| x as i64).collect();
         Tensor::<1, Int>::from_ints(v.as_slice(), &device)
     };
-    let clean = if cfg.has_heads() {
+    let clean = if cfg.network.diffuse_root {
+        Tensor::cat(vec![batch.x0.clone(), batch.root.clone()], 1)
+    } else if cfg.has_heads() {
         batch.x0.clone()
     } else {
         Tensor::cat(vec![batch.x0.clone(), batch.root.clone(), batch.contacts.clone() * 2.0 - 1.0], 1)

@@ -7,7 +7,8 @@
 //! Outputs come from the decoder's last features: the diffusion's prediction target (ε, x0 or v;
 //! the network knows nothing of the schedule) through GN → conv (zero-initialised; or GN → SiLU →
 //! conv for older files), and, for the full model, the root r̂ and the contact probabilities f̂
-//! (sigmoid) through their own small heads.
+//! (sigmoid) through their own small heads. Under `diffuse_root` the root channels are diffused
+//! too: the root head's output is then the prediction on them, appended to the rotations'.
 
 use burn::nn::conv::{Conv1d, Conv1dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, Initializer, PaddingConfig1d};
@@ -76,6 +77,8 @@ pub struct Model {
     contact_head: Option<Head>,
     /// GN → conv instead of GN → SiLU → conv (`NetConfig::linear_output`).
     linear_output: bool,
+    /// The root head predicts the diffused root channels (`NetworkConfig::diffuse_root`).
+    diffuse_root: bool,
     n_contents: usize,
     n_styles: usize,
     frame_multiple: usize,
@@ -94,6 +97,8 @@ impl Model {
         let ch: Vec<usize> = net.channel_mult.iter().map(|m| m * net.base_channels).collect();
         let levels = ch.len();
         let n_in = config.diffused_channels();
+        // Under `diffuse_root` the root head predicts the last channels; the conv the rest.
+        let n_out = if config.network.diffuse_root { config.network.n_rot } else { n_in };
         let attended = |l: usize| net.attention_levels.contains(&l);
         let level = |l: usize, c_in: usize| {
             let blocks = (0..net.res_blocks)
@@ -133,16 +138,17 @@ impl Model {
             upsample,
             out_norm: GroupNormConfig::new(net.groups, ch[0]).init(device),
             out_conv: if net.linear_output {
-                Conv1dConfig::new(ch[0], n_in, 3)
+                Conv1dConfig::new(ch[0], n_out, 3)
                     .with_padding(PaddingConfig1d::Explicit(1, 1))
                     .with_initializer(Initializer::Zeros)
                     .init(device)
             } else {
-                conv3(ch[0], n_in, device)
+                conv3(ch[0], n_out, device)
             },
             root_head: head(config.network.n_root),
             contact_head: head(config.network.n_contact),
             linear_output: net.linear_output,
+            diffuse_root: config.network.diffuse_root,
             n_contents: config.network.n_contents,
             n_styles: config.network.n_styles,
             frame_multiple: 1 << (levels - 1),
@@ -174,8 +180,8 @@ impl Model {
         self.forward_weighted(x_t, t, content, style_weights, Heads::Predict)
     }
 
-    /// [`Model::forward_with_style_weights`], with the heads run or skipped (`root` and
-    /// `contacts` are then `None`).
+    /// [`Model::forward_with_style_weights`], with the heads run or skipped (`contacts` is then
+    /// `None`, and `root` too unless it is diffused).
     pub fn forward_weighted(
         &self,
         x_t: Tensor<3>,
@@ -200,6 +206,19 @@ impl Model {
             cond: self.cond.remap_labels(content_rows, style_rows),
             ..self
         }
+    }
+
+    /// The same network reading `n_root` more input channels, the root diffused beside the
+    /// rotations (`NetworkConfig::diffuse_root`): the input conv gains zero weights for them, so
+    /// the warm-started network first predicts exactly what it did, whatever the noisy root.
+    pub fn with_diffused_root(self, n_root: usize) -> Self {
+        assert!(!self.diffuse_root && self.root_head.is_some(), "a full model whose root is not diffused yet");
+        let weight = self.input.weight.val();
+        let [c_out, _, k] = weight.dims();
+        let zeros = Tensor::<3>::zeros([c_out, n_root, k], &weight.device());
+        let weight = Tensor::cat(vec![weight, zeros], 1).detach();
+        let input = Conv1d { weight: burn::module::Param::from_tensor(weight), ..self.input };
+        Self { input, diffuse_root: true, ..self }
     }
 
     /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
@@ -229,9 +248,13 @@ impl Model {
             h = level.forward(h, &cond);
         }
         let act = if self.linear_output { Activation::Identity } else { Activation::Silu };
-        let pred = conv1d(&self.out_conv, group_norm_act(&self.out_norm, h.clone(), None, act));
+        let mut pred = conv1d(&self.out_conv, group_norm_act(&self.out_norm, h.clone(), None, act));
         let wanted = heads == Heads::Predict;
-        let root = self.root_head.as_ref().filter(|_| wanted).map(|head| head.forward(h.clone()));
+        // A diffused root is part of the prediction, so its head runs at every step.
+        let root = self.root_head.as_ref().filter(|_| wanted || self.diffuse_root).map(|head| head.forward(h.clone()));
+        if let (true, Some(root)) = (self.diffuse_root, &root) {
+            pred = Tensor::cat(vec![pred, root.clone()], 1);
+        }
         let contacts = self.contact_head.as_ref().filter(|_| wanted).map(|head| sigmoid(head.forward(h)));
         ModelOutput { pred, root, contacts }
     }

@@ -3,7 +3,8 @@
 //! same apart from its label tables; losses, terms and optimiser settings may differ. Labels are
 //! matched by name: a label both runs know keeps its embedding row, a new label starts from the
 //! "none" row (the model's unconditional behaviour) and a label the new run lacks is dropped.
-//! Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
+//! A run that diffuses the root may start from a file that does not: the input conv gains zero
+//! weights for the root channels ([`stylemotion_model::Model::with_diffused_root`]). Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
 
 use std::path::Path;
 
@@ -49,7 +50,10 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
         io::load_model(path, &header.kind, device).map_err(RunError::model(format!("loading {}", path.display())))?;
     let (content_rows, new_contents, dropped_contents) = carry(&info.contents, &theirs.contents);
     let (style_rows, new_styles, dropped_styles) = carry(&info.styles, &theirs.styles);
-    let model = model.remap_labels(&content_rows, &style_rows);
+    let mut model = model.remap_labels(&content_rows, &style_rows);
+    if trainer.config.network.diffuse_root && !header.config.network.diffuse_root {
+        model = model.with_diffused_root(trainer.config.network.n_root);
+    }
     trainer.ema = Ema::new(&model, trainer.config.training.train.ema_decay);
     trainer.model = model;
     Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles })
@@ -67,11 +71,15 @@ fn carry(ours: &[String], theirs: &[String]) -> (Vec<usize>, Vec<String>, Vec<St
 }
 
 /// The differences between two configs' networks ([`NetworkConfig`]: the network and the
-/// diffusion process), ignoring the label counts (labels are carried by name); how the network is
-/// trained may differ.
+/// diffusion process), ignoring the label counts (labels are carried by name) and a root this run
+/// diffuses where the file's did not; how the network is trained may differ.
 pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String> {
-    let theirs =
-        NetworkConfig { n_contents: ours.network.n_contents, n_styles: ours.network.n_styles, ..file.network.clone() };
+    let theirs = NetworkConfig {
+        n_contents: ours.network.n_contents,
+        n_styles: ours.network.n_styles,
+        diffuse_root: file.network.diffuse_root || ours.network.diffuse_root,
+        ..file.network.clone()
+    };
     ours.network.diff(&theirs)
 }
 
@@ -91,6 +99,16 @@ mod tests {
         b.network.net.base_channels = 32;
         let d = network_differences(&a, &b);
         assert!(d.iter().any(|line| line.contains("base_channels")), "{d:?}");
+    }
+
+    #[test]
+    fn a_run_may_diffuse_the_root_of_a_file_that_did_not_but_not_the_other_way() {
+        let plain = ModelConfig::tiny(12, 3, 4);
+        let mut diffused = plain.clone();
+        diffused.network.diffuse_root = true;
+        assert!(network_differences(&diffused, &plain).is_empty());
+        let d = network_differences(&plain, &diffused);
+        assert!(d.iter().any(|line| line.contains("diffuse_root")), "{d:?}");
     }
 
     #[test]

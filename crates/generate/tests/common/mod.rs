@@ -52,6 +52,11 @@ pub fn dataset(root: &Path) -> PathBuf {
 
 /// An untrained tiny model (seeded init) saved as `root/model.smm` with the dataset's info, loaded back.
 pub fn tiny_loaded(root: &Path) -> Loaded {
+    tiny_loaded_with(root, |_| {})
+}
+
+/// [`tiny_loaded`] with its config changed by `edit` first.
+pub fn tiny_loaded_with(root: &Path, edit: impl FnOnce(&mut ModelConfig)) -> Loaded {
     let data = dataset(root);
     let (ds, _) = load_or_prepare(&data, &PrepareSettings::default(), &root.join("cache")).unwrap();
     let info = RunInfo::of(&ds);
@@ -59,6 +64,7 @@ pub fn tiny_loaded(root: &Path) -> Loaded {
     // The presets' zero-initialised output predicts the data mean for any input and label; the
     // older random output layer makes an untrained model whose predictions depend on both.
     config.network.net.linear_output = false;
+    edit(&mut config);
     let device = Device::flex();
     let model = stylemotion_model::seeded_module(&device, 3, || Model::new(&config, &device));
     let path = root.join("model.smm");
