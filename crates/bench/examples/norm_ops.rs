@@ -1,7 +1,7 @@
 //! Profiling aid for docs/performance.md: GroupNorm (+ the conditioning's scale and shift + SiLU)
 //! of the `cpu` preset's activation shapes, forward and forward + backward, with burn's
 //! `GroupNorm` and element-wise ops and with stylemotion's fused operation
-//! (crates/model/src/norm.rs), interleaved so that both see the same machine.
+//! (crates/model/src/norm/), interleaved so that both see the same machine.
 //!
 //! `cargo run --release -p stylemotion-bench --example norm_ops -- [batch] [repeats]`
 
