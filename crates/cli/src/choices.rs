@@ -113,6 +113,13 @@ pub struct SmoothingArgs {
     /// (the swing keeps its shape).
     #[arg(long, default_value_t = PostProcess::default().hold_back, value_parser = unit_interval)]
     pub foot_hold_back: f64,
+    /// Contacts shorter than --pin-always-frames whose foot stays within this many metres of
+    /// where it landed are left unpinned (0: every contact is pinned).
+    #[arg(long, default_value_t = PostProcess::default().pin_min_drift_m, value_parser = non_negative)]
+    pub pin_min_drift: f64,
+    /// Contacts of at least this many frames are pinned whatever their drift.
+    #[arg(long, default_value_t = PostProcess::default().pin_always_frames)]
+    pub pin_always_frames: usize,
 }
 
 impl SmoothingArgs {
@@ -124,6 +131,8 @@ impl SmoothingArgs {
             blend_frames: self.foot_blend,
             pin_detail_sigma: self.pin_detail,
             hold_back: self.foot_hold_back,
+            pin_min_drift_m: self.pin_min_drift,
+            pin_always_frames: self.pin_always_frames,
             ..PostProcess::default()
         }
     }

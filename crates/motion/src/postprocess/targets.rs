@@ -25,6 +25,37 @@ pub(super) fn contact_runs(contacts: &[[f64; 4]], k: usize) -> Vec<(usize, usize
     runs
 }
 
+/// `contacts` with the short runs whose foot joint stays within `max_drift` (world units) of
+/// where it landed set to 0: that foot already holds still, and its pin would only add the
+/// blend's jerk. Runs of at least `always_pinned` frames keep their contacts whatever their
+/// drift: over a long contact even a slow drift adds up (a standing body's feet wander). A
+/// `max_drift` of 0 leaves every run. `positions` are the clip's world joint positions, `joints`
+/// per frame.
+pub(super) fn leave_held_contacts(
+    positions: &[Vec3],
+    joints: usize,
+    feet: &[usize; 4],
+    contacts: &[[f64; 4]],
+    max_drift: f64,
+    always_pinned: usize,
+) -> Vec<[f64; 4]> {
+    let mut out = contacts.to_vec();
+    if max_drift <= 0.0 {
+        return out;
+    }
+    let frames = contacts.len().min(positions.len() / joints);
+    for (k, &foot) in feet.iter().enumerate() {
+        let at = |f: usize| positions[f * joints + foot];
+        for (s, e) in contact_runs(&contacts[..frames], k) {
+            let drift = (s..e).map(|f| (at(f) - at(s)).norm()).fold(0.0, f64::max);
+            if drift < max_drift && e - s < always_pinned {
+                out[s..e].iter_mut().for_each(|c| c[k] = 0.0);
+            }
+        }
+    }
+    out
+}
+
 /// Contact gaps this short (frames) are taken as flicker of the contact head around its
 /// threshold, not as a step: the runs on both sides are pinned as one.
 const FLICKER_GAP: usize = 2;
@@ -207,6 +238,37 @@ mod tests {
             assert!((x(&half) - 0.5 * (x(&full) + x(&none))).abs() < 1e-12, "frame {f}");
         }
         assert!((none[5].unwrap().x() - none[4].unwrap().x()) > (full[5].unwrap().x() - full[4].unwrap().x()));
+    }
+
+    #[test]
+    fn short_contacts_that_already_hold_are_left_unpinned_and_long_or_sliding_ones_kept() {
+        // One joint per foot, in cm: foot 0 holds over a short contact (0.5 cm), foot 1 slides
+        // 5 cm over one, foot 2 holds over a long one, foot 3 never touches the ground.
+        let frames = 40;
+        let positions: Vec<Vec3> = (0..frames)
+            .flat_map(|f| {
+                let t = f as f64 / 10.0;
+                [
+                    Vec3::new(0.5 * t.min(1.0), 0.0, 0.0),
+                    Vec3::new(5.0 * t.min(1.0), 0.0, 0.0),
+                    Vec3::new(0.01 * t, 0.0, 0.0),
+                    Vec3::ZERO,
+                ]
+            })
+            .collect();
+        let contacts: Vec<[f64; 4]> =
+            (0..frames).map(|f| [(f < 10) as u8 as f64, (f < 10) as u8 as f64, (f < 30) as u8 as f64, 0.0]).collect();
+        let held = leave_held_contacts(&positions, 4, &[0, 1, 2, 3], &contacts, 2.5, 24);
+        for (f, (got, had)) in held.iter().zip(&contacts).enumerate() {
+            assert_eq!(got[0], 0.0, "frame {f}: the holding foot's short contact is left");
+            assert_eq!(got[1..], had[1..], "frame {f}: the sliding, the long and the absent contacts stay");
+        }
+        assert_eq!(leave_held_contacts(&positions, 4, &[0, 1, 2, 3], &contacts, 0.0, 24), contacts);
+        assert_eq!(
+            leave_held_contacts(&positions, 4, &[0, 1, 2, 3], &contacts, 2.5, 10),
+            contacts,
+            "10 frames is long"
+        );
     }
 
     #[test]
