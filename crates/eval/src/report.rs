@@ -243,7 +243,13 @@ pub fn describe_post(p: &PostProcess) -> String {
     };
     let filter =
         if p.sigma > 0.0 { format!("Gaussian σ {} frames on {scope}", p.sigma) } else { "no smoothing".into() };
-    let hold_back = format!("swinging feet held back towards their pins by {}", p.hold_back);
+    let mut hold_back = format!("swinging feet held back towards their pins by {}", p.hold_back);
+    if p.pin_min_drift_m > 0.0 {
+        hold_back += &format!(
+            "; contacts shorter than {} frames whose foot stays within {} m left unpinned",
+            p.pin_always_frames, p.pin_min_drift_m
+        );
+    }
     if p.foot_cleanup && p.pin_detail_sigma > 0.0 {
         format!(
             "{filter}, then foot clean-up (pins keep the feet's movements faster than σ {} frames; {hold_back})",
@@ -621,4 +627,20 @@ pub fn write_files(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
         std::fs::write(&p, bytes).map_err(EvalError::io("writing", &p))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_post_processing_description_names_the_contacts_left_unpinned() {
+        let default = describe_post(&PostProcess::default());
+        assert!(!default.contains("unpinned"), "{default}");
+        let held = describe_post(&PostProcess { pin_min_drift_m: 0.015, ..PostProcess::default() });
+        assert!(
+            held.ends_with("contacts shorter than 24 frames whose foot stays within 0.015 m left unpinned)"),
+            "{held}"
+        );
+    }
 }
