@@ -5,7 +5,7 @@ use burn::tensor::Distribution;
 
 use crate::config::{ModelConfig, PredictionTarget};
 use crate::step::{Batch, Trainer};
-use crate::testutil::{assert_close, autodiff, floats, rng_lock};
+use crate::testutil::{assert_close, autodiff, floats, ints, rng_lock};
 use crate::unet::{one_hot, Heads, Model};
 use crate::SplitMix64;
 
@@ -17,10 +17,6 @@ fn tiny(diffuse_root: bool) -> ModelConfig {
     config.network.net.linear_output = false;
     config.network.diffuse_root = diffuse_root;
     config
-}
-
-fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
-    Tensor::from_ints(v, device)
 }
 
 fn normal(shape: [usize; 3], device: &Device) -> Tensor<3> {

@@ -10,7 +10,7 @@ use crate::config::{ModelConfig, Variant};
 use crate::discriminator::Discriminator;
 use crate::io::{load_model, load_module, read_header, save_model, with_path_ids, FORMAT_VERSION};
 use crate::step::{drop_conditions, Batch, StepLosses, Trainer};
-use crate::testutil::{assert_close, autodiff, floats, params, rng_lock, values};
+use crate::testutil::{assert_close, autodiff, floats, ints, params, rng_lock, values};
 use crate::unet::{one_hot, Heads, Model};
 use crate::SplitMix64;
 
@@ -35,10 +35,6 @@ fn random_output() -> ModelConfig {
     let mut config = tiny();
     config.network.net.linear_output = false;
     config
-}
-
-fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
-    Tensor::from_ints(v, device)
 }
 
 fn seeded_model(config: &ModelConfig, seed: u64, device: &Device) -> Model {

@@ -16,6 +16,11 @@ pub fn t3(values: &[f32], shape: [usize; 3], device: &Device) -> Tensor<3> {
     Tensor::from_data(TensorData::new(values.to_vec(), shape), device)
 }
 
+/// A `[n]` int tensor of labels or steps.
+pub fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
+    Tensor::from_ints(v, device)
+}
+
 pub fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().expect("f32 tensor")
 }
