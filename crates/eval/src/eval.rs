@@ -7,7 +7,7 @@ use std::time::Instant;
 use crate::error::{EvalError, Result};
 use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
-use stylemotion_generate::{Clip, FootProjection, Loaded, SamplerSettings};
+use stylemotion_generate::{Clip, Loaded, SamplerSettings};
 use stylemotion_model::SplitMix64;
 use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
 use stylemotion_motion::Motion;
@@ -428,8 +428,7 @@ pub fn evaluate(
         // Generated with the same labels.
         let t = Instant::now();
         let seed = settings.seed.wrapping_mul(7919).wrapping_add(1000 * r as u64);
-        let projection = settings.project_feet_below.map(|below| FootProjection { loaded, post: settings.post, below });
-        let clips = sample_labelled(loaded, &model_labels, &settings.sampler, seed, settings.batch, projection.as_ref())?;
+        let clips = sample_labelled(loaded, &model_labels, &settings.sampler, seed, settings.batch)?;
         sampling_s += t.elapsed().as_secs_f64();
         let gen_out = classifiers.classify(&clips.iter().map(|c| c.rows.as_slice()).collect::<Vec<_>>());
         let g = Gaussian::of(&gen_out.content_features, d);

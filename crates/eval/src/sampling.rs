@@ -4,7 +4,7 @@
 
 use stylemotion_generate::clip::to_clips;
 use stylemotion_generate::windows::{denoise_windows, Plan};
-use stylemotion_generate::{Clip, Conditions, Denoiser, FootProjection, Loaded, Noise, SamplerSettings};
+use stylemotion_generate::{Clip, Conditions, Loaded, Noise, SamplerSettings};
 
 /// A one-hot row over the model's `n_styles + 1` style rows.
 pub fn one_hot_style(style: usize, n_styles: usize) -> Vec<f32> {
@@ -14,24 +14,8 @@ pub fn one_hot_style(style: usize, n_styles: usize) -> Vec<f32> {
 }
 
 /// Samples one window-long clip per `(content, style)` label, in batches of `batch`; the same
-/// labels and seed give the same clips. With `projection`, x̂0's feet are cleaned up inside the
-/// reverse process ([`FootProjection`]).
+/// labels and seed give the same clips.
 pub fn sample_labelled(
-    loaded: &Loaded,
-    labels: &[(usize, usize)],
-    settings: &SamplerSettings,
-    seed: u64,
-    batch: usize,
-    projection: Option<&FootProjection>,
-) -> crate::error::Result<Vec<Clip>> {
-    match projection {
-        Some(p) => sample_labelled_by(p, loaded, labels, settings, seed, batch),
-        None => sample_labelled_by(&loaded.model, loaded, labels, settings, seed, batch),
-    }
-}
-
-fn sample_labelled_by<D: Denoiser>(
-    model: &D,
     loaded: &Loaded,
     labels: &[(usize, usize)],
     settings: &SamplerSettings,
@@ -50,7 +34,7 @@ fn sample_labelled_by<D: Denoiser>(
         };
         let mut noise = Noise::new(seed.wrapping_add(k as u64), chunk.len());
         let device = loaded.device.clone();
-        let out = denoise_windows(model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
+        let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
             (noise.next(c, window, &device), last)
         });
         clips.extend(to_clips(loaded, out.x0, out.root, out.contacts, settings.root_from));

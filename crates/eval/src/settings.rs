@@ -39,9 +39,6 @@ pub struct EvalSettings {
     pub batch: usize,
     /// The post-processing whose clips are scored beside the network's output.
     pub post: PostProcess,
-    /// Generation cleans x̂0's feet up with `post` inside the reverse process at timesteps up to
-    /// this ([`stylemotion_generate::FootProjection`]); `None`: off.
-    pub project_feet_below: Option<usize>,
 }
 
 impl Default for EvalSettings {
@@ -68,7 +65,6 @@ impl Default for EvalSettings {
             transfer_content: true,
             batch: 250,
             post: PostProcess::default(),
-            project_feet_below: None,
         }
     }
 }

@@ -71,18 +71,6 @@ pub trait Denoiser {
 
     /// The content index that means "none".
     fn none_content(&self) -> usize;
-
-    /// Whether the sampler hands x̂0 at timestep `t` to [`Denoiser::project`] (with the heads
-    /// run at that step). None by default.
-    fn projects_at(&self, _t: usize) -> bool {
-        false
-    }
-
-    /// x̂0 `[B, C, T]` (the whole clip) moved onto a constraint, given the heads' root and
-    /// contacts of the same step; unchanged by default.
-    fn project(&self, x0: Tensor<3>, _root: Option<Tensor<3>>, _contacts: Option<Tensor<3>>) -> Tensor<3> {
-        x0
-    }
 }
 
 impl Denoiser for Model {

@@ -131,8 +131,7 @@ pub fn denoise_jointly<D: Denoiser>(
     let ts = settings.method.timesteps(start);
     let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
-        let project = model.projects_at(t);
-        let heads = if i + 1 == ts.len() || project { Heads::Predict } else { Heads::Skip };
+        let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
         let windows = fusion.split(&x);
         let out = predict_in_batches(model, &windows, t, &per_window, settings, heads, WINDOWS_PER_PASS);
         let (mut x0, _) = estimate(diffusion, windows.clone(), out.pred, t, settings.clamp_x0);
@@ -145,11 +144,8 @@ pub fn denoise_jointly<D: Denoiser>(
                 .map(|(j, &s)| steer(s, &windows.clone().slice([j * b..(j + 1) * b, 0..c, 0..w]), t));
             x0 = x0 + Tensor::cat(corrections.collect(), 0);
         }
-        let mut x0 = fusion.fuse(x0);
+        let x0 = fusion.fuse(x0);
         last_heads = (out.root.map(|r| fusion.fuse(r)), out.contacts.map(|p| fusion.fuse(p)));
-        if project {
-            x0 = model.project(x0, last_heads.0.clone(), last_heads.1.clone());
-        }
         x = reverse_step(diffusion, settings, x, x0, None, t, ts.get(i + 1).copied(), noise);
     }
     let cut = |t: Tensor<3>| {

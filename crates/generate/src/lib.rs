@@ -18,7 +18,6 @@
 pub mod clip;
 pub mod denoiser;
 pub mod error;
-pub mod foot_projection;
 pub mod generate;
 pub mod joint;
 pub mod jump;
@@ -35,7 +34,6 @@ pub mod windows;
 pub use clip::{Clip, Input};
 pub use denoiser::{Conditions, Denoiser};
 pub use error::GenerateError;
-pub use foot_projection::FootProjection;
 pub use generate::{sample, Request, Samples, Stitching};
 pub use model_file::{load, load_bytes, Loaded};
 pub use noise::Noise;

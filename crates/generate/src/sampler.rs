@@ -291,19 +291,13 @@ pub fn denoise_steered<D: Denoiser>(
         if let Some(k) = known {
             x = k.impose(x, diffusion, t, noise);
         }
-        // Only the last step's heads are returned; a projected step needs them too.
-        let project = model.projects_at(t);
-        let heads = if i + 1 == ts.len() || project { Heads::Predict } else { Heads::Skip };
+        // Only the last step's heads are returned.
+        let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };
         let out = guided_by(model, x.clone(), t, cond, settings, heads);
         last_heads = (out.root, out.contacts);
         let (mut x0, mut eps) = estimate(diffusion, x.clone(), out.pred, t, settings.clamp_x0);
         if let Some(steer) = steer {
             x0 = x0 + steer(&x, t);
-        }
-        if project {
-            x0 = model.project(x0, last_heads.0.clone(), last_heads.1.clone());
-        }
-        if steer.is_some() || project {
             eps = diffusion.eps_from_x0(x.clone(), x0.clone(), &vec![t; x.dims()[0]]);
         }
         x = reverse_step(diffusion, settings, x, x0, Some(eps), t, ts.get(i + 1).copied(), noise);

@@ -70,9 +70,6 @@ pub struct EvalArgs {
     /// as `transfer` does by default) or `none`.
     #[arg(long, default_value = "input")]
     transfer_content: String,
-    /// Clean x̂0's feet up inside the reverse process at timesteps up to this (off by default).
-    #[arg(long)]
-    project_feet_below: Option<usize>,
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -122,7 +119,6 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 })?),
             },
             post: args.smoothing.post_process(),
-            project_feet_below: args.project_feet_below,
             ..EvalSettings::default()
         };
     let out = args.out.clone().unwrap_or_else(|| match &args.model.model {
