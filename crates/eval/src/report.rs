@@ -637,7 +637,8 @@ mod tests {
     fn the_post_processing_description_names_the_contacts_left_unpinned() {
         let every = describe_post(&PostProcess { pin_min_drift_m: 0.0, ..PostProcess::default() });
         assert!(!every.contains("unpinned"), "{every}");
-        let held = describe_post(&PostProcess { pin_min_drift_m: 0.02, pin_always_frames: 16, ..PostProcess::default() });
+        let held =
+            describe_post(&PostProcess { pin_min_drift_m: 0.02, pin_always_frames: 16, ..PostProcess::default() });
         assert!(
             held.ends_with("contacts shorter than 16 frames whose foot stays within 0.02 m left unpinned)"),
             "{held}"
