@@ -359,10 +359,12 @@ mod tests {
             .map(|f| [if (8..14).contains(&f) { 0.9 } else { 0.1 }, 0.1, if f >= 25 { 0.9 } else { 0.1 }, 0.1])
             .collect();
         let th = ContactThresholds::default();
-        let (out, kept, before, after) = postprocess_no_worse(&m, &keys, &contacts, &PostProcess::default(), 100.0, th);
+        // Every contact pinned: the standing foot holds, and held steps would be left alone anyway.
+        let every = PostProcess { pin_min_drift_m: 0.0, ..PostProcess::default() };
+        let (out, kept, before, after) = postprocess_no_worse(&m, &keys, &contacts, &every, 100.0, th);
         let floors = floor_levels(&world_positions(&m), n, &keys.feet);
         let skating = |c: &[[f64; 4]]| {
-            let p = world_positions(&postprocess(&m, &keys, c, &PostProcess::default()));
+            let p = world_positions(&postprocess(&m, &keys, c, &every));
             foot_skating_ratio_on_floors(&p, n, &keys.feet, &floors, 30.0, 100.0, th)
         };
         assert!(
@@ -375,7 +377,7 @@ mod tests {
         // What is written is the whole post-processing with the standing foot's contact alone.
         let mut standing_only = contacts.clone();
         standing_only.iter_mut().for_each(|c| c[0] = 0.1);
-        assert_eq!(out.rotations, postprocess(&m, &keys, &standing_only, &PostProcess::default()).rotations);
+        assert_eq!(out.rotations, postprocess(&m, &keys, &standing_only, &every).rotations);
     }
 
     #[test]
