@@ -171,6 +171,22 @@ fn classifiers_and_eval_end_to_end() {
     assert_eq!(t["kept"]["contact_agreement"]["mean"].as_f64().unwrap(), 1.0);
     assert_eq!(t["kept"]["joint_distance_cm"]["mean"].as_f64().unwrap(), 0.0);
 
+    // The dynamics diagnostic smooths every clip before its dynamics features only: the same
+    // samples (the content FID and the jitter unchanged), other dynamics figures, and the
+    // report names it.
+    ok(&eval("e4s", &["--dynamics-sigma", "1"]));
+    let smoothed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("e4s/report.json")).unwrap()).unwrap();
+    assert_eq!(smoothed["settings"]["dynamics_sigma"].as_f64(), Some(1.0), "{}", smoothed["settings"]);
+    assert!(report["settings"].get("dynamics_sigma").is_none(), "{}", report["settings"]);
+    let (g4, g1) = (&smoothed["generated"], &report["generated"]);
+    assert_eq!(g4["fid_test"], g1["fid_test"]);
+    assert_eq!(g4["jitter"], g1["jitter"]);
+    assert_ne!(g4["fid_dynamics"], g1["fid_dynamics"]);
+    assert_ne!(smoothed["real"]["fid_dynamics_label_matched"], report["real"]["fid_dynamics_label_matched"]);
+    let md4 = std::fs::read_to_string(d.join("e4s/report.md")).unwrap();
+    assert!(md4.contains("smoothed by a Gaussian of σ 1 frames before its dynamics features"), "{md4}");
+
     // Rotations-only classifiers score the restyled clips a second time; classifiers that see the
     // root are refused in their place.
     let rot = s("cls-rot");

@@ -9,7 +9,7 @@ use stylemotion_data::representation::FrameLayout;
 use stylemotion_data::{PreparedDataset, Window};
 use stylemotion_generate::{Clip, Loaded, SamplerSettings};
 use stylemotion_model::SplitMix64;
-use stylemotion_motion::postprocess::{postprocess_no_worse, Kept, PostProcess};
+use stylemotion_motion::postprocess::{postprocess_no_worse, smooth, Kept, PostProcess};
 use stylemotion_motion::Motion;
 
 use crate::dynamics_gap::{by_content, DynamicsGap, LabelledRows};
@@ -118,14 +118,24 @@ fn post_processed_means(
     ((s / n, j / n), posts, kept)
 }
 
-/// The dynamics features of `motions`, row-major `motions × 3·joints`.
-fn dynamics_rows(motions: &[Motion], loaded: &Loaded) -> Vec<f32> {
-    motions.iter().flat_map(|m| dynamics_features(m, &loaded.rig)).collect()
+/// The dynamics features of `motions`, row-major `motions × 3·joints`, each clip first smoothed
+/// by a Gaussian of `sigma` frames where `sigma` > 0 (`EvalSettings::dynamics_sigma`).
+fn dynamics_rows(motions: &[Motion], loaded: &Loaded, sigma: f64) -> Vec<f32> {
+    motions
+        .iter()
+        .flat_map(|m| {
+            if sigma > 0.0 {
+                dynamics_features(&smooth(m, sigma), &loaded.rig)
+            } else {
+                dynamics_features(m, &loaded.rig)
+            }
+        })
+        .collect()
 }
 
-/// The Gaussian of the dynamics features of `motions`.
-fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded) -> Gaussian {
-    Gaussian::of(&dynamics_rows(motions, loaded), 3 * loaded.rig.skeleton.len())
+/// The Gaussian of the dynamics features of `motions` (smoothed as [`dynamics_rows`]).
+fn dynamics_gaussian(motions: &[Motion], loaded: &Loaded, sigma: f64) -> Gaussian {
+    Gaussian::of(&dynamics_rows(motions, loaded, sigma), 3 * loaded.rig.skeleton.len())
 }
 
 /// The real test windows' dynamics, which every generated set's is compared with.
@@ -327,7 +337,8 @@ pub fn evaluate(
     let rig = &loaded.rig;
     let fps = ds.settings.fps;
     let window_motion = |w: Window| decode_rows(ds.window_frames(w), rig, fps);
-    let test_rows = dynamics_rows(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded);
+    let sigma = settings.dynamics_sigma;
+    let test_rows = dynamics_rows(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded, sigma);
     let real_dynamics = RealDynamics {
         gaussian: Gaussian::of(&test_rows, 3 * rig.skeleton.len()),
         rows: test_rows,
@@ -403,8 +414,8 @@ pub fn evaluate(
         real.fid_floor_matched.push(frechet_distance(&Gaussian::of(&matched.content_features, d), &test_g));
         let motions_of = |ws: &[Window]| ws.iter().map(|w| window_motion(*w)).collect::<Vec<_>>();
         real.fid_dynamics
-            .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded), test_dynamics));
-        let matched_rows = dynamics_rows(&motions_of(&matched_windows), loaded);
+            .push(frechet_distance(&dynamics_gaussian(&motions_of(&floor_windows), loaded, sigma), test_dynamics));
+        let matched_rows = dynamics_rows(&motions_of(&matched_windows), loaded, sigma);
         real.fid_dynamics_matched.push(frechet_distance(&Gaussian::of(&matched_rows, test_dynamics.d), test_dynamics));
         // Pooled over repeats, the matched floor taken apart as the generated set is: where a
         // content's shift is the floor's, no model trained on these windows could close it.
@@ -435,7 +446,7 @@ pub fn evaluate(
         let gen_fids = (frechet_distance(&g, &test_g), frechet_distance(&g, &train_g));
         let motions: Vec<Motion> = clips.iter().map(|c| c.decode(loaded)).collect();
         gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
-        let rows = dynamics_rows(&motions, loaded);
+        let rows = dynamics_rows(&motions, loaded, sigma);
         gen.fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
         gen.dynamics_rows.extend(rows);
         gen.dynamics_contents.extend(labels.iter().map(|l| l.0));
@@ -443,7 +454,7 @@ pub fn evaluate(
         let predicted: Vec<Vec<[f64; 4]>> = clips.iter().map(|c| c.contacts(&layout)).collect();
         gen.feet.push(FootFigures::of(motions.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         gen.post_feet.push(FootFigures::of(posts.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
-        let rows = dynamics_rows(&posts, loaded);
+        let rows = dynamics_rows(&posts, loaded, sigma);
         gen.post_fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
         gen.post_dynamics_rows.extend(rows);
         gen.post_skating.push(skating);

@@ -215,6 +215,10 @@ pub struct ReportedSettings {
     /// before it was a choice: the root head's).
     #[serde(default = "head")]
     pub root_from: String,
+    /// σ (frames) of the Gaussian every clip was smoothed by before its dynamics features
+    /// (absent: 0, none, as in every report before it was a choice).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub dynamics_sigma: f64,
 }
 
 fn head() -> String {
@@ -222,6 +226,10 @@ fn head() -> String {
 }
 
 fn is_zero(v: &f32) -> bool {
+    *v == 0.0
+}
+
+fn is_zero_f64(v: &f64) -> bool {
     *v == 0.0
 }
 
@@ -407,6 +415,7 @@ impl Report {
                     RootFrom::Stance => "stance".into(),
                     RootFrom::Head => "head".into(),
                 },
+                dynamics_sigma: settings.dynamics_sigma,
             },
             generated,
             real,
@@ -430,7 +439,7 @@ impl Report {
              N = {} samples per repeat, R = {} repeats (mean ± 1.96·σ/√R), sampler {}{steps}, \
              guidance {}{}, seed {}, root from the {}. \
              Features: the content classifier's {}-d penultimate layer; diversity over {} pairs, \
-             multimodality over {} pairs per (content, style) class. Post-processing: {}.\n\n",
+             multimodality over {} pairs per (content, style) class{}. Post-processing: {}.\n\n",
             self.model,
             self.model_variant,
             self.model_steps,
@@ -448,6 +457,15 @@ impl Report {
             s.feature_dim,
             s.diversity_pairs,
             s.multimodality_pairs_per_class,
+            if s.dynamics_sigma > 0.0 {
+                format!(
+                    "; every clip, real and generated, smoothed by a Gaussian of σ {} frames before its dynamics \
+                     features (a diagnostic, not the protocol)",
+                    s.dynamics_sigma
+                )
+            } else {
+                String::new()
+            },
             s.post_processing,
         );
         if !self.labels_left_out.is_empty() {

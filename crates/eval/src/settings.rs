@@ -39,6 +39,10 @@ pub struct EvalSettings {
     pub batch: usize,
     /// The post-processing whose clips are scored beside the network's output.
     pub post: PostProcess,
+    /// Every clip, real and generated, is smoothed by a Gaussian of this σ (frames) before its
+    /// dynamics features are taken (0: as they are, the protocol). A diagnostic: it says how much
+    /// of a dynamics gap lies at the frame-to-frame scale, where capture carries its marker noise.
+    pub dynamics_sigma: f64,
 }
 
 impl Default for EvalSettings {
@@ -65,6 +69,7 @@ impl Default for EvalSettings {
             transfer_content: true,
             batch: 250,
             post: PostProcess::default(),
+            dynamics_sigma: 0.0,
         }
     }
 }

@@ -70,6 +70,11 @@ pub struct EvalArgs {
     /// as `transfer` does by default) or `none`.
     #[arg(long, default_value = "input")]
     transfer_content: String,
+    /// Smooth every clip, real and generated, by a Gaussian of this σ (frames) before its
+    /// dynamics features: a diagnostic of how much of a dynamics gap is at the frame-to-frame
+    /// scale (0, the default: as they are).
+    #[arg(long, default_value_t = 0.0, value_parser = crate::choices::non_negative)]
+    dynamics_sigma: f64,
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -119,6 +124,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 })?),
             },
             post: args.smoothing.post_process(),
+            dynamics_sigma: args.dynamics_sigma,
             ..EvalSettings::default()
         };
     let out = args.out.clone().unwrap_or_else(|| match &args.model.model {
