@@ -28,8 +28,10 @@ pub(super) fn contact_runs(contacts: &[[f64; 4]], k: usize) -> Vec<(usize, usize
 /// `contacts` with the short runs whose foot joint stays within `max_drift` (world units) of
 /// where it landed set to 0: that foot already holds still, and its pin would only add the
 /// blend's jerk. Runs of at least `always_pinned` frames keep their contacts whatever their
-/// drift: over a long contact even a slow drift adds up (a standing body's feet wander). A
-/// `max_drift` of 0 leaves every run. `positions` are the clip's world joint positions, `joints`
+/// drift: over a long contact even a slow drift adds up (a standing body's feet wander). The
+/// runs judged are the ones the clean-up pins, flicker gaps closed ([`merge_flicker`]), so a
+/// long contact broken by a flickering frame counts as long. A `max_drift` of 0 leaves every
+/// run. `positions` are the clip's world joint positions, `joints`
 /// per frame.
 pub(super) fn leave_held_contacts(
     positions: &[Vec3],
@@ -46,7 +48,7 @@ pub(super) fn leave_held_contacts(
     let frames = contacts.len().min(positions.len() / joints);
     for (k, &foot) in feet.iter().enumerate() {
         let at = |f: usize| positions[f * joints + foot];
-        for (s, e) in contact_runs(&contacts[..frames], k) {
+        for (s, e) in merge_flicker(&contact_runs(&contacts[..frames], k)) {
             let drift = (s..e).map(|f| (at(f) - at(s)).norm()).fold(0.0, f64::max);
             if drift < max_drift && e - s < always_pinned {
                 out[s..e].iter_mut().for_each(|c| c[k] = 0.0);
@@ -269,6 +271,23 @@ mod tests {
             contacts,
             "10 frames is long"
         );
+    }
+
+    #[test]
+    fn a_long_held_contact_broken_by_flicker_counts_as_long() {
+        // One foot holds still over frames 0..31, its contact flickering off at frame 15: two
+        // 15-frame runs, one 31-frame contact once the flicker is closed. A second foot's two
+        // short contacts 5 frames apart stay two short runs and are left unpinned.
+        let frames = 40;
+        let positions = vec![Vec3::ZERO; frames * 2];
+        let contacts: Vec<[f64; 4]> = (0..frames)
+            .map(|f| [(f < 31 && f != 15) as u8 as f64, (f < 8 || (13..21).contains(&f)) as u8 as f64, 0.0, 0.0])
+            .collect();
+        let held = leave_held_contacts(&positions, 2, &[0, 1, 0, 0], &contacts, 2.5, 24);
+        for (f, (got, had)) in held.iter().zip(&contacts).enumerate() {
+            assert_eq!(got[0], had[0], "frame {f}: the long contact stays pinned");
+            assert_eq!(got[1], 0.0, "frame {f}: the two short held contacts are left");
+        }
     }
 
     #[test]
