@@ -114,7 +114,7 @@ pub struct SmoothingArgs {
     #[arg(long, default_value_t = PostProcess::default().hold_back, value_parser = unit_interval)]
     pub foot_hold_back: f64,
     /// Contacts shorter than --pin-always-frames whose foot stays within this many metres of
-    /// where it landed are left unpinned (0: every contact is pinned; default 0.015).
+    /// where it landed are left unpinned (0: every contact is pinned; default 0.01).
     #[arg(long, default_value_t = PostProcess::default().pin_min_drift_m, value_parser = non_negative)]
     pub pin_min_drift: f64,
     /// Contacts of at least this many frames are pinned whatever their drift.

@@ -91,10 +91,10 @@ fn classifiers_and_eval_end_to_end() {
     // (The default since the stage-9 model: the foot clean-up without the Gaussian filter, whose
     // pins keep the foot's own movements faster than σ 1 frame since stage 15's, and whose blends
     // hold a swinging foot back half as far since stage 25's, and which leaves short contacts whose
-    // foot holds within 1.5 cm unpinned since then.)
+    // foot holds within 1.5 cm unpinned since then, within 1 cm since stage 37's.)
     assert_eq!(
         report["settings"]["post_processing"],
-        "no smoothing, then foot clean-up (pins keep the feet's movements faster than σ 1 frames; swinging feet held back towards their pins by 0.5; contacts shorter than 24 frames whose foot stays within 0.015 m left unpinned)",
+        "no smoothing, then foot clean-up (pins keep the feet's movements faster than σ 1 frames; swinging feet held back towards their pins by 0.5; contacts shorter than 24 frames whose foot stays within 0.01 m left unpinned)",
         "{report}"
     );
     let kept = &gen["post_processed"]["kept"];
