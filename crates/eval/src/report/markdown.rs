@@ -6,6 +6,11 @@ use crate::kept::KeptMetrics;
 use crate::metrics::MeanCi;
 
 /// Rows of the foot figures, generated (or restyled) beside real.
+/// One row of the main table: the metric's name, the generated and the real figure.
+fn metric_row(name: &str, generated: &MeanCi, real: &MeanCi, digits: usize) -> String {
+    format!("| {name} | {} | {} |\n", generated.show(digits), real.show(digits))
+}
+
 fn foot_rows(when: &str, a: &FootMetrics, b: &FootMetrics) -> String {
     format!(
         "| foot sliding per contact{when} (cm) ↓ | {} | {} |\n\
@@ -126,37 +131,25 @@ impl Report {
             ("jitter (m/s³) →", &g.jitter, &r.jitter, 2),
         ];
         for (name, a, b, digits) in rows {
-            md.push_str(&format!("| {name} | {} | {} |\n", a.show(digits), b.show(digits)));
+            md.push_str(&metric_row(name, a, b, digits));
         }
         if let Some(m) = &r.fid_floor_label_matched {
-            md.push_str(&format!(
-                "| FID vs test ↓ (real: train windows with the test label mix vs test = matched floor) | {} | {} |\n",
-                g.fid_test.show(3),
-                m.show(3)
+            md.push_str(&metric_row(
+                "FID vs test ↓ (real: train windows with the test label mix vs test = matched floor)",
+                &g.fid_test,
+                m,
+                3,
             ));
         }
         if let (Some(a), Some(b)) = (&g.fid_dynamics, &r.fid_dynamics) {
-            md.push_str(&format!(
-                "| FID on dynamics features ↓ (real: train windows vs test = floor) | {} | {} |\n",
-                a.show(3),
-                b.show(3)
-            ));
+            md.push_str(&metric_row("FID on dynamics features ↓ (real: train windows vs test = floor)", a, b, 3));
         }
         if let (Some(a), Some(b)) = (&g.fid_dynamics, &r.fid_dynamics_label_matched) {
-            md.push_str(&format!(
-                "| FID on dynamics features ↓ (real: matched floor) | {} | {} |\n",
-                a.show(3),
-                b.show(3)
-            ));
+            md.push_str(&metric_row("FID on dynamics features ↓ (real: matched floor)", a, b, 3));
         }
         if let Some(p) = &g.post_processed {
-            md.push_str(&format!(
-                "| foot skating after post-processing ↓ | {} | {} |\n| jitter after post-processing (m/s³) → | {} | {} |\n",
-                p.foot_skating.show(4),
-                r.foot_skating.show(4),
-                p.jitter.show(2),
-                r.jitter.show(2)
-            ));
+            md.push_str(&metric_row("foot skating after post-processing ↓", &p.foot_skating, &r.foot_skating, 4));
+            md.push_str(&metric_row("jitter after post-processing (m/s³) →", &p.jitter, &r.jitter, 2));
             if let Some(k) = &p.kept {
                 md.push_str(&format!(
                     "| post-processing kept: whole / foot clean-up only / some contacts left unpinned / none | \
@@ -168,10 +161,11 @@ impl Report {
                 ));
             }
             if let (Some(a), Some(b)) = (&p.fid_dynamics, &r.fid_dynamics_label_matched) {
-                md.push_str(&format!(
-                    "| FID on dynamics features after post-processing ↓ (real: matched floor) | {} | {} |\n",
-                    a.show(3),
-                    b.show(3)
+                md.push_str(&metric_row(
+                    "FID on dynamics features after post-processing ↓ (real: matched floor)",
+                    a,
+                    b,
+                    3,
                 ));
             }
         }
