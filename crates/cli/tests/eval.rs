@@ -19,6 +19,36 @@ fn folder() -> PathBuf {
     d
 }
 
+/// `eval --dynamics-table`'s rows: 12 of each generated and floor set per repeat with the
+/// synthetic skeleton's 17 joints, and the generated rows of each repeat against the test rows
+/// give the report's dynamics FID (to the table's five decimals).
+fn dynamics_table_gives_the_reports_dynamics_fid(path: &std::path::Path, report: &serde_json::Value) {
+    use stylemotion_eval::fid::{frechet_distance, Gaussian};
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..4], ["set", "repeat", "content", "style"]);
+    assert_eq!(header.len(), 4 + 3 * 17, "{header:?}");
+    assert!(header[4].ends_with("_speed") && header[6].ends_with("_jerk"), "{header:?}");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let features = |set: &str, repeat: &str| -> Vec<f32> {
+        rows.iter()
+            .filter(|r| r[0] == set && r[1] == repeat)
+            .flat_map(|r| r[4..].iter().map(|v| v.parse::<f32>().unwrap()))
+            .collect()
+    };
+    let test = Gaussian::of(&features("test", "0"), 51);
+    for set in ["floor", "generated", "post-processed"] {
+        assert_eq!(rows.iter().filter(|r| r[0] == set).count(), 24, "{set}: two repeats of 12");
+    }
+    let reported = report["generated"]["fid_dynamics"]["values"].as_array().unwrap();
+    for (r, value) in reported.iter().enumerate() {
+        let fid = frechet_distance(&Gaussian::of(&features("generated", &r.to_string()), 51), &test);
+        let want = value.as_f64().unwrap();
+        assert!((fid - want).abs() < 1e-3 * want.max(1.0), "repeat {r}: {fid} from the table, {want} reported");
+    }
+}
+
 #[test]
 fn classifiers_and_eval_end_to_end() {
     let d = folder();
@@ -153,10 +183,21 @@ fn classifiers_and_eval_end_to_end() {
     assert!(md.contains("foot sliding per contact after post-processing (cm) ↓ |"), "{md}");
 
     // Same seed, same report figures; strength 0 returns the inputs, so the restyled clips are
-    // classified exactly as the inputs are.
-    ok(&eval("e2", &[]));
+    // classified exactly as the inputs are. (e2 also writes the dynamics table, which changes
+    // nothing else.)
+    let done = ok(&eval("e2", &["--dynamics-table"]));
+    assert!(done.contains("dynamics.csv"), "{done}");
     let again: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e2/report.json")).unwrap()).unwrap();
     assert_eq!(again["generated"], report["generated"]);
+    assert!(!d.join("e1/dynamics.csv").exists(), "the table is written only when asked for");
+    dynamics_table_gives_the_reports_dynamics_fid(&d.join("e2/dynamics.csv"), &report);
+    // Each content of a generated set says what it costs; the real set's do not.
+    let costs = |gap: &serde_json::Value| -> Vec<Option<f64>> {
+        gap["by_content"].as_array().unwrap().iter().map(|c| c["fid_with_floor_windows"].as_f64()).collect()
+    };
+    assert!(costs(&gen["post_processed"]["dynamics_gap"]).iter().all(|c| c.is_some_and(f64::is_finite)), "{gen}");
+    assert!(costs(&report["real"]["dynamics_gap"]).iter().all(Option::is_none), "{report}");
+    assert!(md.contains("| FID with the floor's windows in its place |"), "{md}");
     // (e3 also samples with stochastic DDIM: the report says so, where e1's says nothing.)
     ok(&eval("e3", &["--strength", "0", "--eta", "1"]));
     let zero: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("e3/report.json")).unwrap()).unwrap();

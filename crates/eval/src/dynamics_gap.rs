@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fid::{frechet_terms, Gaussian};
+use crate::fid::{frechet_distance, frechet_terms, Gaussian};
 
 /// Speed, acceleration and jerk ratios as `a / b / c`.
 fn three(r: [f64; 3]) -> String {
@@ -71,6 +71,12 @@ pub struct ContentDynamics {
     pub pelvis: [f64; 3],
     /// The joint farthest from real within the content.
     pub farthest: JointDynamics,
+    /// The set's dynamics FID (mean over repeats) with this content's windows replaced, row for
+    /// row, by the label-matched floor's training windows of the same labels: what the content
+    /// costs the whole set beside windows as near as the training data's own. Only for a
+    /// generated set; reports written before it have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fid_with_floor_windows: Option<f64>,
 }
 
 /// Per-window dynamics features (`3 × joints` per row, row-major) with each row's content.
@@ -148,11 +154,35 @@ pub fn by_content(
                 feet: [0, 1, 2].map(feet_ratio),
                 pelvis: [0, 1, 2].map(|order| (g[3 * pelvis + order] - r[3 * pelvis + order]).exp()),
                 farthest,
+                fid_with_floor_windows: None,
             })
         })
         .collect();
     rows.sort_by(|a, b| b.mean_term.total_cmp(&a.mean_term));
     rows
+}
+
+/// Mean over repeats of the dynamics FID of `generated` against `real`, with the rows of content
+/// `c` replaced by `floor`'s rows in the same places. `generated` and `floor` hold `repeats`
+/// equal blocks of rows with the same labels row for row (the protocol draws the matched floor
+/// for each repeat's labels), so that the swap keeps every repeat's label mix.
+pub fn fid_with_floor_windows(
+    generated: &LabelledRows,
+    floor: &[f32],
+    real: &Gaussian,
+    repeats: usize,
+    c: usize,
+) -> f64 {
+    let d = real.d;
+    assert_eq!(generated.rows.len(), floor.len(), "the floor has one row per generated row");
+    let per_repeat = generated.contents.len() / repeats.max(1);
+    let mut rows = generated.rows.to_vec();
+    for (i, _) in generated.contents.iter().enumerate().filter(|(_, &k)| k == c) {
+        rows[i * d..(i + 1) * d].copy_from_slice(&floor[i * d..(i + 1) * d]);
+    }
+    let fids: Vec<f64> =
+        rows.chunks(per_repeat * d).map(|block| frechet_distance(&Gaussian::of(block, d), real)).collect();
+    fids.iter().sum::<f64>() / fids.len() as f64
 }
 
 impl DynamicsGap {
@@ -184,6 +214,23 @@ impl DynamicsGap {
     /// With the per-content breakdown.
     pub fn with_contents(self, by_content: Vec<ContentDynamics>) -> DynamicsGap {
         DynamicsGap { by_content, ..self }
+    }
+
+    /// With each content's [`ContentDynamics::fid_with_floor_windows`], `content_index` giving a
+    /// content name's label.
+    pub fn with_floor_windows(
+        mut self,
+        generated: &LabelledRows,
+        floor: &[f32],
+        real: &Gaussian,
+        repeats: usize,
+        content_index: impl Fn(&str) -> Option<usize>,
+    ) -> DynamicsGap {
+        for row in &mut self.by_content {
+            row.fid_with_floor_windows =
+                content_index(&row.content).map(|c| fid_with_floor_windows(generated, floor, real, repeats, c));
+        }
+        self
     }
 
     /// This content's row, if it has one.
@@ -224,18 +271,21 @@ impl DynamicsGap {
                 "\nPer content ({what}), against that content's real test windows, largest mean shift \
                  first: the shift |μ_generated − μ_real|² within the content, the same shift of the \
                  label-matched training windows (the floor's, — where there is none), the four foot \
-                 joints' and the pelvis's generated / real speed, acceleration and jerk, and the joint \
-                 farthest from real:\n\n\
-                 | content | samples | mean shift | floor's shift | feet | pelvis | farthest joint |\n\
-                 |---|---|---|---|---|---|---|\n"
+                 joints' and the pelvis's generated / real speed, acceleration and jerk, the joint \
+                 farthest from real, and the dynamics FID of the whole set (mean over repeats) with \
+                 that content's windows replaced by the matched floor's windows of the same labels \
+                 (what the content costs):\n\n\
+                 | content | samples | mean shift | floor's shift | feet | pelvis | farthest joint | FID with the floor's windows in its place |\n\
+                 |---|---|---|---|---|---|---|---|\n"
             ));
             for c in &self.by_content {
                 let f = &c.farthest;
                 let floor_shift = floor
                     .and_then(|g| g.content(&c.content))
                     .map_or_else(|| "—".to_string(), |r| format!("{:.2}", r.mean_term));
+                let swapped = c.fid_with_floor_windows.map_or_else(|| "—".to_string(), |v| format!("{v:.3}"));
                 md.push_str(&format!(
-                    "| {} | {} | {:.2} | {} | {} | {} | {} ({}) |\n",
+                    "| {} | {} | {:.2} | {} | {} | {} | {} ({}) | {swapped} |\n",
                     c.content,
                     c.samples,
                     c.mean_term,
@@ -353,5 +403,39 @@ mod tests {
         assert!(md.contains(&format!("| stand | 2 | {:.2} | {stand_floor:.2} |", 4.0 * four * four)), "{md}");
         assert!(md.contains("| walk | 2 | 0.48 | — |"), "{md}");
         assert!(md.contains("matched floor): 0.00 = 0.00 + 0.00. Generated"), "{md}");
+    }
+
+    #[test]
+    fn a_content_swapped_for_the_floors_windows_costs_what_it_adds() {
+        // One joint, three features; two repeats of 100 rows, contents alternating 0 and 1.
+        let mut rng = stylemotion_model::SplitMix64::new(7);
+        let mut draw = |n: usize| -> Vec<f32> { (0..n * 3).map(|_| rng.normal_pair().0 as f32).collect() };
+        let (real_rows, floor) = (draw(400), draw(200));
+        let real = Gaussian::of(&real_rows, 3);
+        let contents: Vec<usize> = (0..200).map(|i| i % 2).collect();
+        // Generated: the floor's own windows but content 1's speed shifted by 2.
+        let mut rows = floor.clone();
+        for i in (1..200).step_by(2) {
+            rows[3 * i] += 2.0;
+        }
+        let generated = LabelledRows { rows: &rows, contents: &contents };
+        let per_repeat = |r: &[f32]| -> f64 {
+            r.chunks(300).map(|b| frechet_distance(&Gaussian::of(b, 3), &real)).sum::<f64>() / 2.0
+        };
+        let (as_generated, as_floor) = (per_repeat(&rows), per_repeat(&floor));
+        assert!(as_generated > as_floor + 0.5, "{as_generated} vs {as_floor}");
+        let swap = |c| fid_with_floor_windows(&generated, &floor, &real, 2, c);
+        assert!((swap(1) - as_floor).abs() < 1e-9, "content 1 in the floor's windows is the floor");
+        assert!((swap(0) - as_generated).abs() < 1e-9, "content 0 was the floor's already");
+        // Reported per content, by name, in its own column.
+        let names = vec!["hips".to_string()];
+        let content_names = ["stand", "walk"].map(String::from);
+        let real_set = LabelledRows { rows: &real_rows, contents: &(0..400).map(|i| i % 2).collect::<Vec<_>>() };
+        let gap = DynamicsGap::of(&Gaussian::of(&rows, 3), &real, &names)
+            .with_contents(by_content(&generated, &real_set, &names, (0, [0; 4]), &content_names))
+            .with_floor_windows(&generated, &floor, &real, 2, |n| content_names.iter().position(|c| c == n));
+        let md = gap.markdown("x", None);
+        assert!(md.contains(&format!(" | {:.3} |\n", as_floor)), "{md}");
+        assert!(md.contains(&format!(" | {:.3} |\n", as_generated)), "{md}");
     }
 }

@@ -13,6 +13,7 @@ use stylemotion_motion::postprocess::{postprocess_no_worse, smooth, Kept, PostPr
 use stylemotion_motion::Motion;
 
 use crate::dynamics_gap::{by_content, DynamicsGap, LabelledRows};
+use crate::dynamics_table::{DynamicsSet, DynamicsTable};
 use crate::feet::{decode_rows, row_contacts, training_planted_heights, FootFigures, FootRepeats};
 use crate::fid::{frechet_distance, Gaussian};
 use crate::figure::PerStyle;
@@ -150,14 +151,22 @@ struct RealDynamics<'a> {
 }
 
 impl RealDynamics<'_> {
-    /// The pooled gap of generated `rows` (with their contents), whole and per content.
-    fn gap(&self, rows: &[f32], contents: &[usize]) -> Option<DynamicsGap> {
+    /// The pooled gap of generated `rows` (with their contents), whole and per content; with
+    /// `floor` (the matched floor's rows, row for row, over `repeats` repeats), what each content
+    /// costs ([`DynamicsGap::with_floor_windows`]).
+    fn gap(&self, rows: &[f32], contents: &[usize], floor: Option<(&[f32], usize)>) -> Option<DynamicsGap> {
         let d = self.gaussian.d;
         (rows.len() >= 2 * d).then(|| {
             let real = LabelledRows { rows: &self.rows, contents: &self.contents };
-            let per_content =
-                by_content(&LabelledRows { rows, contents }, &real, &self.joints, self.keys, self.content_names);
-            DynamicsGap::of(&Gaussian::of(rows, d), &self.gaussian, &self.joints).with_contents(per_content)
+            let generated = LabelledRows { rows, contents };
+            let per_content = by_content(&generated, &real, &self.joints, self.keys, self.content_names);
+            let gap = DynamicsGap::of(&Gaussian::of(rows, d), &self.gaussian, &self.joints).with_contents(per_content);
+            match floor.filter(|(f, _)| f.len() == rows.len()) {
+                Some((floor, repeats)) => gap.with_floor_windows(&generated, floor, &self.gaussian, repeats, |name| {
+                    self.content_names.iter().position(|c| c == name)
+                }),
+                None => gap,
+            }
         })
     }
 }
@@ -216,10 +225,12 @@ impl RepeatFigures {
     }
 
     /// The figures as means ± CI; `dynamics` (the real test windows') takes the pooled dynamics
-    /// features apart.
-    fn finish(self, dynamics: &RealDynamics) -> SetMetrics {
+    /// features apart, and `floor` (the matched floor's rows of the same labels) says what each
+    /// content costs a generated set.
+    fn finish(self, dynamics: &RealDynamics, floor: Option<&[f32]>) -> SetMetrics {
         let contents = self.dynamics_contents;
-        let gap = |rows: &[f32]| dynamics.gap(rows, &contents);
+        let repeats = self.fid_test.len();
+        let gap = |rows: &[f32]| dynamics.gap(rows, &contents, floor.map(|f| (f, repeats)));
         SetMetrics {
             fid_test: MeanCi::of(self.fid_test),
             fid_train: MeanCi::of(self.fid_train),
@@ -348,6 +359,8 @@ pub fn evaluate(
         content_names: &ds.contents,
     };
     let test_dynamics = &real_dynamics.gaussian;
+    let mut table = DynamicsTable::new(&real_dynamics.joints);
+    table.push(DynamicsSet::Test, 0, &test.iter().map(|w| label_of(*w)).collect::<Vec<_>>(), &real_dynamics.rows);
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
@@ -419,6 +432,7 @@ pub fn evaluate(
         real.fid_dynamics_matched.push(frechet_distance(&Gaussian::of(&matched_rows, test_dynamics.d), test_dynamics));
         // Pooled over repeats, the matched floor taken apart as the generated set is: where a
         // content's shift is the floor's, no model trained on these windows could close it.
+        table.push(DynamicsSet::Floor, r, &labels, &matched_rows);
         real.dynamics_rows.extend(matched_rows);
         real.dynamics_contents.extend(labels.iter().map(|l| l.0));
         let real_fids = (
@@ -448,6 +462,7 @@ pub fn evaluate(
         gen.push(&gen_out, &scored, n_styles, gen_fids, motion_means(&motions, loaded), &mut rng);
         let rows = dynamics_rows(&motions, loaded, sigma);
         gen.fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
+        table.push(DynamicsSet::Generated, r, &labels, &rows);
         gen.dynamics_rows.extend(rows);
         gen.dynamics_contents.extend(labels.iter().map(|l| l.0));
         let ((skating, jitter), posts, outcomes) = post_processed_means(&clips, &motions, loaded, &settings.post);
@@ -456,6 +471,7 @@ pub fn evaluate(
         gen.post_feet.push(FootFigures::of(posts.iter().zip(predicted.iter().map(Vec::as_slice)), rig, &planted));
         let rows = dynamics_rows(&posts, loaded, sigma);
         gen.post_fid_dynamics.push(frechet_distance(&Gaussian::of(&rows, test_dynamics.d), test_dynamics));
+        table.push(DynamicsSet::PostProcessed, r, &labels, &rows);
         gen.post_dynamics_rows.extend(rows);
         gen.post_skating.push(skating);
         gen.post_jitter.push(jitter);
@@ -546,12 +562,13 @@ pub fn evaluate(
         classifiers,
         ds,
         settings,
-        gen.finish(&real_dynamics),
-        real.finish(&real_dynamics),
+        gen.finish(&real_dynamics, Some(&real.dynamics_rows)),
+        real.finish(&real_dynamics, None),
         transfer,
         per_style,
         (sampling_s, transfer_s, clock.elapsed().as_secs_f64()),
     );
     report.labels_left_out = shared.left_out();
+    report.dynamics_table = table;
     Ok(report)
 }

@@ -6,7 +6,7 @@
 //! - [`classifier`]: the 1-D conv content and style classifiers; [`input`]: what they see;
 //!   [`training`]: how they are trained; [`store`]: the frozen classifiers on disk or in memory.
 //! - [`metrics`]: recognition accuracy, diversity, multimodality, foot skating, jitter, mean ± CI;
-//!   [`dynamics_gap`]: the dynamics FID taken apart per joint;
+//!   [`dynamics_gap`]: the dynamics FID taken apart per joint; [`dynamics_table`]: its rows;
 //!   [`feet`]: foot sliding, penetration and float of a set; [`kept`]: what restyled clips keep;
 //!   [`reference`](mod@reference): all of these on real data, per subset and split.
 //! - [`eval`]: the protocol ([`evaluate`]) with [`settings`]; [`sampling`]: label-per-sample generation;
@@ -14,6 +14,7 @@
 
 pub mod classifier;
 pub mod dynamics_gap;
+pub mod dynamics_table;
 pub mod error;
 pub mod eval;
 pub mod feet;

@@ -75,6 +75,11 @@ pub struct EvalArgs {
     /// scale (0, the default: as they are).
     #[arg(long, default_value_t = 0.0, value_parser = crate::choices::non_negative)]
     dynamics_sigma: f64,
+    /// Also write dynamics.csv: every window's dynamics features (test windows, the matched
+    /// floor's training windows, the generated clips raw and post-processed, with repeat and
+    /// labels), to take the dynamics FID apart elsewhere.
+    #[arg(long)]
+    dynamics_table: bool,
     /// Output folder (default: `eval` inside the run folder).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -142,6 +147,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let report =
         evaluate(&loaded, &classifiers, rotations_only.as_ref(), &ds, &settings, &mut |line| println!("{line}"))?;
     report.write(&out)?;
+    if args.dynamics_table {
+        let path = out.join("dynamics.csv");
+        report.dynamics_table.write_csv(&path, &ds.contents, &ds.styles)?;
+        println!("wrote {} ({} windows)", path.display(), report.dynamics_table.len());
+    }
     let (g, r) = (&report.generated, &report.real);
     println!(
         "FID test {} (floor {}), FID train {}, content acc {} (real {}), style acc {} (real {})",

@@ -302,6 +302,10 @@ pub struct Report {
     /// Labels that the dataset, the model or the classifiers lack, and so were not scored.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub labels_left_out: Vec<String>,
+    /// Every window's dynamics features (not in report.json; `eval --dynamics-table` writes them
+    /// to dynamics.csv).
+    #[serde(skip)]
+    pub dynamics_table: crate::dynamics_table::DynamicsTable,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -365,6 +369,7 @@ impl Report {
             per_style_accuracy,
             timings: Timings { sampling_s, transfer_s, total_s },
             labels_left_out: Vec::new(),
+            dynamics_table: Default::default(),
         }
     }
 
