@@ -122,6 +122,13 @@ fn start(
                     eprintln!("warm start from {}: {what}: {}", from.display(), labels.join(", "));
                 }
             }
+            if !carry.schedule_changes.is_empty() {
+                eprintln!(
+                    "warm start from {}: the noise schedule changes (this run != file), the network is fine-tuned onto it: {}",
+                    from.display(),
+                    carry.schedule_changes.join("; ")
+                );
+            }
         }
         trainer.body = Some(body_of(info)?);
         return Ok((trainer, seed));

@@ -4,7 +4,10 @@
 //! matched by name: a label both runs know keeps its embedding row, a new label starts from the
 //! "none" row (the model's unconditional behaviour) and a label the new run lacks is dropped.
 //! A run that diffuses the root may start from a file that does not: the input conv gains zero
-//! weights for the root channels ([`stylemotion_model::Model::with_diffused_root`]). Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
+//! weights for the root channels ([`stylemotion_model::Model::with_diffused_root`]). The noise
+//! schedule (β range and shape) may change too: the network reads the timestep, not ᾱ_t, and is
+//! fine-tuned onto the new noise levels; the number of steps and the prediction target may not.
+//! Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
 
 use std::path::Path;
 
@@ -23,6 +26,8 @@ pub struct LabelCarry {
     /// Labels of the file that the new run does not have.
     pub dropped_contents: Vec<String>,
     pub dropped_styles: Vec<String>,
+    /// How this run's noise schedule differs from the file's (`path: ours != theirs` lines).
+    pub schedule_changes: Vec<String>,
 }
 
 /// Replaces the trainer's network (and its EMA) by the weights of `path` (a `model.smm`, whose
@@ -56,7 +61,8 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
     }
     trainer.ema = Ema::new(&model, trainer.config.training.train.ema_decay);
     trainer.model = model;
-    Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles })
+    let schedule_changes = trainer.config.network.diffusion.diff_schedule(&header.config.network.diffusion);
+    Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles, schedule_changes })
 }
 
 /// For each of `ours` (then "none"), the row of `theirs` it starts from: the same name, else
@@ -71,13 +77,15 @@ fn carry(ours: &[String], theirs: &[String]) -> (Vec<usize>, Vec<String>, Vec<St
 }
 
 /// The differences between two configs' networks ([`NetworkConfig`]: the network and the
-/// diffusion process), ignoring the label counts (labels are carried by name) and a root this run
-/// diffuses where the file's did not; how the network is trained may differ.
+/// diffusion process), ignoring the label counts (labels are carried by name), a root this run
+/// diffuses where the file's did not, and the noise schedule; how the network is trained may
+/// differ.
 pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String> {
     let theirs = NetworkConfig {
         n_contents: ours.network.n_contents,
         n_styles: ours.network.n_styles,
         diffuse_root: file.network.diffuse_root || ours.network.diffuse_root,
+        diffusion: file.network.diffusion.with_schedule_of(&ours.network.diffusion),
         ..file.network.clone()
     };
     ours.network.diff(&theirs)
@@ -109,6 +117,25 @@ mod tests {
         assert!(network_differences(&diffused, &plain).is_empty());
         let d = network_differences(&plain, &diffused);
         assert!(d.iter().any(|line| line.contains("diffuse_root")), "{d:?}");
+    }
+
+    #[test]
+    fn the_noise_schedule_may_change_but_not_the_steps_or_the_target() {
+        let file = ModelConfig::tiny(12, 3, 4);
+        let mut ours = file.clone();
+        ours.network.diffusion.beta_start = 1e-6;
+        ours.network.diffusion.schedule = stylemotion_model::config::BetaSchedule::Cosine;
+        assert!(network_differences(&ours, &file).is_empty());
+        let changes = ours.network.diffusion.diff_schedule(&file.network.diffusion);
+        assert_eq!(changes.len(), 2, "{changes:?}");
+        assert!(changes.iter().any(|l| l.starts_with("diffusion.beta_start: 1e-6 != ")), "{changes:?}");
+        assert!(changes.iter().any(|l| l.starts_with("diffusion.schedule: ")), "{changes:?}");
+        assert!(file.network.diffusion.diff_schedule(&file.network.diffusion).is_empty());
+        ours.network.diffusion.steps = 500;
+        ours.network.diffusion.prediction = stylemotion_model::config::PredictionTarget::V;
+        let d = network_differences(&ours, &file);
+        assert!(d.iter().any(|l| l.contains("diffusion.steps")) && d.iter().any(|l| l.contains("prediction")), "{d:?}");
+        assert!(!d.iter().any(|l| l.contains("beta_start") || l.contains("schedule")), "{d:?}");
     }
 
     #[test]

@@ -180,6 +180,19 @@ pub struct DiffusionConfig {
 }
 
 impl DiffusionConfig {
+    /// This process with `other`'s noise schedule (β range and shape); its steps and target kept.
+    pub fn with_schedule_of(&self, other: &Self) -> Self {
+        Self { beta_start: other.beta_start, beta_end: other.beta_end, schedule: other.schedule, ..self.clone() }
+    }
+
+    /// How this process's noise schedule differs from `other`'s, as `path: ours != theirs` lines.
+    pub fn diff_schedule(&self, other: &Self) -> Vec<String> {
+        super::files::diff_serialised(self, &self.with_schedule_of(other))
+            .into_iter()
+            .map(|line| format!("diffusion.{line}"))
+            .collect()
+    }
+
     /// The paper's process: 1000 steps, linear β from 1e-4 to 0.02, ε-prediction.
     pub fn paper() -> Self {
         Self {
