@@ -20,6 +20,7 @@ pub struct Diffusion {
     alpha_bars: Vec<f64>,
     prediction: PredictionTarget,
     noise_skip: bool,
+    detail_skip: f64,
 }
 
 /// The β of each step: linear from `beta_start` to `beta_end` (inclusive at both ends; the
@@ -52,7 +53,13 @@ impl Diffusion {
                 Some(*prod)
             })
             .collect();
-        Self { betas, alpha_bars, prediction: config.prediction, noise_skip: config.noise_skip }
+        Self {
+            betas,
+            alpha_bars,
+            prediction: config.prediction,
+            noise_skip: config.noise_skip,
+            detail_skip: config.detail_skip,
+        }
     }
 
     pub fn steps(&self) -> usize {
@@ -150,10 +157,19 @@ impl Diffusion {
     /// The network's raw output read as the prediction target, with the noise skip added where it
     /// is on: for ε, ε̂ = raw + √(1 − ᾱ_t) x_t (the best linear denoiser of unit-variance data;
     /// the form the shipped ε-models were trained with, docs/training.md "The noise skip").
+    /// For x0 with the detail skip, x̂0 = (1 − λ_t)·raw + λ_t·x_t/√ᾱ_t
+    /// (`DiffusionConfig::detail_skip`).
     pub fn predicted_target(&self, x_t: &Tensor<3>, raw: Tensor<3>, t: &[usize]) -> Tensor<3> {
         match (self.prediction, self.noise_skip) {
             (PredictionTarget::Eps, true) => {
                 raw + x_t.clone() * self.coefficient(t, |ab| (1.0 - ab).sqrt(), &x_t.device())
+            }
+            (PredictionTarget::X0, _) if self.detail_skip > 0.0 => {
+                let d2 = self.detail_skip * self.detail_skip;
+                let lambda = move |ab: f64| d2 * ab / (d2 * ab + 1.0 - ab);
+                let device = x_t.device();
+                raw * self.coefficient(t, move |ab| 1.0 - lambda(ab), &device)
+                    + x_t.clone() * self.coefficient(t, move |ab| lambda(ab) / ab.sqrt(), &device)
             }
             _ => raw,
         }
@@ -271,7 +287,15 @@ mod tests {
     use crate::testutil::{assert_close, floats, plain, t3};
 
     fn config(prediction: PredictionTarget, schedule: BetaSchedule) -> DiffusionConfig {
-        DiffusionConfig { steps: 1000, beta_start: 1e-4, beta_end: 0.02, schedule, prediction, noise_skip: false }
+        DiffusionConfig {
+            steps: 1000,
+            beta_start: 1e-4,
+            beta_end: 0.02,
+            schedule,
+            prediction,
+            noise_skip: false,
+            detail_skip: 0.0,
+        }
     }
 
     fn paper_schedule() -> Diffusion {
@@ -389,6 +413,47 @@ mod tests {
         cfg.prediction = PredictionTarget::X0;
         let s = Diffusion::new(&cfg);
         assert_close(&floats(s.predicted_target(&x_t, raw, &t)), &[0.0; 24], 0.0);
+    }
+
+    #[test]
+    fn the_detail_skip_hands_x_t_to_x0_hat_where_the_noise_is_below_the_detail() {
+        let d = plain();
+        let (x0_values, x0, eps) = sample_tensors(&d);
+        let mut cfg = config(PredictionTarget::X0, BetaSchedule::Linear);
+        cfg.detail_skip = 0.05;
+        let s = Diffusion::new(&cfg);
+        let t = [0, 30, 900];
+        let x_t = s.q_sample(x0.clone(), eps, &t);
+        let raw = Tensor::<3>::zeros([3, 2, 4], &d);
+        let out = floats(s.predicted_target(&x_t, raw, &t));
+        let x_t_values = floats(x_t.clone());
+        for (i, value) in out.iter().enumerate() {
+            let ab = s.alpha_bars()[t[i / 8]];
+            let lambda = 0.0025 * ab / (0.0025 * ab + 1.0 - ab);
+            let want = (lambda / ab.sqrt()) as f32 * x_t_values[i];
+            assert!((value - want).abs() < 1e-6, "{i}: {value} against {want}");
+        }
+        // At t = 0 (σ 0.01 against a detail of 0.05) x̂0 is nearly x_t / √ᾱ itself, at t = 900
+        // nearly the network's.
+        let lambda = |t: usize| {
+            let ab = s.alpha_bars()[t];
+            0.0025 * ab / (0.0025 * ab + 1.0 - ab)
+        };
+        assert!(lambda(0) > 0.96 && lambda(900) < 1e-3, "{} {}", lambda(0), lambda(900));
+        // The exact x0 target still comes back exactly through the blend.
+        let raw_for_x0 = (x0.clone()
+            - x_t.clone() * s.coefficient(&t, |ab| 0.0025 * ab / (0.0025 * ab + 1.0 - ab) / ab.sqrt(), &d))
+            / s.coefficient(&t, |ab| 1.0 - 0.0025 * ab / (0.0025 * ab + 1.0 - ab), &d);
+        let (x0_hat, _) = s.interpret(x_t, raw_for_x0, &t);
+        assert_close(&floats(x0_hat), &x0_values, 1e-4);
+        // Off by default, and for ε the skip is not read.
+        let plain_x0 = Diffusion::new(&config(PredictionTarget::X0, BetaSchedule::Linear));
+        let zeros = Tensor::<3>::zeros([3, 2, 4], &d);
+        let x_t = plain_x0.q_sample(x0.clone(), Tensor::<3>::zeros([3, 2, 4], &d), &t);
+        assert_close(&floats(plain_x0.predicted_target(&x_t, zeros.clone(), &t)), &[0.0; 24], 0.0);
+        let mut eps_cfg = config(PredictionTarget::Eps, BetaSchedule::Linear);
+        eps_cfg.detail_skip = 0.05;
+        assert_close(&floats(Diffusion::new(&eps_cfg).predicted_target(&x_t, zeros, &t)), &[0.0; 24], 0.0);
     }
 
     #[test]

@@ -50,7 +50,10 @@ fn diff_values(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &m
                 let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
                 match (x.get(k), y.get(k)) {
                     (Some(u), Some(v)) => diff_values(&p, u, v, out),
-                    (u, v) => out.push(format!("{p}: {u:?} != {v:?}")),
+                    (u, v) => {
+                        let show = |x: Option<&Value>| x.map_or_else(|| "absent".to_string(), Value::to_string);
+                        out.push(format!("{p}: {} != {}", show(u), show(v)))
+                    }
                 }
             }
         }

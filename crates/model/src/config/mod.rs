@@ -320,6 +320,14 @@ impl ModelConfig {
                         head's output is read as the root's x̂0"
                 .into());
         }
+        let skip_ok = d.detail_skip == 0.0
+            || (d.prediction == PredictionTarget::X0 && d.detail_skip.is_finite() && d.detail_skip > 0.0);
+        if !skip_ok {
+            return bad(format!(
+                "detail_skip needs prediction = \"x0\" and a positive deviation, got {} with {:?}",
+                d.detail_skip, d.prediction
+            ));
+        }
         if !self.network.window.is_multiple_of(self.frame_multiple()) {
             return bad(format!("window {} not divisible by {}", self.network.window, self.frame_multiple()));
         }

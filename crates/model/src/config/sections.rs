@@ -177,12 +177,30 @@ pub struct DiffusionConfig {
     /// samples (docs/training.md "The noise skip"). Ignored for the x0 and v targets.
     #[serde(default)]
     pub noise_skip: bool,
+    /// x0-prediction only: the standard deviation d (normalised units) of the fine detail that
+    /// x̂0 takes from x_t itself, x̂0 = (1 − λ_t)·net + λ_t·x_t/√ᾱ_t with λ_t = d²/(d² + (1 −
+    /// ᾱ_t)/ᾱ_t) (EDM's c_skip for data of deviation d), so that detail the noise has not yet
+    /// covered passes through instead of through the network, which smooths it
+    /// (docs/evaluation.md, "What each content costs the dynamics FID"). 0, the default: off.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub detail_skip: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl DiffusionConfig {
-    /// This process with `other`'s noise schedule (β range and shape); its steps and target kept.
+    /// This process with `other`'s noise schedule (β range and shape) and detail skip; its steps
+    /// and target kept.
     pub fn with_schedule_of(&self, other: &Self) -> Self {
-        Self { beta_start: other.beta_start, beta_end: other.beta_end, schedule: other.schedule, ..self.clone() }
+        Self {
+            beta_start: other.beta_start,
+            beta_end: other.beta_end,
+            schedule: other.schedule,
+            detail_skip: other.detail_skip,
+            ..self.clone()
+        }
     }
 
     /// How this process's noise schedule differs from `other`'s, as `path: ours != theirs` lines.
@@ -202,6 +220,7 @@ impl DiffusionConfig {
             schedule: BetaSchedule::Linear,
             prediction: PredictionTarget::Eps,
             noise_skip: false,
+            detail_skip: 0.0,
         }
     }
 }

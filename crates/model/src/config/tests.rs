@@ -153,3 +153,17 @@ fn diff_names_the_fields() {
     assert!(d[0].starts_with("net.base_channels: 16 != 32"), "{d:?}");
     assert!(d[1].starts_with("train.lr"), "{d:?}");
 }
+
+#[test]
+fn the_detail_skip_is_written_only_when_on_and_needs_the_x0_target() {
+    let mut c = ModelConfig::cpu(126, 10, 17);
+    assert!(!c.to_toml().contains("detail_skip"), "files without it stay as they were");
+    c.network.diffusion.detail_skip = 0.006;
+    c.validate().unwrap();
+    assert_eq!(ModelConfig::from_toml(&c.to_toml()).unwrap(), c);
+    let eps = c.clone().with_prediction(PredictionTarget::Eps);
+    let err = eps.validate().unwrap_err().to_string();
+    assert!(err.contains("detail_skip needs prediction = \"x0\""), "{err}");
+    c.network.diffusion.detail_skip = -1.0;
+    assert!(c.validate().is_err());
+}
