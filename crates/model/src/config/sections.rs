@@ -181,7 +181,9 @@ pub struct DiffusionConfig {
     /// x̂0 takes from x_t itself, x̂0 = (1 − λ_t)·net + λ_t·x_t/√ᾱ_t with λ_t = d²/(d² + (1 −
     /// ᾱ_t)/ᾱ_t) (EDM's c_skip for data of deviation d), so that detail the noise has not yet
     /// covered passes through instead of through the network, which smooths it
-    /// (docs/evaluation.md, "What each content costs the dynamics FID"). 0, the default: off.
+    /// (docs/evaluation.md, "What each content costs the dynamics FID"). Tried and not kept: with
+    /// one d for every channel it hands the sampler's own noise through too (docs/training.md,
+    /// "The detail skip"). 0, the default: off.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub detail_skip: f64,
 }
