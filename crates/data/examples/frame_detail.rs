@@ -8,17 +8,16 @@
 use std::path::PathBuf;
 
 use stylemotion_data::{default_cache_dir, load_or_prepare, PrepareSettings};
-
-/// The Gaussian of σ 1 frame, cut at 3 σ.
-const RADIUS: usize = 3;
+use stylemotion_motion::filter::gaussian_kernel;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let data = PathBuf::from(args.next().ok_or("usage: frame_detail DATA CONTENT...")?);
     let contents: Vec<String> = args.collect();
     let (ds, _) = load_or_prepare(&data, &PrepareSettings::default(), &default_cache_dir())?;
-    let kernel: Vec<f64> = (0..=2 * RADIUS).map(|i| (-0.5 * (i as f64 - RADIUS as f64).powi(2)).exp()).collect();
-    let total: f64 = kernel.iter().sum();
+    // The Gaussian of σ 1 frame (normalised weights, cut at 3 σ).
+    let kernel = gaussian_kernel(1.0);
+    let radius = kernel.len() / 2;
     for name in &contents {
         let c = ds
             .contents
@@ -33,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let batch = ds.batch(&windows);
         let (channels, frames) = (ds.frame_layout.rotations, batch.frames);
-        let inner = RADIUS..frames - RADIUS;
+        let inner = radius..frames - radius;
         let mut detail: Vec<f64> = (0..channels)
             .map(|ch| {
                 let sum: f64 = (0..batch.batch)
@@ -43,8 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .clone()
                             .map(|f| {
                                 let smooth: f64 =
-                                    kernel.iter().enumerate().map(|(j, k)| k * x[f + j - RADIUS] as f64).sum::<f64>()
-                                        / total;
+                                    kernel.iter().enumerate().map(|(j, k)| k * x[f + j - radius] as f64).sum();
                                 (x[f] as f64 - smooth).powi(2)
                             })
                             .sum::<f64>()

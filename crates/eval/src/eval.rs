@@ -350,17 +350,18 @@ pub fn evaluate(
     let window_motion = |w: Window| decode_rows(ds.window_frames(w), rig, fps);
     let sigma = settings.dynamics_sigma;
     let test_rows = dynamics_rows(&test.iter().map(|w| window_motion(*w)).collect::<Vec<_>>(), loaded, sigma);
+    let test_labels: Vec<(usize, usize)> = test.iter().map(|w| label_of(*w)).collect();
     let real_dynamics = RealDynamics {
         gaussian: Gaussian::of(&test_rows, 3 * rig.skeleton.len()),
         rows: test_rows,
-        contents: test.iter().map(|w| label_of(*w).0).collect(),
+        contents: test_labels.iter().map(|l| l.0).collect(),
         joints: rig.skeleton.joints.iter().map(|j| j.name.clone()).collect(),
         keys: (rig.keys.pelvis, rig.keys.feet),
         content_names: &ds.contents,
     };
     let test_dynamics = &real_dynamics.gaussian;
     let mut table = DynamicsTable::new(&real_dynamics.joints);
-    table.push(DynamicsSet::Test, 0, &test.iter().map(|w| label_of(*w)).collect::<Vec<_>>(), &real_dynamics.rows);
+    table.push(DynamicsSet::Test, 0, &test_labels, &real_dynamics.rows);
     let planted = training_planted_heights(ds, rig)?;
     let layout = ds.frame_layout;
     let mut train_by_label: std::collections::HashMap<(usize, usize), Vec<Window>> = Default::default();
