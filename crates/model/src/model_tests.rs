@@ -862,3 +862,23 @@ fn a_forward_in_shards_equals_the_whole_batch() {
     assert_close(&floats(sharded.root.unwrap()), &floats(whole.root.unwrap()), 1e-5);
     assert_close(&floats(sharded.contacts.unwrap()), &floats(whole.contacts.unwrap()), 1e-5);
 }
+
+/// The warm start between the x0 and v targets negates the prediction and nothing else: the
+/// heads read the same features.
+#[test]
+fn a_negated_prediction_is_the_same_network_with_its_output_sign_flipped() {
+    let _rng = rng_lock();
+    let device = Device::flex();
+    let mut config = tiny();
+    config.network.net.linear_output = false; // a random output layer, so the prediction is not 0
+    let model = crate::seeded_module(&device, 4, || Model::new(&config, &device));
+    let x = crate::seeded(&device, 5, || Tensor::<3>::random([2, N_ROT, 32], Distribution::Normal(0.0, 1.0), &device));
+    let run =
+        |m: &Model| m.forward(x.clone(), ints(&[3, 900], &device), ints(&[0, 1], &device), ints(&[2, 3], &device));
+    let (before, after) = (run(&model), run(&model.clone().with_negated_prediction()));
+    let pred = floats(before.pred);
+    assert!(pred.iter().any(|v| v.abs() > 1e-3), "the prediction is not all zeros");
+    assert_close(&floats(after.pred), &pred.iter().map(|v| -v).collect::<Vec<_>>(), 1e-6);
+    assert_close(&floats(after.root.unwrap()), &floats(before.root.unwrap()), 1e-6);
+    assert_close(&floats(after.contacts.unwrap()), &floats(before.contacts.unwrap()), 1e-6);
+}

@@ -221,6 +221,17 @@ impl Model {
         Self { input, diffuse_root: true, ..self }
     }
 
+    /// The same network with its prediction negated (the output conv's weights and bias), for a
+    /// warm start between the x0 and v targets: where the noise dominates, v = √ᾱ·ε − √(1−ᾱ)·x0
+    /// is −x0, so an x0 network's output negated is already the v network's there (EDM's
+    /// preconditioning with unit data deviation), and the other way round.
+    pub fn with_negated_prediction(self) -> Self {
+        let weight = self.out_conv.weight.val().neg().detach();
+        let bias = self.out_conv.bias.map(|b| burn::module::Param::from_tensor(b.val().neg().detach()));
+        let out_conv = Conv1d { weight: burn::module::Param::from_tensor(weight), bias, ..self.out_conv };
+        Self { out_conv, ..self }
+    }
+
     /// Label rows: `n_contents + 1` content rows and `n_styles + 1` style rows.
     pub fn label_rows(&self) -> (usize, usize) {
         (self.n_contents + 1, self.n_styles + 1)

@@ -6,7 +6,9 @@
 //! A run that diffuses the root may start from a file that does not: the input conv gains zero
 //! weights for the root channels ([`stylemotion_model::Model::with_diffused_root`]). The noise
 //! schedule (β range and shape) may change too: the network reads the timestep, not ᾱ_t, and is
-//! fine-tuned onto the new noise levels; the number of steps and the prediction target may not.
+//! fine-tuned onto the new noise levels; the number of steps may not. The prediction target may
+//! change between x0 and v, whose networks agree where the noise dominates up to a sign
+//! ([`stylemotion_model::Model::with_negated_prediction`]); ε is refused either way.
 //! Adam starts fresh and the EMA restarts its warm-up from the loaded weights.
 
 use std::path::Path;
@@ -26,7 +28,8 @@ pub struct LabelCarry {
     /// Labels of the file that the new run does not have.
     pub dropped_contents: Vec<String>,
     pub dropped_styles: Vec<String>,
-    /// How this run's noise schedule differs from the file's (`path: ours != theirs` lines).
+    /// How this run's diffusion process (noise schedule, an x0 ↔ v switch) differs from the
+    /// file's (`path: ours != theirs` lines).
     pub schedule_changes: Vec<String>,
 }
 
@@ -59,9 +62,16 @@ pub fn init_from(trainer: &mut Trainer, path: &Path, info: &RunInfo, device: &De
     if trainer.config.network.diffuse_root && !header.config.network.diffuse_root {
         model = model.with_diffused_root(trainer.config.network.n_root);
     }
+    let mut schedule_changes = trainer.config.network.diffusion.diff_schedule(&header.config.network.diffusion);
+    if switches_between_x0_and_v(&trainer.config, &header.config) {
+        model = model.with_negated_prediction();
+        schedule_changes.push(format!(
+            "diffusion.prediction: {:?} != {:?} (the output layer negated: v = -x0 where the noise dominates)",
+            trainer.config.network.diffusion.prediction, header.config.network.diffusion.prediction
+        ));
+    }
     trainer.ema = Ema::new(&model, trainer.config.training.train.ema_decay);
     trainer.model = model;
-    let schedule_changes = trainer.config.network.diffusion.diff_schedule(&header.config.network.diffusion);
     Ok(LabelCarry { new_contents, new_styles, dropped_contents, dropped_styles, schedule_changes })
 }
 
@@ -78,17 +88,27 @@ fn carry(ours: &[String], theirs: &[String]) -> (Vec<usize>, Vec<String>, Vec<St
 
 /// The differences between two configs' networks ([`NetworkConfig`]: the network and the
 /// diffusion process), ignoring the label counts (labels are carried by name), a root this run
-/// diffuses where the file's did not, and the noise schedule; how the network is trained may
-/// differ.
+/// diffuses where the file's did not, the noise schedule, and a switch between the x0 and v
+/// targets; how the network is trained may differ.
 pub fn network_differences(ours: &ModelConfig, file: &ModelConfig) -> Vec<String> {
+    let mut diffusion = file.network.diffusion.with_schedule_of(&ours.network.diffusion);
+    if switches_between_x0_and_v(ours, file) {
+        diffusion.prediction = ours.network.diffusion.prediction;
+    }
     let theirs = NetworkConfig {
         n_contents: ours.network.n_contents,
         n_styles: ours.network.n_styles,
         diffuse_root: file.network.diffuse_root || ours.network.diffuse_root,
-        diffusion: file.network.diffusion.with_schedule_of(&ours.network.diffusion),
+        diffusion,
         ..file.network.clone()
     };
     ours.network.diff(&theirs)
+}
+
+/// Whether this run predicts v where the file predicted x0, or the other way round.
+fn switches_between_x0_and_v(ours: &ModelConfig, file: &ModelConfig) -> bool {
+    use stylemotion_model::config::PredictionTarget::{V, X0};
+    matches!((ours.network.diffusion.prediction, file.network.diffusion.prediction), (X0, V) | (V, X0))
 }
 
 #[cfg(test)]
@@ -132,10 +152,27 @@ mod tests {
         assert!(changes.iter().any(|l| l.starts_with("diffusion.schedule: ")), "{changes:?}");
         assert!(file.network.diffusion.diff_schedule(&file.network.diffusion).is_empty());
         ours.network.diffusion.steps = 500;
-        ours.network.diffusion.prediction = stylemotion_model::config::PredictionTarget::V;
+        ours.network.diffusion.prediction = stylemotion_model::config::PredictionTarget::Eps;
         let d = network_differences(&ours, &file);
         assert!(d.iter().any(|l| l.contains("diffusion.steps")) && d.iter().any(|l| l.contains("prediction")), "{d:?}");
         assert!(!d.iter().any(|l| l.contains("beta_start") || l.contains("schedule")), "{d:?}");
+    }
+
+    #[test]
+    fn the_target_may_switch_between_x0_and_v_but_not_to_or_from_eps() {
+        use stylemotion_model::config::PredictionTarget::{Eps, V, X0};
+        let with = |p| {
+            let mut c = ModelConfig::tiny(12, 3, 4);
+            c.network.diffusion.prediction = p;
+            c
+        };
+        for (ours, file) in [(V, X0), (X0, V)] {
+            assert!(network_differences(&with(ours), &with(file)).is_empty(), "{ours:?} from {file:?}");
+        }
+        for (ours, file) in [(Eps, X0), (X0, Eps), (Eps, V), (V, Eps)] {
+            let d = network_differences(&with(ours), &with(file));
+            assert!(d.iter().any(|l| l.contains("prediction")), "{ours:?} from {file:?}: {d:?}");
+        }
     }
 
     #[test]
