@@ -93,6 +93,7 @@ pub fn run(args: &SampleBench) -> Result<()> {
                 clamp_x0: None,
                 eta: 0.0,
                 root_from: RootFrom::default(),
+                ..SamplerSettings::default()
             };
             let mut seconds = vec![Vec::new(); args.conv.len()];
             for _ in 0..args.rounds {

@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Result};
 use clap::ValueEnum;
-use stylemotion_generate::{Method, RootFrom, RootPath, Stitching, TransferMethod};
+use stylemotion_generate::{Method, RootFrom, RootPath, Spacing, Stitching, TransferMethod};
 use stylemotion_model::{BetaSchedule, DenoiseWeighting, PhysicalForm, PredictionTarget, Variant};
 use stylemotion_motion::postprocess::{PostProcess, SmoothScope};
 use stylemotion_train::Ablation;
@@ -38,6 +38,28 @@ pub struct SamplerArgs {
     /// paper).
     #[arg(long, value_enum, default_value_t = Root::Stance)]
     pub root_from: Root,
+    /// How DDIM spreads its steps: uniform in t (the default) or karras (evenly in σ^(1/7), the
+    /// steps crowding at the lowest noise levels). ddim only.
+    #[arg(long, value_enum, default_value_t = StepSpacing::Uniform)]
+    pub spacing: StepSpacing,
+}
+
+/// How DDIM spreads its steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StepSpacing {
+    /// Evenly in t.
+    Uniform,
+    /// Evenly in σ^(1/7) (Karras et al. 2022).
+    Karras,
+}
+
+impl From<StepSpacing> for Spacing {
+    fn from(s: StepSpacing) -> Self {
+        match s {
+            StepSpacing::Uniform => Spacing::Uniform,
+            StepSpacing::Karras => Spacing::Karras,
+        }
+    }
 }
 
 /// Where a generated clip's planar root velocity comes from.
@@ -65,6 +87,9 @@ impl SamplerArgs {
             (Sampler::Ddpm, Some(_)) => bail!("--steps applies to ddim only; ddpm always takes one step per timestep"),
             (Sampler::Ddpm, None) if self.eta != 0.0 => {
                 bail!("--eta applies to ddim only; ddpm always draws fresh noise")
+            }
+            (Sampler::Ddpm, None) if self.spacing != StepSpacing::Uniform => {
+                bail!("--spacing applies to ddim only; ddpm visits every timestep")
             }
             (Sampler::Ddpm, None) => Method::Ddpm,
             (Sampler::Ddim, steps) => Method::Ddim { steps: steps.unwrap_or(default_steps) },
@@ -405,13 +430,25 @@ mod tests {
 
     #[test]
     fn the_sampler_group_gives_the_method() {
-        let args = |sampler, steps| SamplerArgs { sampler, steps, eta: 0.0, root_from: Root::Stance };
+        let args = |sampler, steps| SamplerArgs {
+            sampler,
+            steps,
+            eta: 0.0,
+            root_from: Root::Stance,
+            spacing: StepSpacing::Uniform,
+        };
         assert_eq!(args(Sampler::Ddim, None).method(20).unwrap(), Method::Ddim { steps: 20 });
         assert_eq!(args(Sampler::Ddim, Some(7)).method(20).unwrap(), Method::Ddim { steps: 7 });
         assert_eq!(args(Sampler::Ddpm, None).method(20).unwrap(), Method::Ddpm);
         assert!(args(Sampler::Ddpm, Some(7)).method(20).unwrap_err().to_string().contains("--steps applies to ddim"));
-        let stochastic = SamplerArgs { sampler: Sampler::Ddpm, steps: None, eta: 0.5, root_from: Root::Stance };
+        let stochastic = SamplerArgs { eta: 0.5, ..args(Sampler::Ddpm, None) };
         assert!(stochastic.method(20).unwrap_err().to_string().contains("--eta applies to ddim"));
+        let spaced = SamplerArgs { spacing: StepSpacing::Karras, ..args(Sampler::Ddpm, None) };
+        assert!(spaced.method(20).unwrap_err().to_string().contains("--spacing applies to ddim"));
+        assert_eq!(
+            SamplerArgs { spacing: StepSpacing::Karras, ..args(Sampler::Ddim, None) }.method(20).unwrap(),
+            Method::Ddim { steps: 20 }
+        );
         assert!(at_least_one("0").is_err() && at_least_one("x").is_err() && at_least_one("3") == Ok(3));
         assert!(unit_interval("1.5").unwrap_err().contains("between 0 and 1") && unit_interval("0.5") == Ok(0.5));
         assert!(finite("inf").is_err() && finite("2") == Ok(2.0));

@@ -34,9 +34,10 @@ pub fn sample_labelled(
         };
         let mut noise = Noise::new(seed.wrapping_add(k as u64), chunk.len());
         let device = loaded.device.clone();
-        let out = denoise_windows(&loaded.model, &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
-            (noise.next(c, window, &device), last)
-        });
+        let out =
+            denoise_windows(&loaded.denoiser(), &loaded.diffusion, &plan, &cond, settings, &mut noise, |_, noise| {
+                (noise.next(c, window, &device), last)
+            });
         clips.extend(to_clips(loaded, out.x0, out.root, out.contacts, settings.root_from));
     }
     Ok(clips)

@@ -57,6 +57,7 @@ impl Default for EvalSettings {
                 clamp_x0: None,
                 eta: 0.0,
                 root_from: RootFrom::default(),
+                ..SamplerSettings::default()
             },
             seed: 0,
             transfer_pairs: 100,

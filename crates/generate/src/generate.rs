@@ -53,7 +53,7 @@ pub fn sample(loaded: &Loaded, req: &Request) -> Result<Samples> {
     let mut noise = Noise::new(req.seed, req.n);
     let (c, last) = (loaded.config.diffused_channels(), loaded.diffusion.steps() - 1);
     let device = loaded.device.clone();
-    let (model, diffusion) = (&loaded.model, &loaded.diffusion);
+    let (model, diffusion) = (&loaded.denoiser(), &loaded.diffusion);
     let out = match req.stitching {
         Stitching::Joint => {
             let x = noise.next(c, plan.span(), &device);

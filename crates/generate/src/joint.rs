@@ -128,7 +128,7 @@ pub fn denoise_jointly<D: Denoiser>(
     let fusion = Fusion::new(plan);
     let b = cond.batch();
     let per_window = (1..plan.starts.len()).fold(cond.clone(), |all, _| all.concat(cond));
-    let ts = settings.method.timesteps(start);
+    let ts = settings.timesteps(diffusion, start);
     let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         let heads = if i + 1 == ts.len() { Heads::Predict } else { Heads::Skip };

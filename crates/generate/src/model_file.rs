@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{GenerateError, Result};
+use crate::expert::{Expert, Staged};
 use burn::prelude::*;
 use stylemotion_data::rig::Rig;
 use stylemotion_data::RunInfo;
@@ -22,6 +23,22 @@ pub struct Loaded {
     /// Training steps behind the weights (from the header; 0 when absent).
     pub step: u64,
     pub device: Device,
+    /// The low-noise expert that takes the last timesteps, if one was given ([`Loaded::with_expert`]).
+    pub expert: Option<Expert>,
+}
+
+impl Loaded {
+    /// The same model with the expert at `path` taking timesteps `0..=below` (default: those
+    /// it was trained on).
+    pub fn with_expert(self, path: &Path, below: Option<usize>) -> Result<Self> {
+        let expert = Expert::load_for(&self, path, below)?;
+        Ok(Self { expert: Some(expert), ..self })
+    }
+
+    /// What the samplers call: the model, and the expert at its timesteps.
+    pub fn denoiser(&self) -> Staged<'_> {
+        Staged { main: &self.model, main_diffusion: &self.diffusion, expert: self.expert.as_ref() }
+    }
 }
 
 /// The model file of `run`: the folder's `model.smm`, or `run` itself when it is a file.
@@ -42,7 +59,7 @@ pub fn model_path(run: &Path) -> Result<PathBuf> {
     Ok(run.to_path_buf())
 }
 
-fn file_error(path: &Path, message: impl Into<String>) -> GenerateError {
+pub(crate) fn file_error(path: &Path, message: impl Into<String>) -> GenerateError {
     GenerateError::ModelFile { path: path.to_path_buf(), message: message.into() }
 }
 
@@ -96,5 +113,5 @@ fn finish(path: PathBuf, model: Model, header: io::Header, device: &Device) -> R
     }
     let step = header.extra.get("step").and_then(|s| s.as_u64()).unwrap_or(0);
     let diffusion = Diffusion::new(&config.network.diffusion);
-    Ok(Loaded { path, model, config, diffusion, info, rig, step, device: device.clone() })
+    Ok(Loaded { path, model, config, diffusion, info, rig, step, device: device.clone(), expert: None })
 }

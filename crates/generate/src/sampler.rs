@@ -52,6 +52,43 @@ pub fn ddim_timesteps(start: usize, k: usize) -> Vec<usize> {
     ts
 }
 
+/// How DDIM spreads its timesteps between the start and 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Spacing {
+    /// Evenly in t ([`ddim_timesteps`]).
+    #[default]
+    Uniform,
+    /// Evenly in σ^(1/7), σ_t = √((1 − ᾱ_t)/ᾱ_t) (Karras et al. 2022's ρ = 7): the steps crowd
+    /// towards the lowest noise levels, where the frame-level detail is decided
+    /// ([`karras_timesteps`]).
+    Karras,
+}
+
+/// `k` timesteps from `start` down to 0 spaced evenly in σ^(1/ρ) (EDM's schedule), each the
+/// timestep whose σ is nearest in log; timesteps that several fall on are visited once, so fewer
+/// than `k` may come back.
+pub fn karras_timesteps(alpha_bars: &[f64], start: usize, k: usize, rho: f64) -> Vec<usize> {
+    let k = k.clamp(1, start + 1);
+    if k == 1 {
+        return vec![start];
+    }
+    let log_sigma: Vec<f64> = alpha_bars[..=start].iter().map(|&a| ((1.0 - a) / a).sqrt().ln()).collect();
+    let (hi, lo) = (log_sigma[start].exp().powf(1.0 / rho), log_sigma[0].exp().powf(1.0 / rho));
+    let mut ts: Vec<usize> = (0..k)
+        .map(|i| {
+            let target = (hi + i as f64 / (k - 1) as f64 * (lo - hi)).powf(rho).ln();
+            let nearest = log_sigma.partition_point(|&l| l < target).min(start);
+            match nearest {
+                0 => 0,
+                n if (log_sigma[n] - target).abs() < (target - log_sigma[n - 1]).abs() => n,
+                n => n - 1,
+            }
+        })
+        .collect();
+    ts.dedup();
+    ts
+}
+
 /// Sampler settings shared by generation and transfer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SamplerSettings {
@@ -69,6 +106,18 @@ pub struct SamplerSettings {
     pub eta: f32,
     /// Where the clip's planar root velocity comes from once the sampler is done.
     pub root_from: RootFrom,
+    /// How DDIM spreads its steps. Ignored by DDPM.
+    pub spacing: Spacing,
+}
+
+impl SamplerSettings {
+    /// The timesteps the sampler visits from `start` down to 0 under `diffusion`'s schedule.
+    pub fn timesteps(&self, diffusion: &Diffusion, start: usize) -> Vec<usize> {
+        match (self.method, self.spacing) {
+            (Method::Ddim { steps }, Spacing::Karras) => karras_timesteps(diffusion.alpha_bars(), start, steps, 7.0),
+            (method, _) => method.timesteps(start),
+        }
+    }
 }
 
 /// Where a generated clip's planar root velocity (the pelvis's path over the floor) comes from.
@@ -95,6 +144,7 @@ impl Default for SamplerSettings {
             clamp_x0: None,
             eta: 0.0,
             root_from: RootFrom::default(),
+            spacing: Spacing::default(),
         }
     }
 }
@@ -285,7 +335,7 @@ pub fn denoise_steered<D: Denoiser>(
     known: Option<&Known>,
     steer: Option<Steer>,
 ) -> Denoised {
-    let ts = settings.method.timesteps(start);
+    let ts = settings.timesteps(diffusion, start);
     let mut last_heads = (None, None);
     for (i, &t) in ts.iter().enumerate() {
         if let Some(k) = known {

@@ -107,7 +107,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
     let cond = Conditions::repeat(req.content, req.style_weights.clone(), 1);
     let mut noise = Noise::new(req.seed, 1);
     let c = loaded.config.diffused_channels();
-    let (model, diffusion) = (&loaded.model, &loaded.diffusion);
+    let (model, diffusion) = (&loaded.denoiser(), &loaded.diffusion);
     let mut settings = req.settings;
     let ddim_steps = match settings.method {
         Method::Ddim { steps } => steps,

@@ -56,6 +56,7 @@ fn joint_stitching_of_one_window_is_the_plain_sampler() {
                 clamp_x0: None,
                 eta: 0.0,
                 root_from: RootFrom::default(),
+                ..SamplerSettings::default()
             },
             seed: 3,
         };
@@ -87,6 +88,7 @@ fn long_clips_are_stitched_and_their_borders_measured() {
             clamp_x0: None,
             eta: 0.0,
             root_from: RootFrom::default(),
+            ..SamplerSettings::default()
         },
         seed: 7,
     };

@@ -4,8 +4,10 @@ mod common;
 
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
-use stylemotion_generate::sampler::{ddim_timesteps, guided, guided_separately, invert, INVERSION_REFINEMENTS};
-use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, RootFrom, SamplerSettings};
+use stylemotion_generate::sampler::{
+    ddim_timesteps, guided, guided_separately, invert, karras_timesteps, INVERSION_REFINEMENTS,
+};
+use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, RootFrom, SamplerSettings, Spacing};
 use stylemotion_model::config::DiffusionConfig;
 use stylemotion_model::{Diffusion, Heads};
 
@@ -40,6 +42,34 @@ fn ddim_with_every_timestep_matches_the_formula() {
     }
     let got = floats(out.x0);
     assert!(max_diff(&got, &reference) < 1e-3, "max diff {}", max_diff(&got, &reference));
+}
+
+/// EDM's spacing: from the start to 0, each step the timestep nearest in log σ to the even
+/// σ^(1/7) grid, so the steps crowd towards the lowest noise levels; DDPM ignores it.
+#[test]
+fn karras_spacing_runs_evenly_in_sigma_to_the_seventh_root() {
+    let s = paper();
+    let ab = s.alpha_bars();
+    let sigma = |t: usize| ((1.0 - ab[t]) / ab[t]).sqrt();
+    let ts = karras_timesteps(ab, 999, 50, 7.0);
+    assert_eq!((ts[0], *ts.last().unwrap()), (999, 0));
+    assert!(ts.windows(2).all(|w| w[0] > w[1]), "{ts:?}");
+    assert!(ts.len() <= 50 && ts.len() >= 40, "{} steps: {ts:?}", ts.len());
+    // Every visited σ is the nearest in log to its grid point among all timesteps.
+    let (hi, lo) = (sigma(999).powf(1.0 / 7.0), sigma(0).powf(1.0 / 7.0));
+    let grid: Vec<f64> = (0..50).map(|i| (hi + i as f64 / 49.0 * (lo - hi)).powi(7)).collect();
+    for g in &grid {
+        let nearest =
+            (0..1000).min_by(|&a, &b| (sigma(a) / g).ln().abs().total_cmp(&(sigma(b) / g).ln().abs())).unwrap();
+        assert!(ts.contains(&nearest), "grid σ {g} → t {nearest} not in {ts:?}");
+    }
+    // More steps below t = 50 than the uniform spacing's 3 (50, 30 … ): the low noise levels.
+    assert!(ts.iter().filter(|&&t| t < 50).count() >= 8, "{ts:?}");
+    assert_eq!(ddim_timesteps(999, 50).iter().filter(|&&t| t < 50).count(), 3);
+    assert_eq!(karras_timesteps(ab, 999, 1, 7.0), vec![999]);
+    let settings = |method| SamplerSettings { method, spacing: Spacing::Karras, ..SamplerSettings::default() };
+    assert_eq!(settings(Method::Ddim { steps: 50 }).timesteps(&s, 999), ts);
+    assert_eq!(settings(Method::Ddpm).timesteps(&s, 999), (0..1000).rev().collect::<Vec<_>>());
 }
 
 #[test]
@@ -211,6 +241,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
             clamp_x0: None,
             eta: 0.0,
             root_from: RootFrom::default(),
+            spacing: Spacing::Uniform,
         };
         let x = Noise::new(seed, 2).next(loaded.config.network.n_rot, 32, &loaded.device);
         let out =

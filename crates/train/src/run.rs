@@ -124,7 +124,7 @@ fn start(
             }
             if !carry.schedule_changes.is_empty() {
                 eprintln!(
-                    "warm start from {}: the noise schedule changes (this run != file), the network is fine-tuned onto it: {}",
+                    "warm start from {}: the diffusion process changes (this run != file), the network is fine-tuned onto it: {}",
                     from.display(),
                     carry.schedule_changes.join("; ")
                 );
@@ -216,7 +216,7 @@ fn make_batch(
         contacts: tensor(b.contacts, cfg.network.n_contact),
         content: b.content,
         style: b.style,
-        t: timesteps(seed, k, n, cfg.network.diffusion.steps),
+        t: timesteps(seed, k, n, cfg.training.train.timestep_range(cfg.network.diffusion.steps)),
         eps: tensor(noise(seed, k, n * c * t), c),
     }
 }

@@ -109,6 +109,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 clamp_x0: None,
                 eta: args.sampler.eta as f32,
                 root_from: args.sampler.root_from.into(),
+                spacing: args.sampler.spacing.into(),
             },
             transfer_method: TransferMethod::from(args.transfer_method),
             seed: args.seed,

@@ -123,6 +123,7 @@ pub fn run(args: &EvalTransferArgs) -> Result<()> {
                                 clamp_x0: None,
                                 eta: 0.0,
                                 root_from: RootFrom::default(),
+                                ..SamplerSettings::default()
                             },
                             min_target_clips: args.min_target_clips,
                             post: args.smoothing.post_process(),

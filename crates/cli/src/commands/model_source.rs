@@ -20,12 +20,23 @@ pub struct ModelArgs {
     /// Backend: flex (CPU), or wgpu / cuda when built with them.
     #[arg(long, value_enum, default_value_t = crate::choices::Device::Flex)]
     pub device: crate::choices::Device,
+    /// A low-noise expert (a run trained with `train.max_timestep`) that takes the sampler's last
+    /// timesteps from the model.
+    #[arg(long)]
+    pub expert: Option<PathBuf>,
+    /// The highest timestep the expert takes (default: the highest it was trained on).
+    #[arg(long, requires = "expert")]
+    pub expert_below: Option<usize>,
 }
 
 impl ModelArgs {
-    /// The model on its device.
+    /// The model on its device, with its expert if one is given.
     pub fn load(&self) -> Result<Loaded> {
-        load_model(self.model.as_deref(), &backend::device(self.device.name())?)
+        let loaded = load_model(self.model.as_deref(), &backend::device(self.device.name())?)?;
+        match &self.expert {
+            Some(path) => Ok(loaded.with_expert(path, self.expert_below)?),
+            None => Ok(loaded),
+        }
     }
 }
 

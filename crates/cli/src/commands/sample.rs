@@ -91,6 +91,7 @@ pub fn run(args: &SampleArgs) -> Result<()> {
             clamp_x0: None,
             eta: args.sampler.eta as f32,
             root_from: args.sampler.root_from.into(),
+            spacing: args.sampler.spacing.into(),
         },
         seed: args.flags.seed,
     };

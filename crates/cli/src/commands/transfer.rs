@@ -135,6 +135,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             clamp_x0: None,
             eta: args.sampler.eta as f32,
             root_from: args.sampler.root_from.into(),
+            spacing: args.sampler.spacing.into(),
         },
         overlap: args.overlap.unwrap_or(loaded.config.network.window / 4),
         stitching: args.stitch.into(),

@@ -77,6 +77,12 @@ impl Report {
         if s.ddim_eta > 0.0 {
             steps.push_str(&format!(" at η {}", s.ddim_eta));
         }
+        if let Some(spacing) = &s.ddim_spacing {
+            steps.push_str(&format!(", {spacing} spacing"));
+        }
+        if let Some(expert) = &self.expert {
+            steps.push_str(&format!(", low-noise expert {expert}"));
+        }
         let mut md = format!(
             "# Evaluation of {}\n\n{} model, {} training steps; data {}; classifiers {} \
              (test accuracy: content {:.1} %, style {:.1} %).\n\n\

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use stylemotion_data::PreparedDataset;
-use stylemotion_generate::{Loaded, Method, RootFrom};
+use stylemotion_generate::{Loaded, Method, RootFrom, Spacing};
 use stylemotion_motion::postprocess::{Kept, PostProcess, SmoothScope};
 
 use crate::dynamics_gap::DynamicsGap;
@@ -202,6 +202,10 @@ pub struct ReportedSettings {
     /// DDIM's η (absent: 0, deterministic, as in every report before it was a choice).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub ddim_eta: f32,
+    /// DDIM's step spacing when not uniform in t (absent: uniform, as in every report before it
+    /// was a choice).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ddim_spacing: Option<String>,
     pub guidance: f32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub style_guidance: Option<f32>,
@@ -284,6 +288,10 @@ pub struct Report {
     pub format: String,
     pub version: u32,
     pub model: String,
+    /// The low-noise expert that took the sampler's last timesteps (`path, timesteps 0..=t`);
+    /// absent when there was none, as in every report before it was a choice.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert: Option<String>,
     pub model_variant: String,
     pub model_steps: u64,
     pub data: String,
@@ -336,6 +344,7 @@ impl Report {
             format: FORMAT.into(),
             version: FORMAT_VERSION,
             model: loaded.path.display().to_string(),
+            expert: loaded.expert.as_ref().map(|e| format!("{}, timesteps 0..={}", e.path.display(), e.below)),
             model_variant: format!("{:?}", loaded.config.network.variant),
             model_steps: loaded.step,
             data: ds.source.display().to_string(),
@@ -350,6 +359,10 @@ impl Report {
                 sampler: sampler.into(),
                 ddim_steps,
                 ddim_eta: if ddim_steps.is_some() { settings.sampler.eta } else { 0.0 },
+                ddim_spacing: match (ddim_steps, settings.sampler.spacing) {
+                    (Some(_), Spacing::Karras) => Some("karras".into()),
+                    _ => None,
+                },
                 guidance: settings.sampler.guidance,
                 style_guidance: settings.sampler.style_guidance,
                 seed: settings.seed,

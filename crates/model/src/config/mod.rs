@@ -227,6 +227,7 @@ impl ModelConfig {
                 min_snr_gamma: default_min_snr_gamma(),
                 style_balance: 0.0,
                 content_balance: 0.0,
+                max_timestep: None,
                 lr_decay: None,
             },
         };
@@ -351,6 +352,12 @@ impl ModelConfig {
             if !(0.0..=1.0).contains(&p) {
                 return bad(format!("{name} must be in [0, 1], got {p}"));
             }
+        }
+        if self.training.train.max_timestep.is_some_and(|m| m >= d.steps) {
+            return bad(format!(
+                "max_timestep must be below the process's {} steps, got {:?}",
+                d.steps, self.training.train.max_timestep
+            ));
         }
         if !(0.0..1.0).contains(&self.training.train.both_dropout) {
             return bad(format!("both_dropout must be in [0, 1), got {}", self.training.train.both_dropout));

@@ -290,6 +290,19 @@ pub struct OptimConfig {
     /// paper and in files written before it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lr_decay: Option<LrDecay>,
+    /// Train on timesteps 0..=this only (`None`: every timestep, as in files written before it):
+    /// a low-noise expert, which the sampler hands the last steps to (`--expert`), learns the
+    /// frame-level detail that a model of every noise level leaves out (eDiff-I's expert
+    /// denoisers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_timestep: Option<usize>,
+}
+
+impl OptimConfig {
+    /// How many timesteps training draws from, uniformly from 0, under a process of `steps`.
+    pub fn timestep_range(&self, steps: usize) -> usize {
+        self.max_timestep.map_or(steps, |m| (m + 1).min(steps))
+    }
 }
 
 /// The decay phase of a warmup-stable-decay schedule: the learning rates hold until step `from`

@@ -167,3 +167,17 @@ fn the_detail_skip_is_written_only_when_on_and_needs_the_x0_target() {
     c.network.diffusion.detail_skip = -1.0;
     assert!(c.validate().is_err());
 }
+
+#[test]
+fn a_low_noise_experts_timestep_limit_is_written_only_when_set_and_must_lie_inside_the_process() {
+    let mut c = ModelConfig::cpu(126, 10, 17);
+    assert!(!c.to_toml().contains("max_timestep"), "files without it stay as they were");
+    assert_eq!(c.training.train.timestep_range(1000), 1000);
+    c.training.train.max_timestep = Some(30);
+    c.validate().unwrap();
+    assert_eq!(ModelConfig::from_toml(&c.to_toml()).unwrap(), c);
+    assert_eq!(c.training.train.timestep_range(1000), 31, "timesteps 0 to 30 inclusive");
+    c.training.train.max_timestep = Some(1000);
+    let err = c.validate().unwrap_err().to_string();
+    assert!(err.contains("max_timestep must be below the process's 1000 steps"), "{err}");
+}
