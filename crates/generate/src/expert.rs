@@ -44,10 +44,10 @@ impl Expert {
             return Err(refuse("its noise schedule differs from the model's".into()));
         }
         let (a, b) = (&expert.config.network, &main.config.network);
-        if (a.n_rot, a.n_root, a.n_contact, a.window, a.diffuse_root)
-            != (b.n_rot, b.n_root, b.n_contact, b.window, b.diffuse_root)
+        if (a.variant, a.n_rot, a.n_root, a.n_contact, a.window, a.diffuse_root)
+            != (b.variant, b.n_rot, b.n_root, b.n_contact, b.window, b.diffuse_root)
         {
-            return Err(refuse("its channels or window differ from the model's".into()));
+            return Err(refuse("its variant, channels or window differ from the model's".into()));
         }
         if expert.info.contents != main.info.contents || expert.info.styles != main.info.styles {
             return Err(refuse("its contents or styles differ from the model's".into()));
