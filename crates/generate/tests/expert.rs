@@ -64,6 +64,15 @@ fn an_expert_of_another_schedule_or_of_every_timestep_is_refused_with_its_reason
         None,
     );
     assert!(schedule.contains("noise schedule differs"), "{schedule}");
+    let baseline = refusal(
+        "baseline",
+        |c| {
+            c.network.variant = stylemotion_model::config::Variant::Ddpm;
+            c.training.train.max_timestep = Some(30);
+        },
+        None,
+    );
+    assert!(baseline.contains("its variant, channels or window differ"), "{baseline}");
     let every = refusal("every", |_| {}, None);
     assert!(every.contains("trained on every timestep"), "{every}");
     let above = refusal("above", |c| c.training.train.max_timestep = Some(30), Some(40));
