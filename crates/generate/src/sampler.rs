@@ -383,7 +383,20 @@ pub fn invert<D: Denoiser>(
     cond: &Conditions,
     refinements: usize,
 ) -> Tensor<3> {
-    let mut ts = ddim_timesteps(end, steps);
+    invert_over(model, diffusion, x0, &ddim_timesteps(end, steps), cond, refinements)
+}
+
+/// [`invert`] over the timesteps `ts` (from the end down to 0, as the decoder visits them), so
+/// that an inversion and its decode share any spacing ([`SamplerSettings::timesteps`]).
+pub fn invert_over<D: Denoiser>(
+    model: &D,
+    diffusion: &Diffusion,
+    x0: Tensor<3>,
+    ts: &[usize],
+    cond: &Conditions,
+    refinements: usize,
+) -> Tensor<3> {
+    let mut ts = ts.to_vec();
     ts.reverse();
     let mut x = x0;
     for w in ts.windows(2) {

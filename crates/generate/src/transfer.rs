@@ -18,7 +18,7 @@ use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
 use crate::retime::{retime_root, RootRow};
-use crate::sampler::{invert, Method, SamplerSettings, INVERSION_REFINEMENTS};
+use crate::sampler::{invert_over, Method, SamplerSettings, INVERSION_REFINEMENTS};
 use crate::windows::{denoise_windows_steered, Plan, WindowSteer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,6 +116,8 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
     if req.method == TransferMethod::Inversion {
         settings.method = Method::Ddim { steps: ddim_steps };
     }
+    // DDIB inverts over the timesteps its decode visits.
+    let inversion_steps = settings.timesteps(diffusion, t0);
     let source = match &req.source {
         Some((content, style)) => Conditions::repeat(*content, style.clone(), 1),
         None => cond.unconditional(model_none(loaded)),
@@ -146,7 +148,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
                 let x = match req.method {
                     TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
                     TransferMethod::Inversion => {
-                        invert(model, diffusion, part, t0, ddim_steps, &source, INVERSION_REFINEMENTS)
+                        invert_over(model, diffusion, part, &inversion_steps, &source, INVERSION_REFINEMENTS)
                     }
                 };
                 (x, t0)

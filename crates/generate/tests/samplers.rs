@@ -5,7 +5,7 @@ mod common;
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{
-    ddim_timesteps, guided, guided_separately, invert, karras_timesteps, INVERSION_REFINEMENTS,
+    ddim_timesteps, guided, guided_separately, invert, invert_over, karras_timesteps, INVERSION_REFINEMENTS,
 };
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, RootFrom, SamplerSettings, Spacing};
 use stylemotion_model::config::DiffusionConfig;
@@ -169,6 +169,13 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let (same, other) = (err(&back(&own)), err(&back(&none)));
     assert!(same < 0.01, "same labels: {same}");
     assert!(other > 10.0 * same, "other labels {other} vs same {same}");
+    // Under the karras spacing the inversion visits the steps its decode does, and comes back too.
+    let karras = SamplerSettings { spacing: Spacing::Karras, ..settings };
+    let ts = karras.timesteps(&s, 600);
+    assert_ne!(ts, ddim_timesteps(600, 200));
+    let x_t = invert_over(&Toy, &s, x0.clone(), &ts, &own, INVERSION_REFINEMENTS);
+    let spaced = err(&floats(denoise(&Toy, &s, x_t, 600, &own, &karras, &mut Noise::new(1, 1), None).x0));
+    assert!(spaced < 0.01, "karras spacing: {spaced}");
 }
 
 /// The same round trip on the tiny x0 model (untrained: its output layer is random). DDIM's
