@@ -363,8 +363,10 @@ pub fn denoise_steered<D: Denoiser>(
 /// and keep the content 60 / 76 / 81 %; each costs one forward pass per step.
 pub const INVERSION_REFINEMENTS: usize = 10;
 
-/// DDIM inversion: runs the deterministic DDIM update forwards, from clean `x0` up to timestep
-/// `end`, under `cond` (no guidance), giving the x_end that DDIM maps back to about `x0`.
+/// DDIM inversion: runs the deterministic DDIM update forwards, from clean `x0` up through the
+/// timesteps `ts` (given from the end down to 0, as the decoder visits them, so that an inversion
+/// and its decode share any spacing: [`SamplerSettings::timesteps`]), under `cond` (no
+/// guidance), giving the x_end that DDIM maps back to about `x0`.
 ///
 /// The plain step (`refinements` = 0) takes x_n from the prediction at (x_t, t). For an
 /// x0-predicting network that reads ε̂ = (x_t − √ᾱ_t x̂0) / √(1 − ᾱ_t) at t ≈ 0, which multiplies
@@ -375,20 +377,6 @@ pub const INVERSION_REFINEMENTS: usize = 10;
 /// where the network's x̂0 follows its input near t (a good denoiser); on a random network it
 /// converges slowly (about 10 % per refinement, tested).
 pub fn invert<D: Denoiser>(
-    model: &D,
-    diffusion: &Diffusion,
-    x0: Tensor<3>,
-    end: usize,
-    steps: usize,
-    cond: &Conditions,
-    refinements: usize,
-) -> Tensor<3> {
-    invert_over(model, diffusion, x0, &ddim_timesteps(end, steps), cond, refinements)
-}
-
-/// [`invert`] over the timesteps `ts` (from the end down to 0, as the decoder visits them), so
-/// that an inversion and its decode share any spacing ([`SamplerSettings::timesteps`]).
-pub fn invert_over<D: Denoiser>(
     model: &D,
     diffusion: &Diffusion,
     x0: Tensor<3>,

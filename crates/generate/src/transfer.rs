@@ -18,7 +18,7 @@ use crate::model_file::Loaded;
 use crate::noise::Noise;
 use crate::path_guide::PathGuide;
 use crate::retime::{retime_root, RootRow};
-use crate::sampler::{invert_over, Method, SamplerSettings, INVERSION_REFINEMENTS};
+use crate::sampler::{invert, Method, SamplerSettings, INVERSION_REFINEMENTS};
 use crate::windows::{denoise_windows_steered, Plan, WindowSteer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -148,7 +148,7 @@ pub fn transfer(loaded: &Loaded, input: &Input, req: &TransferRequest) -> Result
                 let x = match req.method {
                     TransferMethod::Sdedit => diffusion.q_sample(part, noise.next(c, window, &loaded.device), &[t0]),
                     TransferMethod::Inversion => {
-                        invert_over(model, diffusion, part, &inversion_steps, &source, INVERSION_REFINEMENTS)
+                        invert(model, diffusion, part, &inversion_steps, &source, INVERSION_REFINEMENTS)
                     }
                 };
                 (x, t0)

@@ -5,7 +5,7 @@ mod common;
 use burn::prelude::*;
 use common::{floats, temp_dir, tiny_loaded, toy_k, Toy};
 use stylemotion_generate::sampler::{
-    ddim_timesteps, guided, guided_separately, invert, invert_over, karras_timesteps, INVERSION_REFINEMENTS,
+    ddim_timesteps, guided, guided_separately, invert, karras_timesteps, INVERSION_REFINEMENTS,
 };
 use stylemotion_generate::{denoise, Conditions, Denoiser, Method, Noise, RootFrom, SamplerSettings, Spacing};
 use stylemotion_model::config::DiffusionConfig;
@@ -161,7 +161,7 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let none = own.unconditional(Toy.none_content());
     let settings = SamplerSettings { method: Method::Ddim { steps: 200 }, ..SamplerSettings::default() };
     let back = |inverted_under: &Conditions| {
-        let x_t = invert(&Toy, &s, x0.clone(), 600, 200, inverted_under, INVERSION_REFINEMENTS);
+        let x_t = invert(&Toy, &s, x0.clone(), &ddim_timesteps(600, 200), inverted_under, INVERSION_REFINEMENTS);
         floats(denoise(&Toy, &s, x_t, 600, &own, &settings, &mut Noise::new(1, 1), None).x0)
     };
     let input = floats(x0.clone());
@@ -173,7 +173,7 @@ fn inverting_and_decoding_under_the_same_labels_gives_the_input_back() {
     let karras = SamplerSettings { spacing: Spacing::Karras, ..settings };
     let ts = karras.timesteps(&s, 600);
     assert_ne!(ts, ddim_timesteps(600, 200));
-    let x_t = invert_over(&Toy, &s, x0.clone(), &ts, &own, INVERSION_REFINEMENTS);
+    let x_t = invert(&Toy, &s, x0.clone(), &ts, &own, INVERSION_REFINEMENTS);
     let spaced = err(&floats(denoise(&Toy, &s, x_t, 600, &own, &karras, &mut Noise::new(1, 1), None).x0));
     assert!(spaced < 0.01, "karras spacing: {spaced}");
 }
@@ -195,7 +195,7 @@ fn inverting_an_x0_model_returns_its_own_reconstruction_of_the_input() {
     let settings = SamplerSettings { method: Method::Ddim { steps: 20 }, ..SamplerSettings::default() };
     let reconstruction = floats(m.predict(x0.clone(), 0, &own).pred);
     let miss = |refinements: usize| {
-        let x_t = invert(m, s, x0.clone(), 200, 20, &own, refinements);
+        let x_t = invert(m, s, x0.clone(), &ddim_timesteps(200, 20), &own, refinements);
         let back = floats(denoise(m, s, x_t, 200, &own, &settings, &mut Noise::new(1, 1), None).x0);
         back.iter().zip(&reconstruction).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max)
     };

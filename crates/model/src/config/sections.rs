@@ -291,9 +291,9 @@ pub struct OptimConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lr_decay: Option<LrDecay>,
     /// Train on timesteps 0..=this only (`None`: every timestep, as in files written before it):
-    /// a low-noise expert, which the sampler hands the last steps to (`--expert`), learns the
-    /// frame-level detail that a model of every noise level leaves out (eDiff-I's expert
-    /// denoisers).
+    /// a low-noise expert, which the sampler hands the last steps to (`--expert`), so that a
+    /// network of its own may learn the frame-level detail a model of every noise level leaves
+    /// out (eDiff-I's expert denoisers; the one tried learned nothing, docs/training.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_timestep: Option<usize>,
 }
