@@ -198,7 +198,7 @@ impl<'a> TransferData<'a> {
                 root: settings.root,
                 path_guidance: settings.path_guidance,
                 settings: settings.sampler,
-                overlap: ds.settings.window / 4,
+                overlap: Stitching::Joint.default_overlap(ds.settings.window),
                 // One window: both stitchings are the same sampler.
                 stitching: Stitching::Joint,
                 // A stream family of its own, apart from the generation noise of the repeat.

@@ -11,8 +11,8 @@
 //! sequential form, its planted feet slid less, and its seams measured the same
 //! (docs/sampling.md, "Long clips (`--frames 300`)").
 //!
-//! The averaging weights ramp linearly across each overlap, as the sequential cross-fade does, and
-//! sum to 1 at every frame.
+//! The averaging weights rise across each overlap along the sequential cross-fade's curve
+//! ([`crate::windows::cross_fade_weight`]) and sum to 1 at every frame.
 
 use burn::prelude::*;
 use stylemotion_model::{Diffusion, Heads, ModelOutput};
@@ -20,7 +20,7 @@ use stylemotion_model::{Diffusion, Heads, ModelOutput};
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
 use crate::sampler::{estimate, guided_by, reverse_step, SamplerSettings};
-use crate::windows::{Plan, Stitched, WindowSteer};
+use crate::windows::{cross_fade_weight, Plan, Stitched, WindowSteer};
 
 /// Windows per forward pass at most. Every window of every clip at once makes the batch grow
 /// with clip length × clips (48 clips of 300 frames are 576 windows); beyond this the windows
@@ -38,8 +38,9 @@ pub struct Fusion {
 
 impl Fusion {
     /// Weights of `plan`'s windows: 1 where a window is alone; across an overlap of k frames
-    /// with the window before it, its frame i weighs (i + 1) / (k + 1), the earlier window the
-    /// rest. Normalised so that the windows covering a frame sum to 1 there.
+    /// with the window before it, its frame i weighs `cross_fade_weight(i, k)`, the earlier
+    /// window the rest. Normalised so that the windows covering a frame sum to 1 there (three
+    /// windows can cover a frame before the last, pulled-back window).
     pub fn new(plan: &Plan) -> Self {
         let (w, starts) = (plan.window, plan.starts.clone());
         let mut weights: Vec<Vec<f32>> = (0..starts.len())
@@ -48,8 +49,8 @@ impl Fusion {
                 let right = starts.get(j + 1).map_or(0, |&next| starts[j] + w - next);
                 (0..w)
                     .map(|i| {
-                        let rise = if i < left { (i + 1) as f32 / (left + 1) as f32 } else { 1.0 };
-                        let fall = if i + right >= w { (w - i) as f32 / (right + 1) as f32 } else { 1.0 };
+                        let rise = if i < left { cross_fade_weight(i, left) } else { 1.0 };
+                        let fall = if i + right >= w { cross_fade_weight(w - 1 - i, right) } else { 1.0 };
                         rise.min(fall)
                     })
                     .collect()
@@ -207,10 +208,11 @@ mod tests {
             }
         }
         assert!(total.iter().all(|t| (t - 1.0).abs() < 1e-6), "{total:?}");
-        // Frame i of the 8-frame overlap at 24..32 weighs the second window by (i + 1) / 9.
+        // Frame i of the 8-frame overlap at 24..32 weighs the second window as the sequential
+        // cross-fade weighs its new window.
         for i in 0..8 {
-            assert!((fusion.weights[1][i] - (i + 1) as f32 / 9.0).abs() < 1e-6);
-            assert!((fusion.weights[0][24 + i] - (8 - i) as f32 / 9.0).abs() < 1e-6);
+            assert!((fusion.weights[1][i] - cross_fade_weight(i, 8)).abs() < 1e-6);
+            assert!((fusion.weights[0][24 + i] - (1.0 - cross_fade_weight(i, 8))).abs() < 1e-6);
         }
         assert_eq!(fusion.weights[1][8..24], [1.0; 16]);
     }

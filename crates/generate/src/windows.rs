@@ -1,10 +1,11 @@
 //! Clips of any length from a model trained on fixed windows: windows of the model's length
 //! overlap, and each new window inpaints the frames already made (its overlap) from the previous
 //! ones at every step, so it continues them instead of starting afresh. Over the overlap the
-//! result cross-fades linearly from the previous window's frames to the new window's own
-//! prediction (rotations, root channels and contacts alike), so no frame switches from one window
-//! to the other at once: with smooth output, a hard switch shows as a velocity jump at every
-//! border. The root channels are per-frame velocities, so integrating them runs across borders.
+//! result cross-fades from the previous window's frames to the new window's own prediction
+//! (rotations, root channels and contacts alike) along [`cross_fade_weight`], so no frame
+//! switches from one window to the other at once: with smooth output, a hard switch shows as a
+//! velocity jump at every border. The root channels are per-frame velocities, so integrating them
+//! runs across borders.
 
 use crate::error::{GenerateError, Result};
 use burn::prelude::*;
@@ -13,6 +14,16 @@ use stylemotion_model::Diffusion;
 use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
 use crate::sampler::{denoise_steered, Known, SamplerSettings};
+
+/// The later window's weight at frame `i` of an overlap of `overlap` frames (the earlier one
+/// weighs the rest): smoothstep, 3x² − 2x³ of x = (i + 1) / (overlap + 1). Its slope is zero at both
+/// ends of the overlap, so where two windows disagree the blend bends their difference in
+/// gently; a linear ramp turns it on at a constant rate from the overlap's first frame, a kink
+/// in the joints' velocity there. Symmetric: the weights at i and at overlap − 1 − i sum to 1.
+pub fn cross_fade_weight(i: usize, overlap: usize) -> f32 {
+    let x = (i + 1) as f32 / (overlap + 1) as f32;
+    x * x * (3.0 - 2.0 * x)
+}
 
 /// Where the windows start.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -47,13 +58,18 @@ impl Plan {
         self.starts.last().map_or(0, |s| s + self.window)
     }
 
-    /// The frames where each later window's new part begins (where [`denoise_windows`] joins windows).
+    /// The frames where the windows' cross-fades begin and end: each later window's first frame,
+    /// and the frame after the earlier window's last. A seam shows at either end (at the first
+    /// frame of a linear ramp more than at its last: docs/sampling.md, "Seams").
     pub fn borders(&self) -> Vec<usize> {
-        self.starts.windows(2).map(|w| w[0] + self.window).collect()
+        let mut borders: Vec<usize> = self.starts.windows(2).flat_map(|w| [w[1], w[0] + self.window]).collect();
+        borders.sort_unstable();
+        borders.dedup();
+        borders
     }
 }
 
-/// The stitched result, `[B, C, frames]`, with the frames where each later window's new part begins.
+/// The stitched result, `[B, C, frames]`, with the frames where its cross-fades begin and end ([`Plan::borders`]).
 #[derive(Clone, Debug)]
 pub struct Stitched {
     pub x0: Tensor<3>,
@@ -69,7 +85,7 @@ fn frames(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
 
 /// `acc` (frames made so far) continued by window `part`, which starts at frame `s` and
 /// overlaps the last `overlap` frames of `acc`: over the overlap, frame i of it weighs the new
-/// window by (i + 1) / (overlap + 1).
+/// window by [`cross_fade_weight`]`(i, overlap)`.
 fn cross_fade(acc: Option<Tensor<3>>, part: &Tensor<3>, s: usize, overlap: usize) -> Tensor<3> {
     let [b, c, w] = part.dims();
     let Some(acc) = acc else { return part.clone() };
@@ -77,7 +93,7 @@ fn cross_fade(acc: Option<Tensor<3>>, part: &Tensor<3>, s: usize, overlap: usize
         return Tensor::cat(vec![acc, part.clone()], 2);
     }
     let device = part.device();
-    let ramp: Vec<f32> = (0..overlap).map(|i| (i + 1) as f32 / (overlap + 1) as f32).collect();
+    let ramp: Vec<f32> = (0..overlap).map(|i| cross_fade_weight(i, overlap)).collect();
     let alpha = Tensor::<1>::from_floats(ramp.as_slice(), &device).reshape([1, 1, overlap]).expand([b, c, overlap]);
     let old = frames(&acc, s, s + overlap);
     let new = frames(part, 0, overlap);
@@ -117,7 +133,6 @@ pub fn denoise_windows_steered<D: Denoiser>(
 ) -> Stitched {
     let mut x_acc: Option<Tensor<3>> = None;
     let (mut root_acc, mut contacts_acc) = (None, None);
-    let mut borders = Vec::new();
     let mut made = 0;
     for &s in &plan.starts {
         let (x_init, t0) = start(s, noise);
@@ -142,9 +157,6 @@ pub fn denoise_windows_steered<D: Denoiser>(
             window_steer.as_ref().map(|f| f as crate::sampler::Steer),
         );
         let overlap = made.saturating_sub(s);
-        if made > 0 {
-            borders.push(made);
-        }
         x_acc = Some(cross_fade(x_acc, &out.x0, s, overlap));
         root_acc = out.root.map(|r| cross_fade(root_acc, &r, s, overlap));
         contacts_acc = out.contacts.map(|p| cross_fade(contacts_acc, &p, s, overlap));
@@ -155,7 +167,7 @@ pub fn denoise_windows_steered<D: Denoiser>(
         x0: cut(x_acc.expect("a plan has at least one window")),
         root: root_acc.map(cut),
         contacts: contacts_acc.map(cut),
-        borders,
+        borders: plan.borders(),
     }
 }
 
@@ -168,9 +180,26 @@ mod tests {
         let d = Device::flex();
         let acc = Tensor::<3>::from_data(TensorData::new(vec![1.0f32; 6], [1, 1, 6]), &d);
         let part = Tensor::<3>::from_data(TensorData::new(vec![4.0f32; 5], [1, 1, 5]), &d);
-        // The new window starts at frame 3: frames 3..6 are the overlap, weights 1/4, 2/4, 3/4.
+        // The new window starts at frame 3: frames 3..6 are the overlap, at x = 1/4, 2/4, 3/4 of
+        // it, weighing the new window by smoothstep(x) = 5/32, 1/2, 27/32.
         let out = cross_fade(Some(acc), &part, 3, 3).into_data().try_into_vec::<f32>().unwrap();
-        assert_eq!(out, vec![1.0, 1.0, 1.0, 1.75, 2.5, 3.25, 4.0, 4.0]);
+        let expected = [1.0, 1.0, 1.0, 1.0 + 3.0 * 5.0 / 32.0, 2.5, 1.0 + 3.0 * 27.0 / 32.0, 4.0, 4.0];
+        assert!(out.iter().zip(&expected).all(|(a, b)| (a - b).abs() < 1e-6), "{out:?}");
+    }
+
+    #[test]
+    fn the_cross_fade_starts_and_ends_flat_and_is_symmetric() {
+        for overlap in [1, 8, 16, 22] {
+            for i in 0..overlap {
+                let (w, mirror) = (cross_fade_weight(i, overlap), cross_fade_weight(overlap - 1 - i, overlap));
+                assert!((w + mirror - 1.0).abs() < 1e-6, "{overlap} {i}");
+                assert!(i == 0 || w > cross_fade_weight(i - 1, overlap));
+            }
+        }
+        // Over 16 frames the first step is a sixth of a linear ramp's (1/17), so the
+        // velocity of a blend between two windows that disagree starts changing slowly.
+        let (first, linear) = (cross_fade_weight(0, 16), 1.0 / 17.0);
+        assert!(first < linear / 5.0, "{first} against {linear}");
     }
 
     #[test]

@@ -95,7 +95,9 @@ fn long_clips_are_stitched_and_their_borders_measured() {
     let mut made = Vec::new();
     for stitching in [Stitching::Sequential, Stitching::Joint] {
         let out = sample(&loaded, &req(stitching)).unwrap();
-        assert_eq!(out.borders, vec![32, 56, 80]);
+        // Windows at 0, 24, 48 and (pulled back) 58: each cross-fade's first frame and the frame
+        // after it.
+        assert_eq!(out.borders, vec![24, 32, 48, 56, 58, 80]);
         assert_eq!(stylemotion_generate::windows::Plan::new(90, 32, 8).unwrap().borders(), out.borders);
         assert_eq!(out.clips.len(), 2);
         let again = sample(&loaded, &req(stitching)).unwrap();

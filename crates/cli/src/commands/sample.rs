@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{sample, Request, SamplerSettings, UserRig};
+use stylemotion_generate::{sample, Request, SamplerSettings, Stitching, UserRig};
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, ClipFlags, DEFAULT_DDIM_STEPS};
@@ -30,7 +30,8 @@ pub struct SampleArgs {
     /// model); clips longer than a window are stitched from overlapping windows.
     #[arg(long, value_parser = crate::choices::at_least_one)]
     frames: Option<usize>,
-    /// Frames each later window shares with the previous one (default: a quarter window).
+    /// Frames each later window shares with the previous one (default: half a window when
+    /// stitched jointly, a quarter when sequentially).
     #[arg(long)]
     overlap: Option<usize>,
     /// How windows are stitched: `joint` (all denoised together, their predictions averaged
@@ -77,13 +78,14 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let onto = bridge.as_ref().map(|b| move |m: &Motion| Ok(b.onto_rig(m)?));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
     let window = loaded.config.network.window;
+    let stitching: Stitching = args.stitch.into();
     let req = Request {
         content,
         style_weights,
         n: args.n,
         frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
-        overlap: args.overlap.unwrap_or(window / 4),
-        stitching: args.stitch.into(),
+        overlap: args.overlap.unwrap_or(stitching.default_overlap(window)),
+        stitching,
         settings: SamplerSettings {
             method,
             guidance: args.flags.guidance,
@@ -121,10 +123,16 @@ pub fn report_borders(loaded: &stylemotion_generate::Loaded, clip: &stylemotion_
     let raw = clip.decode(loaded);
     let positions = stylemotion_motion::kinematics::world_positions(&raw);
     if let Some(j) = border_jump(&positions, raw.skeleton.len(), borders) {
+        let shown: Vec<String> = borders.iter().take(6).map(|b| b.to_string()).collect();
+        let more = if borders.len() > shown.len() { ", …" } else { "" };
         println!(
-            "  window borders at frames {borders:?}: velocity change {:.3} vs the clip's median {:.3} per frame² \
-             (ratio {:.2})",
-            j.border, j.median, j.ratio
+            "  window seams (cross-fades begin or end) at {} frames ({}{more}): velocity change {:.3} vs the \
+             clip's median {:.3} per frame² (ratio {:.2})",
+            borders.len(),
+            shown.join(", "),
+            j.border,
+            j.median,
+            j.ratio
         );
     }
 }

@@ -10,7 +10,9 @@ use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::root_path_distance;
 use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{transfer, Input, Loaded, SamplerSettings, TransferMethod, TransferRequest, UserRig};
+use stylemotion_generate::{
+    transfer, Input, Loaded, SamplerSettings, Stitching, TransferMethod, TransferRequest, UserRig,
+};
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags, DEFAULT_DDIM_STEPS};
@@ -55,7 +57,8 @@ pub struct TransferArgs {
     /// schedule up to t0.
     #[command(flatten)]
     sampler: crate::choices::SamplerArgs,
-    /// Frames each later window shares with the previous one, for inputs longer than a window.
+    /// Frames each later window shares with the previous one, for inputs longer than a window
+    /// (default: half a window when stitched jointly, a quarter when sequentially, as DDIB is).
     #[arg(long)]
     overlap: Option<usize>,
     /// How SDEdit stitches the windows of a long input: `joint` (all denoised together, their
@@ -117,6 +120,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         None => own.as_ref().expect("the input's labels").0,
     };
     let source = own.filter(|_| method == TransferMethod::Inversion);
+    let stitching: Stitching = args.stitch.into();
+    // DDIB decodes its windows one after the other whatever `--stitch` says.
+    let decoded_by = if method == TransferMethod::Inversion { Stitching::Sequential } else { stitching };
     let req = TransferRequest {
         content,
         style_weights,
@@ -137,8 +143,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             root_from: args.sampler.root_from.into(),
             spacing: args.sampler.spacing.into(),
         },
-        overlap: args.overlap.unwrap_or(loaded.config.network.window / 4),
-        stitching: args.stitch.into(),
+        overlap: args.overlap.unwrap_or(decoded_by.default_overlap(loaded.config.network.window)),
+        stitching,
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
