@@ -13,6 +13,7 @@ use crate::error::Result;
 use stylemotion_data::representation::Start;
 use stylemotion_data::{PreparedDataset, Split, Window};
 use stylemotion_generate::transfer::root_path_distance;
+use stylemotion_generate::windows::default_overlap;
 use stylemotion_generate::{
     transfer, Input, Loaded, RootPath, SamplerSettings, Stitching, TransferMethod, TransferRequest,
 };
@@ -198,7 +199,7 @@ impl<'a> TransferData<'a> {
                 root: settings.root,
                 path_guidance: settings.path_guidance,
                 settings: settings.sampler,
-                overlap: Stitching::Joint.default_overlap(ds.settings.window),
+                overlap: default_overlap(ds.settings.window),
                 // One window: both stitchings are the same sampler.
                 stitching: Stitching::Joint,
                 // A stream family of its own, apart from the generation noise of the repeat.

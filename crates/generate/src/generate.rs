@@ -39,21 +39,6 @@ pub enum Stitching {
     Sequential,
 }
 
-impl Stitching {
-    /// The overlap of `sample` and `transfer` when none is given. Joint: half a window, so that
-    /// every frame lies in two windows and the cross-fade has as many frames as can be spent on
-    /// it; a quarter window left the seams at 1.5–2.9 × a clip's mean velocity change where real
-    /// takes show 1.0–1.3, for a third fewer windows. Sequential: a quarter window; inpainting
-    /// half a window of known frames stopped one walk in eight dead within a few windows
-    /// (docs/sampling.md, "Seams").
-    pub fn default_overlap(self, window: usize) -> usize {
-        match self {
-            Self::Joint => window / 2,
-            Self::Sequential => window / 4,
-        }
-    }
-}
-
 /// Generated clips, with the frames where the windows' cross-fades begin and end.
 pub struct Samples {
     pub clips: Vec<Clip>,

@@ -15,6 +15,14 @@ use crate::denoiser::{Conditions, Denoiser};
 use crate::noise::Noise;
 use crate::sampler::{denoise_steered, Known, SamplerSettings};
 
+/// The overlap of `sample` and `transfer` when none is given: a quarter window. More overlap
+/// smooths the seams further but averages more of each window's prediction with its neighbours'
+/// where they disagree, and that damps the motion: at half a window the 300-frame raise-up
+/// gestures' hands moved 57 % slower and the walks' joints 8 % (docs/sampling.md, "Seams").
+pub fn default_overlap(window: usize) -> usize {
+    window / 4
+}
+
 /// The later window's weight at frame `i` of an overlap of `overlap` frames (the earlier one
 /// weighs the rest): smoothstep, 3x² − 2x³ of x = (i + 1) / (overlap + 1). Its slope is zero at both
 /// ends of the overlap, so where two windows disagree the blend bends their difference in

@@ -7,7 +7,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use stylemotion_generate::jump::border_jump;
 use stylemotion_generate::labels::{content_index, style_weights};
-use stylemotion_generate::{sample, Request, SamplerSettings, Stitching, UserRig};
+use stylemotion_generate::windows::default_overlap;
+use stylemotion_generate::{sample, Request, SamplerSettings, UserRig};
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, ClipFlags, DEFAULT_DDIM_STEPS};
@@ -30,8 +31,7 @@ pub struct SampleArgs {
     /// model); clips longer than a window are stitched from overlapping windows.
     #[arg(long, value_parser = crate::choices::at_least_one)]
     frames: Option<usize>,
-    /// Frames each later window shares with the previous one (default: half a window when
-    /// stitched jointly, a quarter when sequentially).
+    /// Frames each later window shares with the previous one (default: a quarter window).
     #[arg(long)]
     overlap: Option<usize>,
     /// How windows are stitched: `joint` (all denoised together, their predictions averaged
@@ -78,14 +78,13 @@ pub fn run(args: &SampleArgs) -> Result<()> {
     let onto = bridge.as_ref().map(|b| move |m: &Motion| Ok(b.onto_rig(m)?));
     let onto_rig = onto.as_ref().map(|f| f as &dyn Fn(&Motion) -> Result<Motion>);
     let window = loaded.config.network.window;
-    let stitching: Stitching = args.stitch.into();
     let req = Request {
         content,
         style_weights,
         n: args.n,
         frames: args.frames.unwrap_or(DEFAULT_WINDOWS * window),
-        overlap: args.overlap.unwrap_or(stitching.default_overlap(window)),
-        stitching,
+        overlap: args.overlap.unwrap_or(default_overlap(window)),
+        stitching: args.stitch.into(),
         settings: SamplerSettings {
             method,
             guidance: args.flags.guidance,

@@ -9,10 +9,8 @@ use stylemotion_data::representation::FrameLayout;
 use stylemotion_eval::kept::kept_between;
 use stylemotion_generate::labels::{content_index, style_weights};
 use stylemotion_generate::transfer::root_path_distance;
-use stylemotion_generate::windows::Plan;
-use stylemotion_generate::{
-    transfer, Input, Loaded, SamplerSettings, Stitching, TransferMethod, TransferRequest, UserRig,
-};
+use stylemotion_generate::windows::{default_overlap, Plan};
+use stylemotion_generate::{transfer, Input, Loaded, SamplerSettings, TransferMethod, TransferRequest, UserRig};
 use stylemotion_motion::{read_bvh, Motion};
 
 use crate::commands::clip_out::{file_safe, write_clip, write_transfer_preview, ClipFlags, DEFAULT_DDIM_STEPS};
@@ -58,7 +56,7 @@ pub struct TransferArgs {
     #[command(flatten)]
     sampler: crate::choices::SamplerArgs,
     /// Frames each later window shares with the previous one, for inputs longer than a window
-    /// (default: half a window when stitched jointly, a quarter when sequentially, as DDIB is).
+    /// (default: a quarter window).
     #[arg(long)]
     overlap: Option<usize>,
     /// How SDEdit stitches the windows of a long input: `joint` (all denoised together, their
@@ -120,9 +118,6 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         None => own.as_ref().expect("the input's labels").0,
     };
     let source = own.filter(|_| method == TransferMethod::Inversion);
-    let stitching: Stitching = args.stitch.into();
-    // DDIB decodes its windows one after the other whatever `--stitch` says.
-    let decoded_by = if method == TransferMethod::Inversion { Stitching::Sequential } else { stitching };
     let req = TransferRequest {
         content,
         style_weights,
@@ -143,8 +138,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             root_from: args.sampler.root_from.into(),
             spacing: args.sampler.spacing.into(),
         },
-        overlap: args.overlap.unwrap_or(decoded_by.default_overlap(loaded.config.network.window)),
-        stitching,
+        overlap: args.overlap.unwrap_or(default_overlap(loaded.config.network.window)),
+        stitching: args.stitch.into(),
         seed: args.flags.seed,
     };
     let clock = std::time::Instant::now();
