@@ -14,25 +14,36 @@ pub struct BorderJump {
     pub ratio: f64,
 }
 
-/// `positions[f * joints + j]`; `borders` are the first frames of each new window part. The
-/// velocity change at frame f is the joints' mean |p(f+1) − 2p(f) + p(f−1)|. `None` when the clip
-/// has no border or fewer than 3 frames.
-pub fn border_jump(positions: &[Vec3], joints: usize, borders: &[usize]) -> Option<BorderJump> {
+/// The joints' mean velocity change |p(f+1) − 2p(f) + p(f−1)| at every inner frame f of a clip,
+/// `positions[f * joints + j]`: element k is frame k + 1. Empty below 3 frames.
+pub fn velocity_changes(positions: &[Vec3], joints: usize) -> Vec<f64> {
     let frames = positions.len() / joints.max(1);
-    if frames < 3 || borders.is_empty() {
+    let p = |g: usize, j: usize| positions[g * joints + j];
+    (1..frames.saturating_sub(1))
+        .map(|f| (0..joints).map(|j| (p(f + 1, j) - p(f, j) * 2.0 + p(f - 1, j)).norm()).sum::<f64>() / joints as f64)
+        .collect()
+}
+
+/// `positions[f * joints + j]`; `borders` are the frames where the windows' cross-fades begin
+/// and end. `None` when the clip has no border or fewer than 3 frames.
+pub fn border_jump(positions: &[Vec3], joints: usize, borders: &[usize]) -> Option<BorderJump> {
+    border_jump_of(&velocity_changes(positions, joints), borders)
+}
+
+/// [`border_jump`] from a clip's [`velocity_changes`]: a border at frame b counts the larger
+/// change of frames b − 1 and b (both straddle the border between b − 1 and b).
+pub fn border_jump_of(changes: &[f64], borders: &[usize]) -> Option<BorderJump> {
+    if changes.is_empty() || borders.is_empty() {
         return None;
     }
-    let change = |f: usize| {
-        let p = |g: usize, j: usize| positions[g * joints + j];
-        (0..joints).map(|j| (p(f + 1, j) - p(f, j) * 2.0 + p(f - 1, j)).norm()).sum::<f64>() / joints as f64
-    };
-    let all: Vec<f64> = (1..frames - 1).map(change).collect();
-    let mut sorted = all.clone();
+    let mut sorted = changes.to_vec();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    // Frames b−1 and b both straddle the border between b−1 and b.
     let at = |b: usize| {
-        [b.saturating_sub(1), b].into_iter().filter(|f| (1..frames - 1).contains(f)).map(change).fold(0.0, f64::max)
+        [b.saturating_sub(1), b]
+            .into_iter()
+            .filter_map(|f| changes.get(f.checked_sub(1)?))
+            .fold(0.0f64, |m, &c| m.max(c))
     };
     let border = borders.iter().map(|&b| at(b)).sum::<f64>() / borders.len() as f64;
     Some(BorderJump { border, median, ratio: border / median.max(1e-12) })
