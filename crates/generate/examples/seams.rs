@@ -91,6 +91,9 @@ fn run(args: &Args) -> Result<(), String> {
             .sum();
         speeds.push(travelled / ((frames - 1) * joints) as f64);
     }
+    if ratios.is_empty() {
+        return Err(format!("no file is longer than one window of {} frames: there are no seams", args.window));
+    }
     let profile: Vec<f64> =
         phase_sum.iter().zip(&phase_count).filter(|(_, &n)| n > 0).map(|(s, &n)| s / n as f64).collect();
     let peak = profile.iter().cloned().fold(0.0, f64::max);
