@@ -16,9 +16,8 @@ use crate::noise::Noise;
 use crate::sampler::{denoise_steered, Known, SamplerSettings};
 
 /// The overlap of `sample` and `transfer` when none is given: a quarter window. More overlap
-/// smooths the seams further but averages more of each window's prediction with its neighbours'
-/// where they disagree, and that damps the motion: at half a window the 300-frame raise-up
-/// gestures' hands moved 57 % slower and the walks' joints 8 % (docs/sampling.md, "Seams").
+/// smooths the seams further but damps the motion: at half a window the 300-frame raise-up
+/// gestures' hands moved 57 % slower and the walks' hands 9 % (docs/sampling.md, "Seams").
 pub fn default_overlap(window: usize) -> usize {
     window / 4
 }
