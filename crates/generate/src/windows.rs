@@ -17,7 +17,7 @@ use crate::sampler::{denoise_steered, Known, SamplerSettings};
 
 /// The overlap of `sample` and `transfer` when none is given: a quarter window. More overlap
 /// smooths the seams further but damps the motion: at half a window the 300-frame raise-up
-/// gestures' hands moved 57 % slower and the walks' hands 9 % (docs/sampling.md, "Seams").
+/// gestures' hands moved 55 % slower and the walks' hands 9 % (docs/sampling.md, "Seams").
 pub fn default_overlap(window: usize) -> usize {
     window / 4
 }
