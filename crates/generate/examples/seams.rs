@@ -17,7 +17,7 @@
 
 use std::process::ExitCode;
 
-use stylemotion_generate::jump::{border_jump_of, velocity_changes};
+use stylemotion_generate::jump::{border_jump_of, median_change, velocity_changes};
 use stylemotion_generate::windows::Plan;
 use stylemotion_motion::kinematics::world_positions;
 use stylemotion_motion::{read_bvh, Motion};
@@ -46,12 +46,6 @@ fn parse_args() -> Result<Args, String> {
     Ok(Args { window, overlap, every_offset, files: rest[2..].to_vec() })
 }
 
-fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    sorted[sorted.len() / 2]
-}
-
 fn mean(values: &[f64]) -> f64 {
     values.iter().sum::<f64>() / values.len().max(1) as f64
 }
@@ -76,7 +70,7 @@ fn run(args: &Args) -> Result<(), String> {
             let shifted: Vec<usize> = borders.iter().map(|b| b + o).filter(|&b| b + 1 < frames).collect();
             ratios.extend(border_jump_of(&changes, &shifted).map(|j| j.ratio));
         }
-        let typical = median(&changes).max(1e-12);
+        let typical = median_change(&changes).max(1e-12);
         for (k, c) in changes.iter().enumerate() {
             phase_sum[(k + 1) % advance] += c / typical;
             phase_count[(k + 1) % advance] += 1;

@@ -24,6 +24,14 @@ pub fn velocity_changes(positions: &[Vec3], joints: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The median of a clip's [`velocity_changes`] (the upper one of an even count): the yardstick
+/// a border's change is read against. `changes` must not be empty.
+pub fn median_change(changes: &[f64]) -> f64 {
+    let mut sorted = changes.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted[sorted.len() / 2]
+}
+
 /// `positions[f * joints + j]`; `borders` are the frames where the windows' cross-fades begin
 /// and end. `None` when the clip has no border or fewer than 3 frames.
 pub fn border_jump(positions: &[Vec3], joints: usize, borders: &[usize]) -> Option<BorderJump> {
@@ -36,9 +44,7 @@ pub fn border_jump_of(changes: &[f64], borders: &[usize]) -> Option<BorderJump> 
     if changes.is_empty() || borders.is_empty() {
         return None;
     }
-    let mut sorted = changes.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
+    let median = median_change(changes);
     let at = |b: usize| {
         [b.saturating_sub(1), b]
             .into_iter()
